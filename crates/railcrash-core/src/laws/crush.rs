@@ -1,0 +1,157 @@
+//! Crush elements: honeycomb absorbers, anti-climbers, car-body end structures.
+//!
+//! Virgin envelope (compression d >= 0, m; force N): an elastic rise with
+//! `initial_stiffness` to `peak_force`, a drop (or rise) to `plateau_force` over
+//! `peak_width`, the plateau up to the usable `stroke`, then densification with
+//! `densification_stiffness`. Irreversible: unloading with `unloading_stiffness` to the
+//! plastic set, no tension.
+
+use serde::{Deserialize, Serialize};
+
+use super::curve::{Curve, Pl};
+use super::hysteresis::Bounds;
+use super::piecewise::check_stiffness;
+use super::AxialHistory;
+use crate::error::{non_negative, positive, Error, Result};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CrushParams {
+    /// Initial peak force, N (None: equal to the plateau, no peak).
+    pub peak_force: Option<f64>,
+    /// Mean crushing force, N.
+    pub plateau_force: f64,
+    /// Usable stroke, m (densification starts here).
+    pub stroke: f64,
+    /// Stiffness of the elastic rise to the peak, N/m.
+    pub initial_stiffness: f64,
+    /// Distance from the peak to the start of the plateau, m.
+    pub peak_width: f64,
+    /// Stiffness after the usable stroke, N/m.
+    pub densification_stiffness: f64,
+    /// Unloading stiffness, N/m (None: the steepest loading slope).
+    pub unloading_stiffness: Option<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "CrushParams", into = "CrushParams")]
+pub struct Crush {
+    p: CrushParams,
+    envelope: Curve,
+    unloading_stiffness: f64,
+    plateau_start: f64,
+}
+
+impl From<Crush> for CrushParams {
+    fn from(c: Crush) -> Self {
+        c.p
+    }
+}
+impl TryFrom<CrushParams> for Crush {
+    type Error = Error;
+    fn try_from(p: CrushParams) -> Result<Self> {
+        Crush::new(p)
+    }
+}
+
+/// Stages of a crush element.
+pub mod stage {
+    pub const IDLE: u8 = 0;
+    pub const RISE: u8 = 1;
+    pub const PLATEAU: u8 = 2;
+    pub const BOTTOMED: u8 = 3;
+}
+
+impl Crush {
+    pub fn new(p: CrushParams) -> Result<Self> {
+        let fp = positive("plateau_force", p.plateau_force)?;
+        let fpk = match p.peak_force {
+            Some(v) => positive("peak_force", v)?,
+            None => fp,
+        };
+        let stroke = positive("stroke", p.stroke)?;
+        let k0 = positive("initial_stiffness", p.initial_stiffness)?;
+        let w = non_negative("peak_width", p.peak_width)?;
+        let kd = positive("densification_stiffness", p.densification_stiffness)?;
+        let d_peak = fpk / k0;
+        let plateau_start = d_peak + w;
+        if plateau_start >= stroke {
+            return Err(Error::invalid(
+                "stroke",
+                stroke,
+                format!("more than the distance to the plateau, peak_force/initial_stiffness + peak_width = {plateau_start} m"),
+            ));
+        }
+        // A leading zero point: no force (and no tension) at negative deflection.
+        let mut pts = vec![(-1.0, 0.0), (0.0, 0.0), (d_peak, fpk)];
+        if w > 0.0 {
+            pts.push((plateau_start, fp));
+        }
+        pts.push((stroke, fp));
+        pts.push((stroke + 1.0, fp + kd));
+        let envelope = Curve::new(pts)?;
+        let steepest = envelope.max_abs_slope();
+        let ku = match p.unloading_stiffness {
+            Some(k) => {
+                let k = positive("unloading_stiffness", k)?;
+                check_stiffness(k, steepest, "unloading_stiffness")?;
+                k
+            }
+            None => steepest,
+        };
+        Ok(Crush {
+            p,
+            envelope,
+            unloading_stiffness: ku,
+            plateau_start,
+        })
+    }
+
+    pub fn params(&self) -> &CrushParams {
+        &self.p
+    }
+    pub fn envelope(&self, d: f64) -> f64 {
+        self.envelope.eval(d.max(0.0))
+    }
+    pub fn envelope_curve(&self) -> &Curve {
+        &self.envelope
+    }
+
+    fn bounds(&self) -> Bounds<'_> {
+        Bounds {
+            upper: [Some(Pl::Curve(&self.envelope, 0.0)), None],
+            lower: [Some(Pl::Const(0.0)), None],
+            stiffness: self.unloading_stiffness,
+        }
+    }
+
+    pub fn update(&self, h: &mut AxialHistory, d: f64) -> f64 {
+        let f = self.bounds().update(h.deflection, h.force, d);
+        h.max_deflection = h.max_deflection.max(d);
+        h.stage = if f <= 0.0 {
+            stage::IDLE
+        } else if d > self.p.stroke && h.max_deflection <= d {
+            stage::BOTTOMED
+        } else if d > self.plateau_start && h.max_deflection <= d {
+            stage::PLATEAU
+        } else {
+            stage::RISE
+        };
+        h.max_stage = h.max_stage.max(h.stage);
+        h.deflection = d;
+        h.force = f;
+        f
+    }
+
+    pub fn increment_work(&self, h: &AxialHistory, d1: f64) -> f64 {
+        self.bounds().work(h.deflection, h.force, d1)
+    }
+
+    pub fn stored_energy(&self, h: &AxialHistory) -> f64 {
+        self.bounds().stored(h.deflection, h.force, f64::INFINITY)
+    }
+
+    pub fn max_stiffness(&self) -> f64 {
+        self.unloading_stiffness
+    }
+}

@@ -1,0 +1,83 @@
+//! The bounded-hysteresis update shared by every plastic and hysteretic law.
+//!
+//! The force lives between a lower bound L(d) and an upper bound U(d) and moves between
+//! them with one elastic stiffness k: f <- clamp(f + k·Δd, L(d), U(d)). Loading on U is
+//! plastic (the history moves), moving between the bounds is elastic, and unloading on L is
+//! the law's unloading branch. The rule is exact for finite increments as long as k is at
+//! least the steepest slope of either bound, which every constructor checks; the work of an
+//! increment then follows exactly from the envelope integrals in `curve`.
+
+use super::curve::{integrate_envelope, Envelope, Pl};
+
+/// Upper and lower bounds of a law in its current history state, each the min (upper) or
+/// max (lower) of up to two piecewise-linear functions.
+pub(crate) struct Bounds<'a> {
+    pub upper: [Option<Pl<'a>>; 2],
+    pub lower: [Option<Pl<'a>>; 2],
+    pub stiffness: f64,
+}
+
+impl Bounds<'_> {
+    #[inline]
+    pub fn upper_at(&self, x: f64) -> f64 {
+        self.upper
+            .iter()
+            .flatten()
+            .map(|f| f.eval(x))
+            .fold(f64::INFINITY, f64::min)
+    }
+    #[inline]
+    pub fn lower_at(&self, x: f64) -> f64 {
+        self.lower
+            .iter()
+            .flatten()
+            .map(|f| f.eval(x))
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Force after moving from (d0, f0) to d1.
+    #[inline]
+    pub fn update(&self, d0: f64, f0: f64, d1: f64) -> f64 {
+        // The upper bound is applied last: a lower bound that still reflects the history
+        // before a large loading increment must never lift the force above the envelope.
+        let trial = f0 + self.stiffness * (d1 - d0);
+        trial.max(self.lower_at(d1)).min(self.upper_at(d1))
+    }
+
+    fn trial_line(&self, d0: f64, f0: f64) -> Pl<'static> {
+        Pl::Line {
+            x0: d0,
+            y0: f0,
+            k: self.stiffness,
+        }
+    }
+
+    /// Exact work of the force from (d0, f0) to d1: on loading the force is min(U, trial
+    /// line), on unloading max(L, trial line).
+    pub fn work(&self, d0: f64, f0: f64, d1: f64) -> f64 {
+        let mut fs = [Pl::Const(0.0); 3];
+        let mut n = 0;
+        let (side, env) = if d1 >= d0 {
+            (&self.upper, Envelope::Lower)
+        } else {
+            (&self.lower, Envelope::Upper)
+        };
+        for f in side.iter().flatten() {
+            fs[n] = *f;
+            n += 1;
+        }
+        fs[n] = self.trial_line(d0, f0);
+        n += 1;
+        integrate_envelope(&fs[..n], d0, d1, env)
+    }
+
+    /// Recoverable energy at (d, f): the work returned when unloading to zero force along
+    /// max(L, trial line). `zero_of_lower` is the largest deflection at which L <= 0.
+    pub fn stored(&self, d: f64, f: f64, zero_of_lower: f64) -> f64 {
+        if f <= 0.0 {
+            return 0.0;
+        }
+        let x0 = (d - f / self.stiffness).min(zero_of_lower).min(d);
+        -self.work(d, f, x0)
+    }
+}

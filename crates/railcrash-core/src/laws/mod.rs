@@ -1,0 +1,213 @@
+//! Force laws of train-crash components. Laws are data: each is a validated parameter set
+//! with precomputed curves, evaluated by `update` against a small `Copy` history. Nothing
+//! here allocates after construction.
+//!
+//! Sign convention: axial deflection and force are positive in compression (m, N).
+
+pub mod crush;
+pub mod curve;
+pub mod fit;
+pub mod friction;
+pub mod hinge;
+mod hysteresis;
+pub mod piecewise;
+pub mod spring;
+pub mod staged;
+
+use serde::{Deserialize, Serialize};
+
+pub use crush::{Crush, CrushParams};
+pub use curve::Curve;
+pub use friction::{Friction, FrictionParams};
+pub use hinge::{Hinge, HingeHistory, HingeParams};
+pub use piecewise::{PiecewiseLinear, PiecewiseLinearParams, Unloading};
+pub use spring::{BumpStop, BumpStopParams, SpringDamper, SpringDamperParams};
+pub use staged::{StagedCoupler, StagedCouplerParams};
+
+/// History of an axial element: what a law remembers between steps.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AxialHistory {
+    /// Force at the last update, N.
+    pub force: f64,
+    /// Deflection at the last update, m.
+    pub deflection: f64,
+    /// Largest deflection reached, m.
+    pub max_deflection: f64,
+    /// Irreversible shift (plastic set of a staged coupler), m.
+    pub set: f64,
+    /// Force at the largest deflection (quadratic unloading), N.
+    pub peak_force: f64,
+    /// Current stage (law-specific; see each law's `stage` module).
+    pub stage: u8,
+    /// Highest stage reached.
+    pub max_stage: u8,
+    /// The element has failed and carries nothing.
+    pub failed: bool,
+}
+
+/// Any law acting along one axis (a coupler, a crush zone, a spring, a stop).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum AxialLaw {
+    PiecewiseLinear(PiecewiseLinear),
+    StagedCoupler(StagedCoupler),
+    Crush(Crush),
+    SpringDamper(SpringDamper),
+    BumpStop(BumpStop),
+}
+
+impl AxialLaw {
+    /// Force (N) at deflection d (m) and deflection rate v (m/s); updates the history.
+    #[inline]
+    pub fn update(&self, h: &mut AxialHistory, d: f64, v: f64) -> f64 {
+        match self {
+            AxialLaw::PiecewiseLinear(l) => l.update(h, d),
+            AxialLaw::StagedCoupler(l) => l.update(h, d),
+            AxialLaw::Crush(l) => l.update(h, d),
+            AxialLaw::SpringDamper(l) => l.update(h, d, v),
+            AxialLaw::BumpStop(l) => l.update(h, d),
+        }
+    }
+
+    /// Virgin loading force at deflection d, with no rate, N.
+    pub fn envelope(&self, d: f64) -> f64 {
+        match self {
+            AxialLaw::PiecewiseLinear(l) => l.envelope(d),
+            AxialLaw::StagedCoupler(l) => l.envelope(d),
+            AxialLaw::Crush(l) => l.envelope(d),
+            AxialLaw::SpringDamper(l) => l.stiffness * d,
+            AxialLaw::BumpStop(l) => l.force(d),
+        }
+    }
+
+    /// Energy the element would give back if unloaded now, J.
+    pub fn stored_energy(&self, h: &AxialHistory) -> f64 {
+        match self {
+            AxialLaw::PiecewiseLinear(l) => l.stored_energy(h),
+            AxialLaw::StagedCoupler(l) => l.stored_energy(h),
+            AxialLaw::Crush(l) => l.stored_energy(h),
+            AxialLaw::SpringDamper(l) => l.stored_energy(h),
+            AxialLaw::BumpStop(l) => l.energy(h.deflection),
+        }
+    }
+
+    /// Exact work done on the element moving from its current state to d1 at rate v, J.
+    pub fn increment_work(&self, h: &AxialHistory, d1: f64, v: f64) -> f64 {
+        match self {
+            AxialLaw::PiecewiseLinear(l) => l.increment_work(h, d1),
+            AxialLaw::StagedCoupler(l) => l.increment_work(h, d1),
+            AxialLaw::Crush(l) => l.increment_work(h, d1),
+            AxialLaw::SpringDamper(l) => {
+                0.5 * l.stiffness * (d1 * d1 - h.deflection * h.deflection)
+                    + l.damping * v * (d1 - h.deflection)
+            }
+            AxialLaw::BumpStop(l) => l.energy(d1) - l.energy(h.deflection),
+        }
+    }
+
+    /// Steepest tangent stiffness the law can present, N/m (sets the stable time step).
+    pub fn max_stiffness(&self) -> f64 {
+        match self {
+            AxialLaw::PiecewiseLinear(l) => l.max_stiffness(),
+            AxialLaw::StagedCoupler(l) => l.max_stiffness(),
+            AxialLaw::Crush(l) => l.max_stiffness(),
+            AxialLaw::SpringDamper(l) => l.stiffness,
+            AxialLaw::BumpStop(l) => l.stiffness,
+        }
+    }
+
+    /// Viscous damping coefficient, N·s/m.
+    pub fn damping(&self) -> f64 {
+        match self {
+            AxialLaw::SpringDamper(l) => l.damping,
+            _ => 0.0,
+        }
+    }
+}
+
+/// A law's answer along a prescribed deflection history.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Response {
+    /// Force at each point, N.
+    pub force: Vec<f64>,
+    /// Work done on the element since the first point, J.
+    pub work: Vec<f64>,
+    /// Recoverable energy at each point, J.
+    pub stored: Vec<f64>,
+    /// Dissipated energy since the first point (work minus the change in stored energy), J.
+    pub dissipated: Vec<f64>,
+}
+
+impl Response {
+    fn with_capacity(n: usize) -> Self {
+        Response {
+            force: Vec::with_capacity(n),
+            work: Vec::with_capacity(n),
+            stored: Vec::with_capacity(n),
+            dissipated: Vec::with_capacity(n),
+        }
+    }
+    fn push(&mut self, force: f64, work: f64, stored: f64, stored0: f64) {
+        self.force.push(force);
+        self.work.push(work);
+        self.stored.push(stored);
+        self.dissipated.push(work - (stored - stored0));
+    }
+}
+
+/// Drive an axial law from the virgin state along `path` (m). `rates` (m/s), one per
+/// point, feed viscous terms; without them the rate is zero.
+pub fn axial_response(law: &AxialLaw, path: &[f64], rates: Option<&[f64]>) -> Response {
+    let mut out = Response::with_capacity(path.len());
+    let mut h = AxialHistory::default();
+    let rate = |i: usize| rates.map_or(0.0, |r| r[i]);
+    let stored0 = law.stored_energy(&h);
+    let mut work = 0.0;
+    for (i, &d) in path.iter().enumerate() {
+        work += law.increment_work(&h, d, rate(i));
+        let f = law.update(&mut h, d, rate(i));
+        out.push(f, work, law.stored_energy(&h), stored0);
+    }
+    out
+}
+
+/// Drive a hinge from the virgin state along `angles` (rad) under the axial compressive
+/// force `axial` (N, one per point).
+pub fn hinge_response(hinge: &Hinge, angles: &[f64], axial: &[f64]) -> Response {
+    let mut out = Response::with_capacity(angles.len());
+    let mut h = HingeHistory::default();
+    let mut work = 0.0;
+    for (&a, &n) in angles.iter().zip(axial) {
+        work += hinge.increment_work(&h, a, n);
+        let m = hinge.update(&mut h, a, n);
+        out.push(m, work, hinge.stored_energy(&h), 0.0);
+    }
+    out
+}
+
+/// Drive a friction contact along a sliding path `position` (m) at `times` (s) under the
+/// normal force `normal` (N, one per point). The force of each increment acts at that
+/// increment's mean velocity.
+pub fn friction_response(
+    friction: &Friction,
+    position: &[f64],
+    times: &[f64],
+    normal: &[f64],
+) -> Response {
+    let mut out = Response::with_capacity(position.len());
+    let mut work = 0.0;
+    for i in 0..position.len() {
+        let f = if i == 0 {
+            0.0
+        } else {
+            let dt = times[i] - times[i - 1];
+            let dx = position[i] - position[i - 1];
+            let v = if dt > 0.0 { dx / dt } else { 0.0 };
+            let f = friction.force(v, normal[i]);
+            work += f * dx;
+            f
+        };
+        out.push(f, work, 0.0, 0.0);
+    }
+    out
+}

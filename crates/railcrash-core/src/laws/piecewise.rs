@@ -1,0 +1,388 @@
+//! General piecewise-linear law with the unloading rules of LS-DYNA *MAT_119.
+//!
+//! `Elastic` (UNLDOPT 0): loading and unloading along the loading curve.
+//! `Curve` (UNLDOPT 1): unloading drops with `stiffness` onto the unloading curve and
+//! follows it; reloading rises with the same stiffness back to the loading curve.
+//! `Stiffness` (UNLDOPT 2 in spirit): unloading with `stiffness` down to the plastic set,
+//! then no force until the element is pushed back past it.
+//! `Quadratic` (UNLDOPT 3): unloading along a parabola from the largest deflection to a
+//! permanent set of `offset` × that deflection (or more, where the parabola would otherwise
+//! give back more work than loading took); reloading retraces it.
+//! The plastic rules describe compression-only elements (crush zones, contacts): they need a
+//! loading curve through (0, 0) and give no force at or below the plastic set.
+
+use serde::{Deserialize, Serialize};
+
+use super::curve::{Curve, CurvePoints, Pl};
+use super::hysteresis::Bounds;
+use super::AxialHistory;
+use crate::error::{non_negative, positive, Error, Result};
+
+/// Unloading rule, tagged by `rule` in serialised form.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "rule", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Unloading {
+    Elastic,
+    Curve {
+        points: Vec<[f64; 2]>,
+        stiffness: f64,
+    },
+    Stiffness {
+        stiffness: f64,
+    },
+    Quadratic {
+        offset: f64,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PiecewiseLinearParams {
+    /// Loading curve `[[deflection m, force N], ...]`.
+    pub points: Vec<[f64; 2]>,
+    pub unloading: Unloading,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Rule {
+    Elastic,
+    Curve {
+        curve: Curve,
+        stiffness: f64,
+        zero: f64,
+    },
+    Stiffness {
+        stiffness: f64,
+    },
+    Quadratic {
+        offset: f64,
+        max_stiffness: f64,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "PiecewiseLinearParams", into = "PiecewiseLinearParams")]
+pub struct PiecewiseLinear {
+    p: PiecewiseLinearParams,
+    curve: Curve,
+    /// For the plastic rules: the loading curve with zero force at negative deflection.
+    compression: Curve,
+    rule: Rule,
+}
+
+impl From<PiecewiseLinear> for PiecewiseLinearParams {
+    fn from(c: PiecewiseLinear) -> Self {
+        c.p
+    }
+}
+impl TryFrom<PiecewiseLinearParams> for PiecewiseLinear {
+    type Error = Error;
+    fn try_from(p: PiecewiseLinearParams) -> Result<Self> {
+        PiecewiseLinear::new(p)
+    }
+}
+
+fn curve_of(points: &[[f64; 2]], field: &str) -> Result<Curve> {
+    Curve::try_from(CurvePoints {
+        points: points.to_vec(),
+    })
+    .map_err(|e| e.at(field))
+}
+
+impl PiecewiseLinear {
+    pub fn new(p: PiecewiseLinearParams) -> Result<Self> {
+        let curve = curve_of(&p.points, "")?;
+        let through_origin = || -> Result<()> {
+            let f0 = curve.eval(0.0);
+            let scale = curve.ys().iter().fold(0.0f64, |m, y| m.max(y.abs()));
+            if f0.abs() > 1e-9 * scale.max(1.0) {
+                return Err(Error::invalid(
+                    "points",
+                    format!("force {f0} N at zero deflection"),
+                    "a loading curve through (0, 0) for a plastic unloading rule",
+                ));
+            }
+            if let Some(i) = curve.ys().iter().position(|y| *y < 0.0) {
+                return Err(Error::invalid(
+                    format!("points[{i}]"),
+                    curve.ys()[i],
+                    "a force >= 0 N for a plastic unloading rule (compression only)",
+                ));
+            }
+            let n = curve.xs().len();
+            if curve.ys()[n - 1] < curve.ys()[n - 2] {
+                return Err(Error::invalid(
+                    format!("points[{}]", n - 1),
+                    curve.ys()[n - 1],
+                    "a last segment that does not fall (it is extrapolated linearly and would reach tension); add a point",
+                ));
+            }
+            Ok(())
+        };
+        let rule = match &p.unloading {
+            Unloading::Elastic => Rule::Elastic,
+            Unloading::Stiffness { stiffness } => {
+                through_origin()?;
+                let k = positive("unloading.stiffness", *stiffness)?;
+                check_stiffness(k, curve.max_abs_slope(), "unloading.stiffness")?;
+                Rule::Stiffness { stiffness: k }
+            }
+            Unloading::Curve { points, stiffness } => {
+                through_origin()?;
+                let u = curve_of(points, "unloading")?;
+                let k = positive("unloading.stiffness", *stiffness)?;
+                check_stiffness(
+                    k,
+                    curve.max_abs_slope().max(u.max_abs_slope()),
+                    "unloading.stiffness",
+                )?;
+                for (i, w) in u.ys().windows(2).enumerate() {
+                    if w[1] < w[0] {
+                        return Err(Error::invalid(
+                            format!("unloading.points[{}]", i + 1),
+                            w[1],
+                            "a non-decreasing unloading curve",
+                        ));
+                    }
+                }
+                for &x in curve.xs().iter().chain(u.xs()) {
+                    if x >= 0.0 && u.eval(x) > curve.eval(x) * (1.0 + 1e-12) + 1e-9 {
+                        return Err(Error::invalid(
+                            "unloading.points",
+                            format!("force {} N at deflection {x} m", u.eval(x)),
+                            format!("at most the loading force {} N there", curve.eval(x)),
+                        ));
+                    }
+                }
+                let zero = last_nonpositive(&u);
+                Rule::Curve {
+                    curve: u,
+                    stiffness: k,
+                    zero,
+                }
+            }
+            Unloading::Quadratic { offset } => {
+                through_origin()?;
+                let o = non_negative("unloading.offset", *offset)?;
+                for (i, w) in curve.ys().windows(2).enumerate() {
+                    if w[1] < w[0] {
+                        return Err(Error::invalid(
+                            format!("points[{}]", i + 1),
+                            w[1],
+                            format!("a non-decreasing loading curve for quadratic unloading (force {} N before it)", w[0]),
+                        ));
+                    }
+                }
+                if o >= 1.0 {
+                    return Err(Error::invalid(
+                        "unloading.offset",
+                        o,
+                        "a fraction in [0, 1)",
+                    ));
+                }
+                // The parabola's slope at its top is 2 F / (dmax - set); with the set at
+                // offset × dmax, bound it by the steepest secant of the curve.
+                let secant = curve
+                    .xs()
+                    .iter()
+                    .zip(curve.ys())
+                    .filter(|(x, _)| **x > 0.0)
+                    .map(|(x, y)| y.abs() / x)
+                    .fold(curve.slope(0.0).abs(), f64::max);
+                // On a non-decreasing curve of steepest slope k the energy held is at least
+                // F²/(2k), so a set widened to hold it lies at least 3F/(2k) below the top
+                // and the parabola's slope there is at most 4k/3.
+                let k = curve.max_abs_slope();
+                Rule::Quadratic {
+                    offset: o,
+                    max_stiffness: (4.0 * k / 3.0).max(2.0 * secant / (1.0 - o)),
+                }
+            }
+        };
+        let compression = Curve::new(
+            [(-1.0, 0.0), (0.0, 0.0)].into_iter().chain(
+                curve
+                    .xs()
+                    .iter()
+                    .zip(curve.ys())
+                    .filter(|(x, _)| **x > 0.0)
+                    .map(|(x, y)| (*x, *y)),
+            ),
+        )?;
+        Ok(PiecewiseLinear {
+            p,
+            curve,
+            compression,
+            rule,
+        })
+    }
+
+    pub fn curve(&self) -> &Curve {
+        &self.curve
+    }
+    pub fn params(&self) -> &PiecewiseLinearParams {
+        &self.p
+    }
+
+    pub fn envelope(&self, d: f64) -> f64 {
+        match self.rule {
+            Rule::Elastic => self.curve.eval(d),
+            _ => self.curve.eval(d.max(0.0)),
+        }
+    }
+
+    fn bounds(&self) -> Option<(Bounds<'_>, f64)> {
+        match &self.rule {
+            Rule::Stiffness { stiffness } => Some((
+                Bounds {
+                    upper: [Some(Pl::Curve(&self.compression, 0.0)), None],
+                    lower: [Some(Pl::Const(0.0)), None],
+                    stiffness: *stiffness,
+                },
+                f64::INFINITY,
+            )),
+            Rule::Curve {
+                curve,
+                stiffness,
+                zero,
+            } => Some((
+                Bounds {
+                    upper: [Some(Pl::Curve(&self.compression, 0.0)), None],
+                    lower: [Some(Pl::Curve(curve, 0.0)), Some(Pl::Const(0.0))],
+                    stiffness: *stiffness,
+                },
+                *zero,
+            )),
+            _ => None,
+        }
+    }
+
+    /// Quadratic unloading branch through (dmax, fmax) with its zero at the set `h.set`.
+    fn parabola(&self, h: &AxialHistory, x: f64) -> f64 {
+        let s = h.set;
+        let w = h.max_deflection - s;
+        if x <= s || w <= 0.0 {
+            0.0
+        } else {
+            h.peak_force * ((x - s) / w).powi(2)
+        }
+    }
+    fn parabola_energy(&self, h: &AxialHistory, x: f64) -> f64 {
+        let s = h.set;
+        let w = h.max_deflection - s;
+        if x <= s || w <= 0.0 {
+            0.0
+        } else {
+            h.peak_force * (x - s).powi(3) / (3.0 * w * w)
+        }
+    }
+
+    pub fn update(&self, h: &mut AxialHistory, d: f64) -> f64 {
+        let f = match &self.rule {
+            Rule::Elastic => self.curve.eval(d),
+            Rule::Quadratic { offset, .. } => {
+                if d >= h.max_deflection {
+                    let available = self.stored_energy(h) + self.increment_work(h, d);
+                    h.max_deflection = d;
+                    h.peak_force = self.curve.eval(d);
+                    // The permanent set is offset × dmax, or more where the parabola would
+                    // give back more than is stored plus the work of this increment (3·W/F
+                    // is the width of a parabola holding the energy W under the force F).
+                    let widest = if h.peak_force > 0.0 {
+                        3.0 * available / h.peak_force
+                    } else {
+                        d
+                    };
+                    h.set = (offset * d).max(d - widest).max(0.0);
+                    h.peak_force
+                } else {
+                    self.parabola(h, d)
+                }
+            }
+            _ => {
+                let (b, _) = self.bounds().expect("plastic rule");
+                let f = b.update(h.deflection, h.force, d);
+                h.max_deflection = h.max_deflection.max(d);
+                f
+            }
+        };
+        h.stage = u8::from(f > 0.0);
+        h.max_stage = h.max_stage.max(h.stage);
+        h.deflection = d;
+        h.force = f;
+        f
+    }
+
+    pub fn increment_work(&self, h: &AxialHistory, d1: f64) -> f64 {
+        let d0 = h.deflection;
+        match &self.rule {
+            Rule::Elastic => self.curve.integral(d0, d1),
+            Rule::Quadratic { .. } => {
+                let m = h.max_deflection;
+                let on_parabola =
+                    |a: f64, b: f64| self.parabola_energy(h, b) - self.parabola_energy(h, a);
+                let on_curve = |a: f64, b: f64| self.curve.integral(a.max(0.0), b.max(0.0));
+                match (d0 <= m, d1 <= m) {
+                    (true, true) => on_parabola(d0, d1),
+                    (false, false) => on_curve(d0, d1),
+                    (true, false) => on_parabola(d0, m) + on_curve(m, d1),
+                    (false, true) => unreachable!("d0 above the largest deflection"),
+                }
+            }
+            _ => {
+                let (b, _) = self.bounds().expect("plastic rule");
+                b.work(d0, h.force, d1)
+            }
+        }
+    }
+
+    pub fn stored_energy(&self, h: &AxialHistory) -> f64 {
+        match &self.rule {
+            Rule::Elastic => self.curve.integral(0.0, h.deflection),
+            Rule::Quadratic { .. } => self.parabola_energy(h, h.deflection),
+            _ => {
+                let (b, zero) = self.bounds().expect("plastic rule");
+                b.stored(h.deflection, h.force, zero)
+            }
+        }
+    }
+
+    pub fn max_stiffness(&self) -> f64 {
+        match &self.rule {
+            Rule::Elastic => self.curve.max_abs_slope(),
+            Rule::Curve { stiffness, .. } | Rule::Stiffness { stiffness } => *stiffness,
+            Rule::Quadratic { max_stiffness, .. } => *max_stiffness,
+        }
+    }
+}
+
+/// The largest x at which a non-decreasing curve is still <= 0 (+inf if it never rises
+/// above zero).
+fn last_nonpositive(u: &Curve) -> f64 {
+    let (xs, ys) = (u.xs(), u.ys());
+    match ys.iter().position(|&y| y > 0.0) {
+        Some(0) => xs[0] - ys[0] / u.slope(xs[0]),
+        Some(i) => xs[i - 1] - ys[i - 1] * (xs[i] - xs[i - 1]) / (ys[i] - ys[i - 1]),
+        None => {
+            let n = xs.len();
+            let k = u.slope(xs[n - 1]);
+            if k > 0.0 {
+                xs[n - 1] - ys[n - 1] / k
+            } else {
+                f64::INFINITY
+            }
+        }
+    }
+}
+
+pub(crate) fn check_stiffness(k: f64, steepest: f64, field: &str) -> Result<()> {
+    if k < steepest * (1.0 - 1e-12) {
+        Err(Error::invalid(
+            field,
+            k,
+            format!("at least the steepest loading slope, {steepest} N/m"),
+        ))
+    } else {
+        Ok(())
+    }
+}

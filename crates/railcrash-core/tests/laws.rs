@@ -1,0 +1,334 @@
+//! Force laws against the reference study's worked values, a plain reference
+//! implementation, and the energy properties every law must have.
+
+use proptest::prelude::*;
+use railcrash_core::laws::*;
+
+const KN: f64 = 1e3;
+
+fn reference_coupler(buckling: Option<f64>) -> StagedCouplerParams {
+    StagedCouplerParams {
+        buffer_stroke: 0.07,
+        buffer_force: 1000.0 * KN,
+        buffer_hysteresis: 0.5,
+        tube_force: 1500.0 * KN,
+        tube_stroke: 0.4,
+        rigid_stiffness: 41.614 * KN / 1e-3,
+        buckling_force: buckling,
+        unloading_stiffness: 100.0 * KN / 1e-3,
+        tension_stiffness: 1000.0 * KN / 0.07,
+        tension_failure_force: None,
+    }
+}
+
+#[test]
+fn reference_study_worked_values() {
+    // k3 = 41.614 kN/mm from Fct = 1500 kN: the 4994 kN plateau starts (4994-1500)/41.614
+    // = 83.96 mm past x2, and the three-stage law carries 1500 + 41.614·200 = 9822.8 kN at
+    // 200 mm past x2.
+    let four = StagedCoupler::new(reference_coupler(Some(4994.0 * KN))).unwrap();
+    let three = StagedCoupler::new(reference_coupler(None)).unwrap();
+    let x2 = four.max_stroke();
+    assert!(((four.buckling_start().unwrap() - x2) * 1e3 - 83.96).abs() < 0.01);
+    assert!((three.envelope(x2 + 0.2) / KN - 9822.8).abs() < 1e-6);
+    assert!((four.envelope(x2 + 0.5) / KN - 4994.0).abs() < 1e-6);
+    assert!((four.envelope(x2 + 0.05) - three.envelope(x2 + 0.05)).abs() < 1e-6);
+}
+
+/// The staged envelope written out stage by stage, as the study describes it.
+fn plain_staged_envelope(p: &StagedCouplerParams, d: f64) -> f64 {
+    let k1 = p.buffer_force / p.buffer_stroke;
+    let x_ts = p.buffer_stroke + (p.tube_force - p.buffer_force) / p.unloading_stiffness;
+    let x2 = x_ts + p.tube_stroke;
+    let f = if d <= p.buffer_stroke {
+        k1 * d
+    } else if d <= x_ts {
+        p.buffer_force + p.unloading_stiffness * (d - p.buffer_stroke)
+    } else if d <= x2 {
+        p.tube_force
+    } else {
+        p.tube_force + p.rigid_stiffness * (d - x2)
+    };
+    match p.buckling_force {
+        Some(fmax) => f.min(fmax),
+        None => f,
+    }
+}
+
+fn staged_params() -> impl Strategy<Value = StagedCouplerParams> {
+    (
+        0.01f64..0.2,
+        100e3f64..2e6,
+        0.0f64..1.0,
+        1.0f64..3.0,
+        0.0f64..0.8,
+        1e6f64..1e8,
+        1.0f64..3.0,
+        1.0f64..5.0,
+        proptest::option::of(1.0f64..4.0),
+    )
+        .prop_map(
+            |(x1, f1, eta, tube_ratio, lt, k3, ku_ratio, kt_ratio, buckle_ratio)| {
+                let k1 = f1 / x1;
+                let fct = f1 * tube_ratio;
+                StagedCouplerParams {
+                    buffer_stroke: x1,
+                    buffer_force: f1,
+                    buffer_hysteresis: eta,
+                    tube_force: fct,
+                    tube_stroke: lt,
+                    rigid_stiffness: k3,
+                    buckling_force: buckle_ratio.map(|r| fct * r),
+                    unloading_stiffness: k3.max(k1) * ku_ratio,
+                    tension_stiffness: k1 * kt_ratio,
+                    tension_failure_force: None,
+                }
+            },
+        )
+}
+
+/// A random deflection history: a few reversals, refined so each step is small.
+fn paths() -> impl Strategy<Value = Vec<f64>> {
+    proptest::collection::vec(-0.3f64..1.5, 2..8).prop_map(|turns| {
+        let mut path = vec![0.0];
+        let mut last = 0.0;
+        for t in turns {
+            let n = 40;
+            for i in 1..=n {
+                path.push(last + (t - last) * i as f64 / n as f64);
+            }
+            last = t;
+        }
+        path
+    })
+}
+
+/// Work along an increment by fine sub-stepping of the law itself (trapezoid rule).
+fn substepped_work(law: &AxialLaw, path: &[f64]) -> f64 {
+    let mut h = AxialHistory::default();
+    let mut work = 0.0;
+    let mut prev = (0.0, law.update(&mut h, 0.0, 0.0));
+    for w in path.windows(2) {
+        let n = 2000;
+        for i in 1..=n {
+            let d = w[0] + (w[1] - w[0]) * i as f64 / n as f64;
+            let f = law.update(&mut h, d, 0.0);
+            work += 0.5 * (prev.1 + f) * (d - prev.0);
+            prev = (d, f);
+        }
+    }
+    work
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(
+        std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(64)
+    ))]
+
+    #[test]
+    fn staged_envelope_matches_plain_formula(p in staged_params(), d in 0.0f64..2.0) {
+        let law = StagedCoupler::new(p.clone()).unwrap();
+        let want = plain_staged_envelope(&p, d);
+        prop_assert!((law.envelope(d) - want).abs() <= 1e-9 * want.abs().max(1.0));
+    }
+
+    #[test]
+    fn staged_envelope_non_decreasing_and_four_below_three(p in staged_params(), a in 0.0f64..2.0, b in 0.0f64..2.0) {
+        let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+        let law = StagedCoupler::new(p.clone()).unwrap();
+        prop_assert!(law.envelope(lo) <= law.envelope(hi) * (1.0 + 1e-12));
+        let three = StagedCoupler::new(StagedCouplerParams { buckling_force: None, ..p.clone() }).unwrap();
+        prop_assert!(law.envelope(hi) <= three.envelope(hi) * (1.0 + 1e-12));
+        if let Some(fmax) = p.buckling_force {
+            if three.envelope(hi) <= fmax {
+                prop_assert!((law.envelope(hi) - three.envelope(hi)).abs() <= 1e-9 * fmax);
+            }
+            if hi >= law.buckling_start().unwrap() {
+                prop_assert!((law.envelope(hi) - fmax).abs() <= 1e-9 * fmax);
+            }
+        }
+    }
+
+    #[test]
+    fn staged_loading_follows_the_envelope(p in staged_params(), d in 0.0f64..2.0) {
+        // Monotonic loading from the virgin state stays on the envelope.
+        let law = AxialLaw::StagedCoupler(StagedCoupler::new(p.clone()).unwrap());
+        let mut h = AxialHistory::default();
+        let mut f = 0.0;
+        for i in 1..=50 {
+            f = law.update(&mut h, d * i as f64 / 50.0, 0.0);
+        }
+        prop_assert!((f - law.envelope(d)).abs() <= 1e-6 * f.abs().max(1.0));
+    }
+
+    #[test]
+    fn staged_energy_is_never_created(p in staged_params(), path in paths()) {
+        let law = AxialLaw::StagedCoupler(StagedCoupler::new(p).unwrap());
+        check_energy(&law, &path)?;
+    }
+
+    #[test]
+    fn exact_work_matches_substepping(p in staged_params(), path in paths()) {
+        let law = AxialLaw::StagedCoupler(StagedCoupler::new(p).unwrap());
+        let exact = *axial_response(&law, &path, None).work.last().unwrap();
+        let approx = substepped_work(&law, &path);
+        let scale = path.iter().fold(0.0f64, |m, d| m.max(law.envelope(d.abs()).abs() * d.abs())).max(1.0);
+        prop_assert!((exact - approx).abs() <= 1e-4 * scale, "exact {exact} substepped {approx}");
+    }
+
+    #[test]
+    fn crush_energy_is_never_created(plateau in 1e5f64..3e6, peak_ratio in 0.5f64..2.0, stroke in 0.1f64..1.0,
+                                     path in paths()) {
+        let law = AxialLaw::Crush(Crush::new(CrushParams {
+            peak_force: Some(plateau * peak_ratio),
+            plateau_force: plateau,
+            stroke,
+            initial_stiffness: plateau * peak_ratio / 0.01,
+            peak_width: 0.02,
+            densification_stiffness: 1e8,
+            unloading_stiffness: None,
+        }).unwrap());
+        check_energy(&law, &path)?;
+    }
+
+    #[test]
+    fn piecewise_rules_never_create_energy(ys in proptest::collection::vec(0.0f64..2e6, 3..6), rule in 0usize..4,
+                                           path in paths()) {
+        let mut ys = ys;
+        if rule == 2 {
+            // Quadratic unloading is defined for non-decreasing loading curves.
+            ys.sort_by(f64::total_cmp);
+        }
+        let mut pts = vec![[0.0, 0.0]];
+        for (i, y) in ys.iter().enumerate() {
+            pts.push([0.1 * (i + 1) as f64, *y]);
+        }
+        // End on a rising segment so that extrapolation never turns to tension.
+        let top = ys.iter().copied().fold(0.0, f64::max);
+        pts.push([0.1 * (ys.len() + 1) as f64, top]);
+        let steepest = pts.windows(2).map(|w| ((w[1][1] - w[0][1]) / 0.1).abs()).fold(0.0, f64::max).max(1.0);
+        let unloading = match rule {
+            0 => Unloading::Elastic,
+            1 => Unloading::Stiffness { stiffness: 2.0 * steepest },
+            2 => Unloading::Quadratic { offset: 0.3 },
+            _ => {
+                // An unloading curve below the loading curve: 30 % of its lowest force ahead.
+                let mut u: Vec<[f64; 2]> = Vec::new();
+                for i in 0..pts.len() {
+                    let ahead = pts[i..].iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
+                    u.push([pts[i][0], 0.3 * ahead]);
+                }
+                Unloading::Curve { points: u, stiffness: 2.0 * steepest }
+            }
+        };
+        let law = AxialLaw::PiecewiseLinear(PiecewiseLinear::new(PiecewiseLinearParams { points: pts, unloading }).unwrap());
+        check_energy(&law, &path)?;
+        let exact = *axial_response(&law, &path, None).work.last().unwrap();
+        let approx = substepped_work(&law, &path);
+        prop_assert!((exact - approx).abs() <= 1e-4 * 2e6 * 1.5, "exact {exact} substepped {approx}");
+    }
+
+    #[test]
+    fn hinge_friction_never_creates_energy(angles in proptest::collection::vec(-0.2f64..0.2, 2..40),
+                                           axial in proptest::collection::vec(0.0f64..5e6, 40)) {
+        let hinge = Hinge::try_from(HingeParams {
+            centring_stiffness: 1e5, friction_arm: 0.01, friction_stiffness: 1e8,
+            limit_angle: 0.1, stop_stiffness: 1e9,
+        }).unwrap();
+        let r = hinge_response(&hinge, &angles, &axial[..angles.len()]);
+        check_dissipation(&r.dissipated, 1e-6 * 5e6 * 0.2)?;
+    }
+}
+
+fn check_energy(law: &AxialLaw, path: &[f64]) -> Result<(), TestCaseError> {
+    let r = axial_response(law, path, None);
+    let scale = r.force.iter().fold(1.0f64, |m, f| m.max(f.abs())) * 2.0;
+    check_dissipation(&r.dissipated, 1e-9 * scale)?;
+    for s in &r.stored {
+        prop_assert!(*s >= -1e-9 * scale, "negative stored energy {s}");
+    }
+    Ok(())
+}
+
+fn check_dissipation(d: &[f64], tol: f64) -> Result<(), TestCaseError> {
+    let mut prev = 0.0;
+    for &x in d {
+        prop_assert!(x >= -tol, "dissipation {x} < 0");
+        prop_assert!(x >= prev - tol, "dissipation fell from {prev} to {x}");
+        prev = prev.max(x);
+    }
+    Ok(())
+}
+
+#[test]
+fn unloading_reaches_zero_at_a_plastic_set_within_the_stroke() {
+    let law =
+        AxialLaw::StagedCoupler(StagedCoupler::new(reference_coupler(Some(4994.0 * KN))).unwrap());
+    for dmax in [0.05, 0.3, 0.6, 0.9] {
+        let mut h = AxialHistory::default();
+        let n = 400;
+        for i in 1..=n {
+            law.update(&mut h, dmax * i as f64 / n as f64, 0.0);
+        }
+        // Unload in small steps until the force is gone.
+        let mut d = dmax;
+        while h.force > 0.0 && d > -0.1 {
+            d -= 1e-5;
+            law.update(&mut h, d, 0.0);
+        }
+        assert!(
+            d >= -1e-9 && d <= dmax,
+            "plastic set {d} outside [0, {dmax}]"
+        );
+    }
+}
+
+#[test]
+fn bad_parameters_name_the_field() {
+    let e = StagedCoupler::new(StagedCouplerParams {
+        buckling_force: Some(1000.0 * KN),
+        ..reference_coupler(None)
+    })
+    .unwrap_err();
+    assert!(e.to_string().starts_with("buckling_force = 1000000"), "{e}");
+    let e = StagedCoupler::new(StagedCouplerParams {
+        unloading_stiffness: 1e6,
+        ..reference_coupler(None)
+    })
+    .unwrap_err();
+    assert!(e.to_string().starts_with("unloading_stiffness"), "{e}");
+    let e = StagedCoupler::new(StagedCouplerParams {
+        tube_stroke: f64::NAN,
+        ..reference_coupler(None)
+    })
+    .unwrap_err();
+    assert!(e.to_string().starts_with("tube_stroke = NaN"), "{e}");
+}
+
+#[test]
+fn fit_recovers_a_synthetic_curve() {
+    let truth = StagedCoupler::new(reference_coupler(Some(4994.0 * KN))).unwrap();
+    let x: Vec<f64> = (0..=700).map(|i| i as f64 * 1e-3).collect();
+    let f: Vec<f64> = x.iter().map(|&d| truth.envelope(d)).collect();
+    // Cut the plateau after the peak so that the peak is a single point.
+    let x3 = truth.buckling_start().unwrap();
+    let (x, f): (Vec<f64>, Vec<f64>) = x
+        .into_iter()
+        .zip(f)
+        .filter(|(d, _)| *d <= x3 + 1e-3)
+        .unzip();
+    let fit =
+        railcrash_core::laws::fit::fit_staged(&x, &f, truth.max_stroke(), truth.params()).unwrap();
+    let p = fit.params();
+    assert!(
+        (p.tube_force / 1500e3 - 1.0).abs() < 1e-3,
+        "{}",
+        p.tube_force
+    );
+    assert!(
+        (p.rigid_stiffness / 41.614e6 - 1.0).abs() < 0.02,
+        "{}",
+        p.rigid_stiffness
+    );
+    assert!((p.buckling_force.unwrap() / 4994e3 - 1.0).abs() < 1e-3);
+}
