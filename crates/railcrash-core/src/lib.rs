@@ -5,5 +5,6 @@
 
 pub mod error;
 pub mod laws;
+pub mod longitudinal;
 
 pub use error::{Error, Result};

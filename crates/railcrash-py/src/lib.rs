@@ -1,1 +1,328 @@
+//! `railcrash._core`: the PyO3 binding of railcrash-core. It only converts: Python dicts
+//! into the core's serde types, numpy arrays into slices, results back into numpy arrays
+//! (moved, not copied) and core errors into `railcrash.errors` exceptions. No physics here.
 
+mod errors;
+mod interrupt;
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use railcrash_core::laws::{self, AxialLaw, Friction, Hinge, StagedCouplerParams};
+use railcrash_core::longitudinal;
+use serde::de::DeserializeOwned;
+
+/// Deserialise a Python object (a dict from pydantic's `model_dump`) into a core type;
+/// failures name the path inside `what`.
+fn from_py<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
+    let mut de = pythonize::Depythonizer::from_object(obj);
+    serde_path_to_error::deserialize(&mut de).map_err(|e| errors::input_error(obj.py(), what, e))
+}
+
+/// Run `f`, turning a panic into a `RailcrashError`.
+fn guarded<T>(py: Python<'_>, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(r) => r,
+        Err(payload) => Err(errors::panic_to_py(py, payload)),
+    }
+}
+
+fn slice<'a>(a: &'a PyReadonlyArray1<'_, f64>, name: &str) -> PyResult<&'a [f64]> {
+    a.as_slice().map_err(|_| {
+        pyo3::exceptions::PyValueError::new_err(format!(
+            "{name}: expected a contiguous float64 array"
+        ))
+    })
+}
+
+fn same_len(a: &[f64], b: &[f64], name: &str) -> PyResult<()> {
+    if a.len() == b.len() {
+        Ok(())
+    } else {
+        Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "{name}: expected {} values, got {}",
+            a.len(),
+            b.len()
+        )))
+    }
+}
+
+fn response_dict<'py>(py: Python<'py>, r: laws::Response) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("force", r.force.into_pyarray(py))?;
+    d.set_item("work", r.work.into_pyarray(py))?;
+    d.set_item("stored", r.stored.into_pyarray(py))?;
+    d.set_item("dissipated", r.dissipated.into_pyarray(py))?;
+    Ok(d)
+}
+
+/// Validate an axial law; returns derived quantities (m, N, N/m).
+#[pyfunction]
+fn axial_info<'py>(py: Python<'py>, law: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    guarded(py, || {
+        let law: AxialLaw = from_py(law, "")?;
+        let d = PyDict::new(py);
+        d.set_item("max_stiffness", law.max_stiffness())?;
+        if let AxialLaw::StagedCoupler(c) = &law {
+            d.set_item("max_stroke", c.max_stroke())?;
+            d.set_item("tube_start", c.tube_start())?;
+            d.set_item("buckling_start", c.buckling_start())?;
+        }
+        Ok(d)
+    })
+}
+
+#[pyfunction]
+fn axial_envelope<'py>(
+    py: Python<'py>,
+    law: &Bound<'py, PyAny>,
+    deflection: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    guarded(py, || {
+        let law: AxialLaw = from_py(law, "")?;
+        let out: Vec<f64> = slice(&deflection, "deflection")?
+            .iter()
+            .map(|&d| law.envelope(d))
+            .collect();
+        Ok(out.into_pyarray(py))
+    })
+}
+
+#[pyfunction]
+#[pyo3(signature = (law, path, rates=None))]
+fn axial_response<'py>(
+    py: Python<'py>,
+    law: &Bound<'py, PyAny>,
+    path: PyReadonlyArray1<'py, f64>,
+    rates: Option<PyReadonlyArray1<'py, f64>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    guarded(py, || {
+        let law: AxialLaw = from_py(law, "")?;
+        let p = slice(&path, "path")?;
+        let r = match &rates {
+            Some(r) => {
+                let r = slice(r, "rates")?;
+                same_len(p, r, "rates")?;
+                Some(r)
+            }
+            None => None,
+        };
+        response_dict(py, laws::axial_response(&law, p, r))
+    })
+}
+
+#[pyfunction]
+fn hinge_envelope<'py>(
+    py: Python<'py>,
+    params: &Bound<'py, PyAny>,
+    angle: PyReadonlyArray1<'py, f64>,
+    axial_force: f64,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    guarded(py, || {
+        let h: Hinge = from_py(params, "")?;
+        let out: Vec<f64> = slice(&angle, "angle")?
+            .iter()
+            .map(|&a| h.envelope(a, axial_force))
+            .collect();
+        Ok(out.into_pyarray(py))
+    })
+}
+
+#[pyfunction]
+fn hinge_response<'py>(
+    py: Python<'py>,
+    params: &Bound<'py, PyAny>,
+    angle: PyReadonlyArray1<'py, f64>,
+    axial_force: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    guarded(py, || {
+        let h: Hinge = from_py(params, "")?;
+        let (a, n) = (slice(&angle, "angle")?, slice(&axial_force, "axial_force")?);
+        same_len(a, n, "axial_force")?;
+        response_dict(py, laws::hinge_response(&h, a, n))
+    })
+}
+
+#[pyfunction]
+fn friction_force<'py>(
+    py: Python<'py>,
+    params: &Bound<'py, PyAny>,
+    velocity: PyReadonlyArray1<'py, f64>,
+    normal_force: f64,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    guarded(py, || {
+        let f: Friction = from_py(params, "")?;
+        let out: Vec<f64> = slice(&velocity, "velocity")?
+            .iter()
+            .map(|&v| f.force(v, normal_force))
+            .collect();
+        Ok(out.into_pyarray(py))
+    })
+}
+
+#[pyfunction]
+fn friction_response<'py>(
+    py: Python<'py>,
+    params: &Bound<'py, PyAny>,
+    position: PyReadonlyArray1<'py, f64>,
+    time: PyReadonlyArray1<'py, f64>,
+    normal_force: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    guarded(py, || {
+        let f: Friction = from_py(params, "")?;
+        let (x, t, n) = (
+            slice(&position, "position")?,
+            slice(&time, "time")?,
+            slice(&normal_force, "normal_force")?,
+        );
+        same_len(x, t, "time")?;
+        same_len(x, n, "normal_force")?;
+        response_dict(py, laws::friction_response(&f, x, t, n))
+    })
+}
+
+/// Fit a staged law (the study's third-stage method); returns the law's parameters.
+#[pyfunction]
+fn fit_staged<'py>(
+    py: Python<'py>,
+    displacement: PyReadonlyArray1<'py, f64>,
+    force: PyReadonlyArray1<'py, f64>,
+    max_stroke: f64,
+    base: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
+    guarded(py, || {
+        let base: StagedCouplerParams = from_py(base, "base")?;
+        let fitted = laws::fit::fit_staged(
+            slice(&displacement, "displacement")?,
+            slice(&force, "force")?,
+            max_stroke,
+            &base,
+        )
+        .map_err(|e| errors::to_py(py, e))?;
+        Ok(pythonize::pythonize(py, fitted.params())?)
+    })
+}
+
+/// Build the longitudinal model of a scenario (validation and time step) without running.
+#[pyfunction]
+fn longitudinal_model<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    guarded(py, || {
+        let spec: longitudinal::Scenario = from_py(scenario, "")?;
+        let model = longitudinal::Model::build(&spec).map_err(|e| errors::to_py(py, e))?;
+        model_dict(py, &model)
+    })
+}
+
+fn model_dict<'py>(py: Python<'py>, m: &longitudinal::Model) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("dt", m.dt)?;
+    d.set_item("dt_critical", m.dt_critical)?;
+    d.set_item("dt_limited_by", &m.dt_limited_by)?;
+    d.set_item("n_steps", m.n_steps)?;
+    let nodes = PyList::empty(py);
+    for n in &m.nodes {
+        let nd = PyDict::new(py);
+        nd.set_item("name", &n.name)?;
+        nd.set_item("mass", n.mass)?;
+        nd.set_item("v0", n.v0)?;
+        nd.set_item("car", n.car)?;
+        nodes.append(nd)?;
+    }
+    d.set_item("nodes", nodes)?;
+    let elements = PyList::empty(py);
+    for e in &m.elements {
+        let ed = PyDict::new(py);
+        ed.set_item("name", &e.name)?;
+        ed.set_item("kind", e.kind.as_str())?;
+        ed.set_item("law", pythonize::pythonize(py, &e.law)?)?;
+        ed.set_item("front", &m.nodes[e.front].name)?;
+        ed.set_item("rear", &m.nodes[e.rear].name)?;
+        ed.set_item("gap", e.gap)?;
+        elements.append(ed)?;
+    }
+    d.set_item("elements", elements)?;
+    let cars = PyList::empty(py);
+    for c in &m.cars {
+        let cd = PyDict::new(py);
+        cd.set_item("name", &c.name)?;
+        cd.set_item("node", &m.nodes[c.node].name)?;
+        cd.set_item("unit", c.unit)?;
+        cars.append(cd)?;
+    }
+    d.set_item("cars", cars)?;
+    Ok(d)
+}
+
+/// Run a longitudinal scenario without the GIL; Ctrl-C stops it.
+#[pyfunction]
+fn run_longitudinal<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    guarded(py, || {
+        let spec: longitudinal::Scenario = from_py(scenario, "")?;
+        let model = longitudinal::Model::build(&spec).map_err(|e| errors::to_py(py, e))?;
+        let out = interrupt::run_detached(py, |cancel| longitudinal::run(&model, cancel))?;
+        let d = model_dict(py, &model)?;
+        d.set_item("channel_names", &out.channel_names)?;
+        let n_channels = out.channel_names.len();
+        let channels = out
+            .channels
+            .into_pyarray(py)
+            .reshape([n_channels, out.n_samples])?;
+        d.set_item("channels", channels)?;
+        d.set_item("initial_energy", out.initial_energy)?;
+        let events = PyList::empty(py);
+        for e in &out.events.list {
+            events.append((e.time, e.kind, &model.elements[e.element].name))?;
+        }
+        d.set_item("events", events)?;
+        d.set_item("events_dropped", out.events.dropped)?;
+        let stats = PyList::empty(py);
+        for (i, st) in out.state.stats.iter().enumerate() {
+            let sd = PyDict::new(py);
+            let h = &out.state.history[i];
+            sd.set_item("max_force", st.max_force)?;
+            sd.set_item("min_force", st.min_force)?;
+            sd.set_item("time_of_max_force", st.time_of_max_force)?;
+            sd.set_item("max_deflection", st.max_deflection)?;
+            sd.set_item("max_stage", h.max_stage)?;
+            sd.set_item("failed", h.failed)?;
+            sd.set_item("work", out.state.element_work[i])?;
+            sd.set_item("stored", model.elements[i].law.stored_energy(h))?;
+            stats.append(sd)?;
+        }
+        d.set_item("element_stats", stats)?;
+        d.set_item("brake_work", out.state.brake_work.iter().sum::<f64>())?;
+        Ok(d)
+    })
+}
+
+/// A deliberate panic, so that tests can check that no panic ever reaches Python as
+/// anything but a `RailcrashError`.
+#[pyfunction]
+fn _panic_for_test(py: Python<'_>, message: &str) -> PyResult<()> {
+    guarded(py, || panic!("{message}"))
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(axial_info, m)?)?;
+    m.add_function(wrap_pyfunction!(axial_envelope, m)?)?;
+    m.add_function(wrap_pyfunction!(axial_response, m)?)?;
+    m.add_function(wrap_pyfunction!(hinge_envelope, m)?)?;
+    m.add_function(wrap_pyfunction!(hinge_response, m)?)?;
+    m.add_function(wrap_pyfunction!(friction_force, m)?)?;
+    m.add_function(wrap_pyfunction!(friction_response, m)?)?;
+    m.add_function(wrap_pyfunction!(fit_staged, m)?)?;
+    m.add_function(wrap_pyfunction!(longitudinal_model, m)?)?;
+    m.add_function(wrap_pyfunction!(run_longitudinal, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
+    Ok(())
+}

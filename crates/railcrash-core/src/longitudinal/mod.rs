@@ -1,0 +1,10 @@
+//! The longitudinal (1D) collision engine: cars as point masses on one axis, couplers,
+//! end structures, car-end contacts and devices as axial elements between them.
+
+pub mod model;
+pub mod run;
+pub mod spec;
+
+pub use model::{ElementKind, Model};
+pub use run::{run, Output, State};
+pub use spec::Scenario;

@@ -1,0 +1,552 @@
+//! The immutable longitudinal model: nodes (point masses on one axis), axial elements
+//! between them, and brakes to ground, built from a `Scenario`.
+
+use crate::error::{non_negative, positive, Error, Result};
+use crate::laws::{AxialLaw, Friction};
+
+use super::spec::{self, Obstacle, Scenario};
+
+/// Standard gravity, m/s², for brake normal forces.
+pub const GRAVITY: f64 = 9.80665;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Node {
+    pub name: String,
+    /// kg (infinite for fixed nodes).
+    pub mass: f64,
+    /// 1/kg (zero for fixed nodes).
+    pub inv_mass: f64,
+    /// Initial velocity, m/s.
+    pub v0: f64,
+    /// Index of the car this node is the body of, if any.
+    pub car: Option<usize>,
+}
+
+/// What an element is, for events, summaries and energy accounting.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ElementKind {
+    Coupler,
+    Structure,
+    EndContact,
+    FrontDevice,
+    ObstacleDevice,
+}
+
+impl ElementKind {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            ElementKind::Coupler => "coupler",
+            ElementKind::Structure => "structure",
+            ElementKind::EndContact => "end_contact",
+            ElementKind::FrontDevice => "front_device",
+            ElementKind::ObstacleDevice => "obstacle_device",
+        }
+    }
+}
+
+/// An axial element between a front node (further along +x) and a rear node; its
+/// deflection is the closing of the two, u_rear - u_front - gap (m), positive in compression.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Element {
+    pub name: String,
+    pub kind: ElementKind,
+    pub front: usize,
+    pub rear: usize,
+    pub law: AxialLaw,
+    pub gap: f64,
+}
+
+/// Friction between a node and the track (a braked car), F = μ·m·g·tanh(v / v_slip).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Brake {
+    pub node: usize,
+    pub friction: Friction,
+    pub normal: f64,
+}
+
+/// A car as the summary sees it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CarInfo {
+    pub name: String,
+    pub node: usize,
+    /// 0: the moving train, 1: the obstacle train.
+    pub unit: usize,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    pub name: String,
+    pub nodes: Vec<Node>,
+    pub elements: Vec<Element>,
+    pub brakes: Vec<Brake>,
+    pub cars: Vec<CarInfo>,
+    pub dt: f64,
+    /// The stable estimate (before the safety factor) and the element that sets it.
+    pub dt_critical: f64,
+    pub dt_limited_by: String,
+    pub n_steps: u64,
+    /// Steps between recorded samples.
+    pub sample_every: u64,
+    pub end_time: f64,
+    pub energy_limit: f64,
+}
+
+struct Builder {
+    nodes: Vec<Node>,
+    elements: Vec<Element>,
+    brakes: Vec<Brake>,
+    cars: Vec<CarInfo>,
+}
+
+/// Which way a train faces: the moving train runs towards +x with its leading car first;
+/// the obstacle train faces it, its leading car nearest.
+#[derive(Clone, Copy, PartialEq)]
+enum Facing {
+    Forward,
+    Backward,
+}
+
+impl Builder {
+    fn node(&mut self, name: String, mass: f64, v0: f64, car: Option<usize>) -> usize {
+        let inv = if mass.is_finite() { 1.0 / mass } else { 0.0 };
+        self.nodes.push(Node {
+            name,
+            mass,
+            inv_mass: inv,
+            v0,
+            car,
+        });
+        self.nodes.len() - 1
+    }
+
+    /// An element from `ahead` to `behind` in the train's own sense; the facing decides
+    /// which is further along +x.
+    fn element(
+        &mut self,
+        facing: Facing,
+        name: String,
+        kind: ElementKind,
+        ahead: usize,
+        behind: usize,
+        law: AxialLaw,
+        gap: f64,
+    ) {
+        let (front, rear) = if facing == Facing::Forward {
+            (ahead, behind)
+        } else {
+            (behind, ahead)
+        };
+        self.elements.push(Element {
+            name,
+            kind,
+            front,
+            rear,
+            law,
+            gap,
+        });
+    }
+
+    /// Cars and interfaces of one train; returns the node the front devices act on.
+    fn train(
+        &mut self,
+        t: &spec::Train,
+        path: &str,
+        prefix: &str,
+        unit: usize,
+        v0: f64,
+        facing: Facing,
+    ) -> Result<usize> {
+        if t.cars.is_empty() {
+            return Err(Error::invalid(
+                format!("{path}.cars"),
+                "[]",
+                "at least one car",
+            ));
+        }
+        if t.interfaces.len() + 1 != t.cars.len() {
+            return Err(Error::invalid(
+                format!("{path}.interfaces"),
+                format!("{} interfaces", t.interfaces.len()),
+                format!("{} (one per pair of neighbouring cars)", t.cars.len() - 1),
+            ));
+        }
+        let mut car_nodes = Vec::with_capacity(t.cars.len());
+        for (i, c) in t.cars.iter().enumerate() {
+            positive(&format!("{path}.cars[{i}].mass"), c.mass)?;
+            let idx = self.cars.len();
+            let n = self.node(format!("{prefix}{}", c.name), c.mass, v0, Some(idx));
+            self.cars.push(CarInfo {
+                name: format!("{prefix}{}", c.name),
+                node: n,
+                unit,
+            });
+            car_nodes.push(n);
+        }
+        for (i, itf) in t.interfaces.iter().enumerate() {
+            let p = format!("{path}.interfaces[{i}]");
+            let (a, b) = (&t.cars[i], &t.cars[i + 1]);
+            let name = format!("{prefix}{}-{}", a.name, b.name);
+            let m = non_negative(&format!("{p}.coupler.mass"), itf.coupler.mass)?;
+            if m == 0.0 && (a.rear_structure.is_some() || b.front_structure.is_some()) {
+                return Err(Error::invalid(
+                    format!("{p}.coupler.mass"),
+                    m,
+                    "a mass > 0 kg: it is the node between the coupler and the end structure",
+                ));
+            }
+            // A structure in series needs a node between it and the coupler; without one the
+            // coupler's half mass is lumped into the car.
+            let mut ahead = car_nodes[i];
+            if let Some(law) = &a.rear_structure {
+                let n = self.node(format!("{name}.coupler.a"), 0.5 * m, v0, None);
+                self.element(
+                    facing,
+                    format!("{prefix}{}.rear", a.name),
+                    ElementKind::Structure,
+                    car_nodes[i],
+                    n,
+                    law.clone(),
+                    0.0,
+                );
+                ahead = n;
+            } else {
+                self.nodes[car_nodes[i]].mass += 0.5 * m;
+            }
+            let mut behind = car_nodes[i + 1];
+            if let Some(law) = &b.front_structure {
+                let n = self.node(format!("{name}.coupler.b"), 0.5 * m, v0, None);
+                self.element(
+                    facing,
+                    format!("{prefix}{}.front", b.name),
+                    ElementKind::Structure,
+                    n,
+                    car_nodes[i + 1],
+                    law.clone(),
+                    0.0,
+                );
+                behind = n;
+            } else {
+                self.nodes[car_nodes[i + 1]].mass += 0.5 * m;
+            }
+            self.element(
+                facing,
+                name.clone(),
+                ElementKind::Coupler,
+                ahead,
+                behind,
+                itf.coupler.law.clone(),
+                0.0,
+            );
+            if let Some(law) = &itf.end_contact {
+                let gap = non_negative(&format!("{p}.end_gap"), itf.end_gap)?;
+                self.element(
+                    facing,
+                    format!("{name}.ends"),
+                    ElementKind::EndContact,
+                    car_nodes[i],
+                    car_nodes[i + 1],
+                    law.clone(),
+                    gap,
+                );
+            }
+        }
+        for n in &car_nodes {
+            let node = &mut self.nodes[*n];
+            node.inv_mass = 1.0 / node.mass;
+        }
+        let lead = &t.cars[0];
+        Ok(match &lead.front_structure {
+            Some(law) => {
+                let n = self.node(format!("{prefix}{}.front_base", lead.name), 100.0, v0, None);
+                self.element(
+                    facing,
+                    format!("{prefix}{}.front", lead.name),
+                    ElementKind::Structure,
+                    n,
+                    car_nodes[0],
+                    law.clone(),
+                    0.0,
+                );
+                n
+            }
+            None => car_nodes[0],
+        })
+    }
+
+    fn devices(
+        &mut self,
+        devices: &[spec::Device],
+        path: &str,
+        prefix: &str,
+        kind: ElementKind,
+        facing: Facing,
+        ahead: usize,
+        behind: usize,
+    ) -> Result<()> {
+        for (i, d) in devices.iter().enumerate() {
+            let gap = non_negative(&format!("{path}[{i}].gap"), d.gap)?;
+            self.element(
+                facing,
+                format!("{prefix}{}", d.name),
+                kind,
+                ahead,
+                behind,
+                d.law.clone(),
+                gap,
+            );
+        }
+        Ok(())
+    }
+}
+
+impl Model {
+    pub fn build(s: &Scenario) -> Result<Model> {
+        let speed = non_negative("speed", s.speed)?;
+        let end_time = positive("end_time", s.end_time)?;
+        let interval = positive("output_interval", s.output_interval)?;
+        let safety = positive("dt_safety", s.dt_safety)?;
+        if safety > 1.0 {
+            return Err(Error::invalid("dt_safety", safety, "a fraction in (0, 1]"));
+        }
+        let energy_limit = positive("energy_limit", s.energy_limit)?;
+        let plate_mass = positive("interface_mass", s.interface_mass)?;
+        let mut b = Builder {
+            nodes: vec![],
+            elements: vec![],
+            brakes: vec![],
+            cars: vec![],
+        };
+        let train_front = b.train(&s.train, "train", "", 0, speed, Facing::Forward)?;
+        let has_front = !s.train.front.is_empty();
+        let fixed =
+            |b: &mut Builder, name: &str| b.node(name.to_string(), f64::INFINITY, 0.0, None);
+        // The node the train's front devices act on, and the obstacle's devices behind it.
+        match &s.obstacle {
+            Obstacle::RigidWall { devices } => {
+                let wall = fixed(&mut b, "wall");
+                if devices.is_empty() && !has_front {
+                    return Err(Error::invalid("obstacle.devices", "[]", "devices on the wall or on the train front (train.front): nothing would meet the wall"));
+                }
+                let contact = if devices.is_empty() || !has_front {
+                    wall
+                } else {
+                    b.node("interface".into(), plate_mass, 0.0, None)
+                };
+                b.devices(
+                    devices,
+                    "obstacle.devices",
+                    "wall.",
+                    ElementKind::ObstacleDevice,
+                    Facing::Forward,
+                    wall,
+                    if has_front { contact } else { train_front },
+                )?;
+                b.devices(
+                    &s.train.front,
+                    "train.front",
+                    "front.",
+                    ElementKind::FrontDevice,
+                    Facing::Forward,
+                    contact,
+                    train_front,
+                )?;
+            }
+            Obstacle::Train {
+                train,
+                speed: v_b,
+                brake_deceleration,
+                brake_slip_velocity,
+            } => {
+                let v_b = non_negative("obstacle.speed", *v_b)?;
+                let first_car = b.cars.len();
+                let other_front =
+                    b.train(train, "obstacle.train", "B.", 1, -v_b, Facing::Backward)?;
+                if let Some(decel) = brake_deceleration {
+                    let decel = non_negative("obstacle.brake_deceleration", *decel)?;
+                    let vs = positive("obstacle.brake_slip_velocity", *brake_slip_velocity)?;
+                    for c in first_car..b.cars.len() {
+                        let node = b.cars[c].node;
+                        let normal = b.nodes[node].mass * GRAVITY;
+                        b.brakes.push(Brake {
+                            node,
+                            friction: Friction {
+                                coefficient: decel / GRAVITY,
+                                slip_velocity: vs,
+                            },
+                            normal,
+                        });
+                    }
+                }
+                let other_has = !train.front.is_empty();
+                if !other_has && !has_front {
+                    return Err(Error::invalid(
+                        "obstacle.train.front",
+                        "[]",
+                        "front devices on at least one of the two trains",
+                    ));
+                }
+                let contact = match (has_front, other_has) {
+                    (true, true) => b.node("interface".into(), plate_mass, 0.0, None),
+                    (true, false) => other_front,
+                    _ => train_front,
+                };
+                b.devices(
+                    &train.front,
+                    "obstacle.train.front",
+                    "B.front.",
+                    ElementKind::ObstacleDevice,
+                    Facing::Backward,
+                    other_front,
+                    if has_front { contact } else { train_front },
+                )?;
+                b.devices(
+                    &s.train.front,
+                    "train.front",
+                    "front.",
+                    ElementKind::FrontDevice,
+                    Facing::Forward,
+                    contact,
+                    train_front,
+                )?;
+            }
+            Obstacle::FreeMass {
+                name,
+                mass,
+                devices,
+                speed: v_m,
+            } => {
+                let m = positive("obstacle.mass", *mass)?;
+                let v_m = non_negative("obstacle.speed", *v_m)?;
+                let body = b.node(name.clone(), m, -v_m, None);
+                if devices.is_empty() && !has_front {
+                    return Err(Error::invalid(
+                        "obstacle.devices",
+                        "[]",
+                        "devices on the mass or on the train front",
+                    ));
+                }
+                let contact = if devices.is_empty() || !has_front {
+                    body
+                } else {
+                    b.node("interface".into(), plate_mass, 0.0, None)
+                };
+                b.devices(
+                    devices,
+                    "obstacle.devices",
+                    &format!("{name}."),
+                    ElementKind::ObstacleDevice,
+                    Facing::Forward,
+                    body,
+                    if has_front { contact } else { train_front },
+                )?;
+                b.devices(
+                    &s.train.front,
+                    "train.front",
+                    "front.",
+                    ElementKind::FrontDevice,
+                    Facing::Forward,
+                    contact,
+                    train_front,
+                )?;
+            }
+        }
+        // The interface plate starts at the speed of the train it sits on.
+        if let Some(p) = b.nodes.iter().position(|n| n.name == "interface") {
+            b.nodes[p].v0 = speed;
+        }
+        let (dt_crit, limiter) = stable_time_step(&b.nodes, &b.elements, &b.brakes);
+        let dt = match s.dt {
+            Some(dt) => {
+                let dt = positive("dt", dt)?;
+                if dt > dt_crit * safety {
+                    return Err(Error::UnstableTimeStep {
+                        dt,
+                        suggested: dt_crit * safety,
+                        element: limiter,
+                    });
+                }
+                dt
+            }
+            // The largest step below the estimate that divides the output interval, so
+            // samples fall on its multiples.
+            None => interval / (interval / (dt_crit * safety)).ceil(),
+        };
+        let sample_every = ((interval / dt).round() as u64).max(1);
+        let n_steps = (end_time / dt).ceil() as u64;
+        Ok(Model {
+            name: s.name.clone(),
+            nodes: b.nodes,
+            elements: b.elements,
+            brakes: b.brakes,
+            cars: b.cars,
+            dt,
+            dt_critical: dt_crit,
+            dt_limited_by: limiter,
+            n_steps,
+            sample_every,
+            end_time,
+            energy_limit,
+        })
+    }
+
+    pub fn n_samples(&self) -> usize {
+        (self.n_steps / self.sample_every) as usize + 1
+    }
+}
+
+/// Stable step of the central-difference scheme, 2/ω_max, with ω_max bounded by
+/// Gershgorin's theorem on M⁻¹K (row sums of the tangent stiffness) and reduced for
+/// viscous damping by (√(1+ζ²) − ζ). Returns the step and the element that dominates the
+/// limiting node.
+pub fn stable_time_step(nodes: &[Node], elements: &[Element], brakes: &[Brake]) -> (f64, String) {
+    let n = nodes.len();
+    let mut k_row = vec![0.0; n];
+    let mut c_row = vec![0.0; n];
+    let mut strongest: Vec<(f64, usize)> = vec![(0.0, usize::MAX); n];
+    for (ie, e) in elements.iter().enumerate() {
+        let k = e.law.max_stiffness();
+        let c = e.law.damping();
+        for (me, other) in [(e.front, e.rear), (e.rear, e.front)] {
+            // Diagonal term, plus the off-diagonal one when the other end can move.
+            let w = if nodes[other].inv_mass > 0.0 {
+                2.0
+            } else {
+                1.0
+            };
+            k_row[me] += w * k;
+            c_row[me] += w * c;
+            if k > strongest[me].0 {
+                strongest[me] = (k, ie);
+            }
+        }
+    }
+    for br in brakes {
+        c_row[br.node] += br.friction.max_damping(br.normal);
+    }
+    let mut best = (f64::INFINITY, String::from("no element"));
+    for i in 0..n {
+        if nodes[i].inv_mass == 0.0 {
+            continue;
+        }
+        let omega = (k_row[i] * nodes[i].inv_mass).sqrt();
+        let c_over_m = c_row[i] * nodes[i].inv_mass;
+        let dt = if omega > 0.0 {
+            let zeta = c_over_m / (2.0 * omega);
+            2.0 / omega * ((1.0 + zeta * zeta).sqrt() - zeta)
+        } else if c_over_m > 0.0 {
+            2.0 / c_over_m
+        } else {
+            continue;
+        };
+        if dt < best.0 {
+            let el = strongest[i].1;
+            let what = if el == usize::MAX {
+                "a brake".to_string()
+            } else {
+                format!("element {} at node {}", elements[el].name, nodes[i].name)
+            };
+            best = (dt, what);
+        }
+    }
+    best
+}

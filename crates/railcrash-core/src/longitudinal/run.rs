@@ -1,0 +1,366 @@
+//! State, step and run of the longitudinal engine.
+//!
+//! Velocity Verlet (explicit central difference): half-kick, drift, forces at the new
+//! positions and half-step velocities, half-kick. `step` allocates nothing; the recorder's
+//! buffers are sized once from the model.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use crate::error::{Error, Result};
+use crate::laws::{crush, staged, AxialHistory, AxialLaw};
+
+use super::model::{ElementKind, Model};
+
+/// Everything that changes during a run.
+#[derive(Clone, Debug)]
+pub struct State {
+    pub time: f64,
+    pub step: u64,
+    /// Displacement from the initial position, m.
+    pub x: Vec<f64>,
+    /// Velocity, m/s.
+    pub v: Vec<f64>,
+    /// Net force on each node, N.
+    pub force: Vec<f64>,
+    pub history: Vec<AxialHistory>,
+    /// Element force, N (compression positive).
+    pub element_force: Vec<f64>,
+    /// Element deflection as the law sees it (closing minus gap), m.
+    pub element_deflection: Vec<f64>,
+    /// Work done on each element, J.
+    pub element_work: Vec<f64>,
+    pub brake_force: Vec<f64>,
+    pub brake_work: Vec<f64>,
+    pub stats: Vec<ElementStats>,
+}
+
+/// What a run remembers of each element beyond the samples.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ElementStats {
+    pub max_force: f64,
+    pub min_force: f64,
+    pub max_deflection: f64,
+    /// Time of the largest force, s.
+    pub time_of_max_force: f64,
+}
+
+/// A dated event.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Event {
+    pub time: f64,
+    pub kind: &'static str,
+    pub element: usize,
+}
+
+impl State {
+    pub fn new(model: &Model) -> Self {
+        let n = model.nodes.len();
+        let m = model.elements.len();
+        State {
+            time: 0.0,
+            step: 0,
+            x: vec![0.0; n],
+            v: model.nodes.iter().map(|nd| nd.v0).collect(),
+            force: vec![0.0; n],
+            history: vec![AxialHistory::default(); m],
+            element_force: vec![0.0; m],
+            element_deflection: vec![0.0; m],
+            element_work: vec![0.0; m],
+            brake_force: vec![0.0; model.brakes.len()],
+            brake_work: vec![0.0; model.brakes.len()],
+            stats: vec![ElementStats::default(); m],
+        }
+    }
+
+    pub fn kinetic_energy(&self, model: &Model) -> f64 {
+        model
+            .nodes
+            .iter()
+            .zip(&self.v)
+            .filter(|(n, _)| n.inv_mass > 0.0)
+            .map(|(n, v)| 0.5 * n.mass * v * v)
+            .sum()
+    }
+
+    pub fn stored_energy(&self, model: &Model) -> f64 {
+        model
+            .elements
+            .iter()
+            .zip(&self.history)
+            .map(|(e, h)| e.law.stored_energy(h))
+            .sum()
+    }
+
+    pub fn work(&self) -> f64 {
+        self.element_work.iter().sum::<f64>() + self.brake_work.iter().sum::<f64>()
+    }
+}
+
+/// Event names for a law's stage as it is first reached.
+fn stage_event(law: &AxialLaw, stage: u8) -> Option<&'static str> {
+    match law {
+        AxialLaw::StagedCoupler(_) => match stage {
+            staged::stage::TUBE => Some("tube_crush_started"),
+            staged::stage::RIGID => Some("stroke_exhausted"),
+            staged::stage::BUCKLING => Some("buckling_plateau_reached"),
+            staged::stage::FAILED => Some("coupler_failed"),
+            _ => None,
+        },
+        AxialLaw::Crush(_) => match stage {
+            crush::stage::PLATEAU => Some("crush_plateau_reached"),
+            crush::stage::BOTTOMED => Some("absorber_bottomed"),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+/// Elements whose contact opening and closing is an event: the ones that cannot pull.
+fn is_contact(kind: ElementKind) -> bool {
+    matches!(
+        kind,
+        ElementKind::EndContact | ElementKind::FrontDevice | ElementKind::ObstacleDevice
+    )
+}
+
+/// Compute element and brake forces at the current positions and (half-step) velocities,
+/// accumulate the node forces, element work and events.
+#[inline]
+fn forces(model: &Model, s: &mut State, events: &mut Events) {
+    s.force.iter_mut().for_each(|f| *f = 0.0);
+    for (i, e) in model.elements.iter().enumerate() {
+        let d = s.x[e.rear] - s.x[e.front] - e.gap;
+        let rate = s.v[e.rear] - s.v[e.front];
+        let h = &mut s.history[i];
+        let stage_before = h.max_stage;
+        let f = e.law.update(h, d, rate);
+        if h.max_stage > stage_before {
+            for st in stage_before + 1..=h.max_stage {
+                if let Some(kind) = stage_event(&e.law, st) {
+                    events.push(s.time, kind, i);
+                }
+            }
+        }
+        let f_old = s.element_force[i];
+        if is_contact(e.kind) && (f_old > 0.0) != (f > 0.0) {
+            events.push(
+                s.time,
+                if f > 0.0 {
+                    "contact_closed"
+                } else {
+                    "contact_opened"
+                },
+                i,
+            );
+        }
+        s.element_work[i] += 0.5 * (f_old + f) * (d - s.element_deflection[i]);
+        s.element_force[i] = f;
+        s.element_deflection[i] = d;
+        let st = &mut s.stats[i];
+        if f > st.max_force {
+            st.max_force = f;
+            st.time_of_max_force = s.time;
+        }
+        st.min_force = st.min_force.min(f);
+        st.max_deflection = st.max_deflection.max(d);
+        // Compression pushes the front node forward and the rear node back.
+        s.force[e.front] += f;
+        s.force[e.rear] -= f;
+    }
+    for (i, b) in model.brakes.iter().enumerate() {
+        let v = s.v[b.node];
+        let f = b.friction.force(v, b.normal);
+        // Work against the motion over the last drift, by the trapezoid rule.
+        s.brake_work[i] += 0.5 * (s.brake_force[i] + f) * v * model.dt;
+        s.brake_force[i] = f;
+        s.force[b.node] -= f;
+    }
+}
+
+/// One time step.
+#[inline]
+pub fn step(model: &Model, s: &mut State, events: &mut Events) {
+    let dt = model.dt;
+    for (i, n) in model.nodes.iter().enumerate() {
+        let a = s.force[i] * n.inv_mass;
+        s.v[i] += 0.5 * dt * a;
+        s.x[i] += dt * s.v[i];
+    }
+    s.time += dt;
+    s.step += 1;
+    forces(model, s, events);
+    for (i, n) in model.nodes.iter().enumerate() {
+        s.v[i] += 0.5 * dt * s.force[i] * n.inv_mass;
+    }
+}
+
+/// Events, kept in a buffer sized up front; past its capacity they are counted, not kept.
+#[derive(Clone, Debug)]
+pub struct Events {
+    pub list: Vec<Event>,
+    pub dropped: u64,
+}
+
+impl Events {
+    pub const CAPACITY: usize = 4096;
+    pub fn new() -> Self {
+        Events {
+            list: Vec::with_capacity(Self::CAPACITY),
+            dropped: 0,
+        }
+    }
+    #[inline]
+    fn push(&mut self, time: f64, kind: &'static str, element: usize) {
+        if self.list.len() < Self::CAPACITY {
+            self.list.push(Event {
+                time,
+                kind,
+                element,
+            });
+        } else {
+            self.dropped += 1;
+        }
+    }
+}
+
+impl Default for Events {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Channel layout: time, then per element force and deflection, per free node
+/// displacement and velocity, then the energy terms.
+pub fn channel_names(model: &Model) -> Vec<String> {
+    let mut names = vec!["time".to_string()];
+    for e in &model.elements {
+        names.push(format!("force:{}", e.name));
+    }
+    for e in &model.elements {
+        names.push(format!("deflection:{}", e.name));
+    }
+    for n in model.nodes.iter().filter(|n| n.inv_mass > 0.0) {
+        names.push(format!("displacement:{}", n.name));
+    }
+    for n in model.nodes.iter().filter(|n| n.inv_mass > 0.0) {
+        names.push(format!("velocity:{}", n.name));
+    }
+    for e in ["kinetic", "stored", "work", "dissipated", "balance_error"] {
+        names.push(format!("energy:{e}"));
+    }
+    names
+}
+
+/// The outcome of a run: channels stored channel-major (each channel contiguous).
+#[derive(Clone, Debug)]
+pub struct Output {
+    pub channel_names: Vec<String>,
+    pub n_samples: usize,
+    pub channels: Vec<f64>,
+    pub state: State,
+    pub events: Events,
+    pub initial_energy: f64,
+    pub dt: f64,
+}
+
+impl Output {
+    pub fn channel(&self, name: &str) -> Option<&[f64]> {
+        let i = self.channel_names.iter().position(|n| n == name)?;
+        Some(&self.channels[i * self.n_samples..(i + 1) * self.n_samples])
+    }
+}
+
+fn record(model: &Model, s: &State, e0: f64, buf: &mut [f64], n_samples: usize, k: usize) -> f64 {
+    let mut c = 0;
+    let mut put = |v: f64| {
+        buf[c * n_samples + k] = v;
+        c += 1;
+    };
+    put(s.time);
+    for f in &s.element_force {
+        put(*f);
+    }
+    for d in &s.element_deflection {
+        put(*d);
+    }
+    for (i, n) in model.nodes.iter().enumerate() {
+        if n.inv_mass > 0.0 {
+            put(s.x[i]);
+        }
+    }
+    for (i, n) in model.nodes.iter().enumerate() {
+        if n.inv_mass > 0.0 {
+            put(s.v[i]);
+        }
+    }
+    let ke = s.kinetic_energy(model);
+    let stored = s.stored_energy(model);
+    let work = s.work();
+    let err = if e0 > 0.0 { (ke + work - e0) / e0 } else { 0.0 };
+    put(ke);
+    put(stored);
+    put(work);
+    put(work - stored);
+    put(err);
+    err
+}
+
+/// Check every node for a NaN or infinity; name the first bad one.
+fn check_finite(model: &Model, s: &State) -> Result<()> {
+    for (i, n) in model.nodes.iter().enumerate() {
+        for (q, v) in [("velocity", s.v[i]), ("displacement", s.x[i])] {
+            if !v.is_finite() {
+                return Err(Error::Diverged {
+                    time: s.time,
+                    step: s.step,
+                    dt: model.dt,
+                    element: n.name.clone(),
+                    quantity: q.to_string(),
+                    value: v,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Run the model to its end time. `cancel` is polled between samples.
+pub fn run(model: &Model, cancel: &AtomicBool) -> Result<Output> {
+    let names = channel_names(model);
+    let n_samples = model.n_samples();
+    let mut buf = vec![0.0; names.len() * n_samples];
+    let mut s = State::new(model);
+    let mut events = Events::new();
+    forces(model, &mut s, &mut events);
+    let e0 = s.kinetic_energy(model) + s.stored_energy(model);
+    record(model, &s, e0, &mut buf, n_samples, 0);
+    for k in 1..n_samples {
+        for _ in 0..model.sample_every {
+            step(model, &mut s, &mut events);
+        }
+        check_finite(model, &s)?;
+        let err = record(model, &s, e0, &mut buf, n_samples, k);
+        if err.abs() > model.energy_limit {
+            return Err(Error::Diverged {
+                time: s.time,
+                step: s.step,
+                dt: model.dt,
+                element: "the whole model".into(),
+                quantity: "energy balance error (fraction of the initial energy)".into(),
+                value: err,
+            });
+        }
+        if cancel.load(Ordering::Relaxed) {
+            return Err(Error::Cancelled);
+        }
+    }
+    Ok(Output {
+        channel_names: names,
+        n_samples,
+        channels: buf,
+        state: s,
+        events,
+        initial_energy: e0,
+        dt: model.dt,
+    })
+}

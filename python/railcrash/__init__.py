@@ -1,0 +1,40 @@
+"""railcrash: train-collision simulation in milliseconds, with a Rust core.
+
+>>> import railcrash
+>>> result = railcrash.run(railcrash.presets.get("reference-1d"))
+>>> result.summary()["couplers"][0]["name"]
+'M1-M2'
+"""
+
+from __future__ import annotations
+
+from . import laws, presets
+from ._core import __version__
+from .errors import RailcrashError, ScenarioError, SimulationDiverged, StoreMismatch, UnstableTimeStep
+from .result import Event, Result
+from .run import model_info, run
+from .scenario import Car, Coupler, Device, FreeMass, Interface, RigidWall, Scenario, Train, TrainObstacle
+
+__all__ = [
+    "__version__",
+    "laws",
+    "presets",
+    "run",
+    "model_info",
+    "Result",
+    "Event",
+    "Scenario",
+    "Train",
+    "Car",
+    "Coupler",
+    "Interface",
+    "Device",
+    "RigidWall",
+    "TrainObstacle",
+    "FreeMass",
+    "RailcrashError",
+    "ScenarioError",
+    "SimulationDiverged",
+    "UnstableTimeStep",
+    "StoreMismatch",
+]

@@ -1,0 +1,95 @@
+"""The frozen pydantic base shared by every railcrash input, and the translation of
+pydantic's validation errors into :class:`~railcrash.errors.ScenarioError`."""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from .errors import ScenarioError
+
+_VALUE_ERROR = re.compile(r"^Value error, (?P<param>[A-Za-z_][\w.\[\]]*) = (?P<rest>.*)$", re.S)
+
+
+def _path(loc: tuple[Any, ...]) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            # Discriminated unions add the tag ("staged_coupler") to the location: drop it.
+            if part in _TAGS:
+                continue
+            out += f".{part}" if out else str(part)
+    return out
+
+
+_TAGS: set[str] = set()
+
+
+def register_tag(tag: str) -> None:
+    """Record a discriminator value so that error paths leave it out."""
+    _TAGS.add(tag)
+
+
+def scenario_error(err: ValidationError, prefix: str = "") -> ScenarioError:
+    """One ScenarioError listing every problem as `path = value: expected ...`."""
+    problems: list[dict[str, Any]] = []
+    lines: list[str] = []
+    for e in err.errors(include_url=False):
+        path = _path(tuple(e["loc"]))
+        if prefix:
+            path = f"{prefix}.{path}" if path else prefix
+        msg = str(e["msg"])
+        m = _VALUE_ERROR.match(msg)
+        if m:
+            # A law's own check (done in Rust) names its parameter: append it to the path.
+            field = f"{path}.{m['param']}" if path else m["param"]
+            value, _, expected = m["rest"].partition(": expected ")
+            lines.append(f"{field} = {value}: expected {expected}")
+            problems.append({"field": field, "value": value, "expected": expected})
+            continue
+        value = e.get("input")
+        shown = repr(value) if not isinstance(value, dict) else "{...}"
+        if len(shown) > 80:
+            shown = shown[:77] + "..."
+        msg = msg.removeprefix("Value error, ")
+        lines.append(f"{path or '(top level)'} = {shown}: {msg}")
+        problems.append({"field": path, "value": value, "expected": msg})
+    head = "invalid input" if len(lines) != 1 else "invalid input:"
+    text = lines[0] if len(lines) == 1 else head + "\n  " + "\n  ".join(lines)
+    return ScenarioError(text, problems)
+
+
+class Frozen(BaseModel):
+    """Immutable, strictly checked input. Construction errors are ScenarioErrors."""
+
+    model_config = ConfigDict(
+        frozen=True,
+        extra="forbid",
+        allow_inf_nan=False,
+        validate_default=True,
+        revalidate_instances="never",
+    )
+
+    def __init__(self, /, **data: Any) -> None:
+        try:
+            super().__init__(**data)
+        except ValidationError as e:
+            raise scenario_error(e) from None
+
+    @classmethod
+    def parse(cls, data: Any) -> Any:
+        """Validate a plain dict (e.g. from TOML); errors are ScenarioErrors."""
+        try:
+            return cls.model_validate(data)
+        except ValidationError as e:
+            raise scenario_error(e) from None
+
+    def replace(self, **changes: Any) -> Any:
+        """A copy with some fields changed, validated again."""
+        data = self.model_dump()
+        data.update(changes)
+        return type(self).parse(data)

@@ -1,0 +1,142 @@
+"""The ``railcrash`` command.
+
+    railcrash run [SCENARIO.toml | PRESET] [--summary-json FILE] [--out DIR]
+    railcrash presets
+
+With no argument ``run`` simulates the reference scenario (``reference-1d``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+from . import presets
+from ._io import write_text_atomic
+from .errors import RailcrashError, ScenarioError, SimulationDiverged
+from .run import run
+from .scenario import Scenario
+
+DEFAULT_PRESET = "reference-1d"
+
+
+def _load(what: str) -> Scenario:
+    if what.endswith(".toml") or Path(what).is_file():
+        return Scenario.from_toml(Path(what))
+    return presets.get(what)
+
+
+def _table(headers: list[str], rows: list[list[Any]]) -> str:
+    cells = [[str(h) for h in headers]] + [[str(c) for c in r] for r in rows]
+    widths = [max(len(r[i]) for r in cells) for i in range(len(headers))]
+    line = lambda r: "  ".join(c.rjust(w) if i else c.ljust(w) for i, (c, w) in enumerate(zip(r, widths)))  # noqa: E731
+    return "\n".join([line(cells[0]), line(["-" * w for w in widths])] + [line(r) for r in cells[1:]])
+
+
+def format_summary(s: dict[str, Any], wall_time: float | None = None) -> str:
+    kn = lambda f: f"{f / 1e3:,.0f}"  # noqa: E731
+    mm = lambda d: f"{d * 1e3:,.1f}"  # noqa: E731
+    out = [f"railcrash — {s['scenario']} ({s['model']} model)", ""]
+    head = f"simulated {s['end_time']:.3f} s in {s['steps']} steps of {s['dt'] * 1e6:.2f} µs"
+    if wall_time is not None:
+        head += f" — {wall_time * 1e3:.1f} ms wall time"
+    out += [head, f"stable step {s['dt_critical'] * 1e6:.2f} µs, set by {s['dt_limited_by']}", ""]
+    if s["couplers"]:
+        out.append("Couplers")
+        out.append(_table(
+            ["interface", "peak force kN", "at s", "stroke mm", "stage reached"],
+            [[c["name"], kn(c["max_force"]), f"{c['time_of_max_force']:.3f}", mm(c["max_stroke"]), c["stage_reached"] or "-"]
+             for c in s["couplers"]],
+        ))
+        out.append("")
+    f = s["front"]
+    out.append(f"Front: peak force {kn(f['max_force'])} kN, crush {mm(f['crush'])} mm")
+    for d in f["devices"]:
+        out.append(f"  {d['name']}: peak {kn(d['max_force'])} kN, crush {mm(d['crush'])} mm")
+    for d in s["obstacle_devices"]:
+        out.append(f"  obstacle {d['name']}: peak {kn(d['max_force'])} kN, crush {mm(d['crush'])} mm")
+    out.append("")
+    if s["structures"]:
+        worst = sorted(s["structures"], key=lambda e: -e["max_force"])[:4]
+        out.append("Car-body ends (highest loads): " + ", ".join(f"{e['name']} {kn(e['max_force'])} kN / {mm(e['crush'])} mm" for e in worst))
+        out.append("")
+    out.append("Cars")
+    out.append(_table(
+        ["car", "peak decel g", "mean decel g", "final speed m/s"],
+        [[c["name"], f"{c['max_deceleration'] / 9.80665:.2f}", f"{c['mean_deceleration'] / 9.80665:.2f}", f"{c['final_velocity']:.3f}"]
+         for c in s["cars"]],
+    ))
+    e = s["energy"]
+    out += [
+        "",
+        f"Energy: initial {e['initial'] / 1e6:.3f} MJ, final kinetic {e['final_kinetic'] / 1e6:.3f} MJ, "
+        f"stored {e['stored'] / 1e6:.3f} MJ, dissipated {e['dissipated'] / 1e6:.3f} MJ",
+        "  dissipated by " + ", ".join(f"{k} {v / 1e6:.3f} MJ" for k, v in e["dissipated_by_kind"].items() if abs(v) > 0),
+        f"  balance error {e['balance_error'] * 100:.4f} % (worst {e['max_balance_error'] * 100:.4f} %)",
+    ]
+    key = [ev for ev in s["events"] if ev["kind"] not in ("contact_closed", "contact_opened")]
+    if key:
+        out += ["", "Events"]
+        out += [f"  {ev['time']:.4f} s  {ev['kind']:<26} {ev['where']}" for ev in key[:30]]
+        if len(key) > 30:
+            out.append(f"  ... {len(key) - 30} more (see --summary-json)")
+    return "\n".join(out)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    scenario = _load(args.scenario or DEFAULT_PRESET)
+    t0 = time.perf_counter()
+    result = run(scenario)
+    wall = time.perf_counter() - t0
+    summary = result.summary()
+    print(format_summary(summary, wall))
+    if args.summary_json:
+        write_text_atomic(Path(args.summary_json), json.dumps(summary, indent=2))
+    if args.out:
+        folder = result.save(args.out)
+        print(f"\nwrote {folder}/summary.json, channels.npz, scenario.toml")
+    return 0
+
+
+def cmd_presets(args: argparse.Namespace) -> int:
+    width = max(map(len, presets.PRESETS))
+    for name, (desc, _) in presets.PRESETS.items():
+        print(f"{name:<{width}}  {desc}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="railcrash", description="Train-collision simulation with a Rust core.")
+    sub = p.add_subparsers(dest="command")
+    r = sub.add_parser("run", help="run a scenario (default: the reference scenario)")
+    r.add_argument("scenario", nargs="?", help=f"a scenario TOML file or a preset name (default {DEFAULT_PRESET})")
+    r.add_argument("--summary-json", metavar="FILE", help="write the summary as JSON")
+    r.add_argument("--out", metavar="DIR", help="write summary, channels and scenario into DIR")
+    r.set_defaults(func=cmd_run)
+    pr = sub.add_parser("presets", help="list the presets")
+    pr.set_defaults(func=cmd_presets)
+    args = p.parse_args(argv)
+    if args.command is None:
+        args = p.parse_args(["run", *(argv or [])])
+    try:
+        return int(args.func(args))
+    except ScenarioError as e:
+        print(f"railcrash: invalid input: {e}", file=sys.stderr)
+        return 2
+    except SimulationDiverged as e:
+        print(f"railcrash: {e}", file=sys.stderr)
+        return 3
+    except RailcrashError as e:
+        print(f"railcrash: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("railcrash: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

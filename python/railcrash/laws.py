@@ -1,0 +1,297 @@
+"""Force laws of train-crash components, evaluated in Rust.
+
+Every law is a frozen, validated pydantic model (so it can sit in a scenario, go to TOML and
+pickle) with two numpy methods computed by the Rust core:
+
+- ``envelope(d)``: the virgin loading force for an array of deflections;
+- ``response(path)``: force, work, stored and dissipated energy along a deflection history
+  (history dependent: unloading, reloading, plastic set).
+
+Units are SI throughout: deflection m, force N, stiffness N/m, damping N·s/m, angle rad,
+moment N·m, energy J. Axial deflection and force are positive in compression.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Annotated, Any, Literal, Union
+
+import numpy as np
+import numpy.typing as npt
+from pydantic import Field, PrivateAttr, model_validator
+
+from . import _core
+from ._model import Frozen, register_tag
+
+__all__ = [
+    "PiecewiseLinear",
+    "ElasticUnloading",
+    "CurveUnloading",
+    "StiffnessUnloading",
+    "QuadraticUnloading",
+    "StagedCoupler",
+    "Crush",
+    "SpringDamper",
+    "BumpStop",
+    "Hinge",
+    "Friction",
+    "AxialLaw",
+    "LawResponse",
+    "fit_staged",
+]
+
+ArrayLike = npt.ArrayLike
+
+
+def _f64(x: ArrayLike) -> np.ndarray:
+    return np.ascontiguousarray(np.asarray(x, dtype=np.float64).ravel())
+
+
+@dataclass(frozen=True)
+class LawResponse:
+    """A law's answer along a prescribed history (arrays, one value per point)."""
+
+    force: np.ndarray
+    """Force (N) or moment (N·m)."""
+    work: np.ndarray
+    """Work done on the element since the first point, J."""
+    stored: np.ndarray
+    """Recoverable energy, J."""
+    dissipated: np.ndarray
+    """Energy dissipated since the first point (work minus the change in stored), J."""
+
+
+class _AxialLaw(Frozen):
+    """Common behaviour of laws acting along one axis."""
+
+    _info: dict[str, Any] = PrivateAttr(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _checked_in_rust(self) -> "_AxialLaw":
+        # The core re-checks what it relies on (slopes, stiffness order); its message
+        # names the parameter.
+        self._info = _core.axial_info(self.model_dump())
+        return self
+
+    @property
+    def max_stiffness(self) -> float:
+        """Steepest tangent stiffness the law can present, N/m (sets the stable dt)."""
+        return float(self._info["max_stiffness"])
+
+    def envelope(self, deflection: ArrayLike) -> np.ndarray:
+        """Virgin loading force (N) at each deflection (m)."""
+        return _core.axial_envelope(self.model_dump(), _f64(deflection))
+
+    def response(self, path: ArrayLike, rates: ArrayLike | None = None) -> LawResponse:
+        """Force and energies along a deflection history ``path`` (m) from the virgin
+        state; ``rates`` (m/s, one per point) feed viscous terms."""
+        r = _core.axial_response(self.model_dump(), _f64(path), None if rates is None else _f64(rates))
+        return LawResponse(**r)
+
+
+class ElasticUnloading(Frozen):
+    """Unload along the loading curve (nonlinear elastic; *MAT_119 UNLDOPT 0)."""
+
+    rule: Literal["elastic"] = "elastic"
+
+
+class CurveUnloading(Frozen):
+    """Drop with ``stiffness`` onto a separate, non-decreasing unloading curve and follow
+    it; reload with the same stiffness (*MAT_119 UNLDOPT 1)."""
+
+    rule: Literal["curve"] = "curve"
+    points: list[tuple[float, float]] = Field(description="unloading curve [[deflection m, force N], ...]")
+    stiffness: float = Field(gt=0, description="transition stiffness between the curves, N/m")
+
+
+class StiffnessUnloading(Frozen):
+    """Unload with ``stiffness`` down to the plastic set, no force below it (UNLDOPT 2)."""
+
+    rule: Literal["stiffness"] = "stiffness"
+    stiffness: float = Field(gt=0, description="unloading stiffness, N/m; at least the steepest loading slope")
+
+
+class QuadraticUnloading(Frozen):
+    """Unload along a parabola to a permanent set of ``offset`` × the largest deflection
+    (UNLDOPT 3); needs a non-decreasing loading curve."""
+
+    rule: Literal["quadratic"] = "quadratic"
+    offset: float = Field(ge=0, lt=1, description="permanent set as a fraction of the largest deflection, -")
+
+
+Unloading = Annotated[
+    Union[ElasticUnloading, CurveUnloading, StiffnessUnloading, QuadraticUnloading],
+    Field(discriminator="rule"),
+]
+
+
+class PiecewiseLinear(_AxialLaw):
+    """A loading curve through points of strictly increasing deflection (the force need not
+    be monotonic), extrapolated linearly past both ends as LS-DYNA does, with one of the
+    *MAT_119 unloading rules. The plastic rules describe compression-only elements."""
+
+    kind: Literal["piecewise_linear"] = "piecewise_linear"
+    points: list[tuple[float, float]] = Field(description="loading curve [[deflection m, force N], ...]")
+    unloading: Unloading = Field(default_factory=ElasticUnloading, description="unloading rule")
+
+
+class StagedCoupler(_AxialLaw):
+    """The reference study's staged coupler: buffer, collapse tube, rigid stage and (when
+    ``buckling_force`` is given) the buckling plateau.
+
+    Compression envelope: k1 = buffer_force/buffer_stroke up to the buffer stroke x1; the
+    solid buffer then rises with ``unloading_stiffness`` to ``tube_force``; the tube crushes
+    at that force over ``tube_stroke`` to the maximum stroke x2; then
+    F = tube_force + rigid_stiffness·(d − x2), capped at ``buckling_force``. Unloading from
+    stage 2 on follows ``unloading_stiffness``; the buffer springs back along
+    (1 − buffer_hysteresis) of its force. Tension: a draft-gear spring, optionally failing.
+
+    Defaults are the reference study's values where it gives them (Fct = 1500 kN,
+    k3 = 41.614 kN/mm) and documented estimates elsewhere (REFERENCE_STUDY.md: buffer
+    0.07 m up to 1000 kN, tube stroke 0.4 m).
+    """
+
+    kind: Literal["staged_coupler"] = "staged_coupler"
+    buffer_stroke: float = Field(0.07, gt=0, description="buffer stroke x1, m (estimate)")
+    buffer_force: float = Field(1.0e6, gt=0, description="buffer force at full stroke, N (estimate)")
+    buffer_hysteresis: float = Field(
+        0.5, ge=0, le=1, description="fraction of the buffer force lost on unloading, - (estimate for a rubber buffer)"
+    )
+    tube_force: float = Field(1.5e6, gt=0, description="collapse-tube force Fct, N (reference study)")
+    tube_stroke: float = Field(0.4, ge=0, description="collapse-tube stroke, m (estimate)")
+    rigid_stiffness: float = Field(41.614e6, gt=0, description="stage-3 stiffness k3, N/m (reference study)")
+    buckling_force: float | None = Field(
+        None, gt=0, description="buckling plateau Fmax, N; None for the three-stage law"
+    )
+    unloading_stiffness: float = Field(
+        1.0e8, gt=0, description="unified unloading stiffness (and solid-buffer stiffness), N/m (estimate: 100 kN/mm)"
+    )
+    tension_stiffness: float = Field(2.0e7, gt=0, description="draft-gear stiffness in tension, N/m (estimate)")
+    tension_failure_force: float | None = Field(None, gt=0, description="tensile failure force, N; None: never fails")
+
+    @property
+    def max_stroke(self) -> float:
+        """x2, the end of the collapse tube, m."""
+        return float(self._info["max_stroke"])
+
+    @property
+    def tube_start(self) -> float:
+        """Deflection at which the tube starts to crush, m."""
+        return float(self._info["tube_start"])
+
+    @property
+    def buckling_start(self) -> float | None:
+        """x3, where the buckling plateau starts (four-stage only), m."""
+        v = self._info["buckling_start"]
+        return None if v is None else float(v)
+
+
+class Crush(_AxialLaw):
+    """An irreversible crush element (honeycomb absorber, anti-climber, car-body end):
+    elastic rise to ``peak_force``, then to ``plateau_force`` over ``peak_width``, the
+    plateau up to ``stroke``, densification beyond; unloading with
+    ``unloading_stiffness``; no tension."""
+
+    kind: Literal["crush"] = "crush"
+    plateau_force: float = Field(gt=0, description="mean crushing force, N")
+    stroke: float = Field(gt=0, description="usable stroke (densification starts here), m")
+    peak_force: float | None = Field(None, gt=0, description="initial peak, N; None: no peak")
+    peak_width: float = Field(0.0, ge=0, description="distance from the peak to the plateau, m")
+    initial_stiffness: float = Field(
+        5.0e8, gt=0, description="stiffness of the elastic rise, N/m (estimate: a 2 MN device loads in 4 mm)"
+    )
+    densification_stiffness: float = Field(5.0e8, gt=0, description="stiffness past the usable stroke, N/m (estimate)")
+    unloading_stiffness: float | None = Field(None, gt=0, description="N/m; None: the steepest loading slope")
+
+
+class SpringDamper(_AxialLaw):
+    """Linear spring and viscous damper in parallel: F = k·d + c·v."""
+
+    kind: Literal["spring_damper"] = "spring_damper"
+    stiffness: float = Field(ge=0, description="N/m")
+    damping: float = Field(0.0, ge=0, description="N·s/m")
+
+
+class BumpStop(_AxialLaw):
+    """Symmetric stop: free over ±gap, then a stiffness growing linearly from 0 to
+    ``stiffness`` over ``ramp``."""
+
+    kind: Literal["bump_stop"] = "bump_stop"
+    gap: float = Field(ge=0, description="free gap each side, m")
+    stiffness: float = Field(gt=0, description="final stiffness, N/m")
+    ramp: float = Field(0.0, ge=0, description="distance over which the stiffness builds up, m")
+
+
+AxialLaw = Annotated[
+    Union[PiecewiseLinear, StagedCoupler, Crush, SpringDamper, BumpStop],
+    Field(discriminator="kind"),
+]
+
+for _tag in ("piecewise_linear", "staged_coupler", "crush", "spring_damper", "bump_stop", "elastic", "curve",
+             "stiffness", "quadratic"):
+    register_tag(_tag)
+
+
+class Hinge(Frozen):
+    """Coupler pitch or yaw hinge: centring spring, stick–slip friction moment
+    ``friction_arm`` × axial compression (μ·r of a loaded bearing), and a stop beyond
+    ``limit_angle``."""
+
+    kind: Literal["hinge"] = "hinge"
+    centring_stiffness: float = Field(1.0e5, ge=0, description="N·m/rad (estimate)")
+    friction_arm: float = Field(0.01, ge=0, description="slip moment per newton of axial compression, m (estimate)")
+    friction_stiffness: float = Field(1.0e8, gt=0, description="stick stiffness before slip, N·m/rad (estimate)")
+    limit_angle: float = Field(np.deg2rad(6.0), gt=0, description="angle at which the stop engages, rad")
+    stop_stiffness: float = Field(1.0e9, ge=0, description="N·m/rad (estimate)")
+
+    def _params(self) -> dict[str, Any]:
+        return self.model_dump(exclude={"kind"})
+
+    def envelope(self, angle: ArrayLike, axial_force: float = 0.0) -> np.ndarray:
+        """Virgin moment (N·m) at each angle (rad) under a constant axial compression (N)."""
+        return _core.hinge_envelope(self._params(), _f64(angle), float(axial_force))
+
+    def response(self, angle: ArrayLike, axial_force: ArrayLike | float = 0.0) -> LawResponse:
+        """Moment and energies along an angle history (rad) under axial compression (N,
+        a constant or one value per point)."""
+        a = _f64(angle)
+        n = np.broadcast_to(np.asarray(axial_force, dtype=np.float64), a.shape)
+        return LawResponse(**_core.hinge_response(self._params(), a, np.ascontiguousarray(n)))
+
+
+class Friction(Frozen):
+    """Regularised Coulomb friction F = μ·N·tanh(v / slip_velocity), against the motion."""
+
+    kind: Literal["friction"] = "friction"
+    coefficient: float = Field(ge=0, description="Coulomb coefficient μ, -")
+    slip_velocity: float = Field(0.01, gt=0, description="regularisation speed, m/s")
+
+    def _params(self) -> dict[str, Any]:
+        return self.model_dump(exclude={"kind"})
+
+    def force(self, velocity: ArrayLike, normal_force: float) -> np.ndarray:
+        """Friction force (N) at each sliding velocity (m/s) under a normal force (N)."""
+        return _core.friction_force(self._params(), _f64(velocity), float(normal_force))
+
+    def envelope(self, velocity: ArrayLike, normal_force: float = 1.0) -> np.ndarray:
+        """Same as :meth:`force` (friction has no history)."""
+        return self.force(velocity, normal_force)
+
+    def response(self, position: ArrayLike, time: ArrayLike, normal_force: ArrayLike | float) -> LawResponse:
+        """Friction force and dissipated energy along a sliding path (m) at times (s)."""
+        x = _f64(position)
+        n = np.ascontiguousarray(np.broadcast_to(np.asarray(normal_force, dtype=np.float64), x.shape))
+        return LawResponse(**_core.friction_response(self._params(), x, _f64(time), n))
+
+
+def fit_staged(
+    displacement: ArrayLike, force: ArrayLike, max_stroke: float, base: StagedCoupler | None = None
+) -> StagedCoupler:
+    """Fit a four-stage coupler law to a force–displacement curve by the reference study's
+    third-stage method: Fmax is the peak force, k3 the least-squares slope between the
+    maximum stroke x2 (``max_stroke``, m) and the displacement x3 of the peak, the tube
+    force the mean force over [x2/2, x2]. Buffer, unloading and tension parameters come
+    from ``base`` (default: :class:`StagedCoupler` defaults)."""
+    base = base or StagedCoupler()
+    params = _core.fit_staged(_f64(displacement), _f64(force), float(max_stroke), base.model_dump(exclude={"kind"}))
+    return StagedCoupler(**params)

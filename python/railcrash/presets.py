@@ -1,0 +1,213 @@
+"""Ready-made scenarios: the reference study's train and the exact-oracle cases.
+
+Every number below is either from the reference study (Zhang et al. 2023, see
+REFERENCE_STUDY.md) or a documented estimate; each says which.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+from .errors import ScenarioError
+from .laws import Crush, PiecewiseLinear, StagedCoupler, StiffnessUnloading
+from .scenario import Car, Coupler, Device, FreeMass, Interface, RigidWall, Scenario, Train, TrainObstacle
+
+KMH = 1 / 3.6
+"""One km/h in m/s."""
+
+# --- the reference study's EMU ---------------------------------------------------------
+REFERENCE_SPEED = 25 * KMH
+"""Impact speed of the reference study, m/s."""
+CAR_MASS = 38_000.0 + 2 * (3_000.0 + 2 * 2_000.0)
+"""Car mass, kg: car body 38 t with equipment plus two bogies of a 3 t frame and two 2 t
+wheelsets (REFERENCE_STUDY.md defaults) = 52 t."""
+CAR_NAMES = [f"M{i}" for i in range(1, 9)]
+
+CAR_BODY_ELASTIC_STIFFNESS = 4.0e8
+"""Elastic stiffness of the car-body end at the coupler mounting base, N/m (estimate:
+4000 kN reached in 10 mm)."""
+CAR_BODY_PLASTIC_ONSET = 4.0e6
+"""Load at which the underframe starts to deform plastically, N (reference study)."""
+CAR_BODY_HARDENING = 0.1
+"""Plastic stroke from onset to the maximum load, m (estimate, REFERENCE_STUDY.md)."""
+FRONT_END_MAX = 8.246e6
+"""Maximum load of an intermediate car's front end, N (reference study)."""
+REAR_END_MAX = 7.643e6
+"""Maximum load of its rear end (weaker: a hole in the underframe floor), N (reference study)."""
+
+
+def car_body_end(max_load: float) -> PiecewiseLinear:
+    """Car-body end structure: elastic to the plastic onset, hardening to ``max_load`` over
+    CAR_BODY_HARDENING, then a plateau; elastic unloading to the plastic set."""
+    d_e = CAR_BODY_PLASTIC_ONSET / CAR_BODY_ELASTIC_STIFFNESS
+    return PiecewiseLinear(
+        points=[(0.0, 0.0), (d_e, CAR_BODY_PLASTIC_ONSET), (d_e + CAR_BODY_HARDENING, max_load),
+                (d_e + CAR_BODY_HARDENING + 1.0, max_load)],
+        unloading=StiffnessUnloading(stiffness=CAR_BODY_ELASTIC_STIFFNESS),
+    )
+
+
+def reference_coupler(buckling_force: float | None = 4.994e6) -> StagedCoupler:
+    """The study's coupler: Fct = 1500 kN, k3 = 41.614 kN/mm, Fmax = 4994 kN (Model 3,
+    the design buckling load) or None (Model 2, three-stage); buffer and strokes are the
+    REFERENCE_STUDY.md estimates (StagedCoupler defaults)."""
+    return StagedCoupler(buckling_force=buckling_force)
+
+
+def honeycomb_absorbers() -> Device:
+    """Two honeycomb absorbers, 2100 kN together, 385 mm stroke (reference study)."""
+    return Device(name="absorbers", law=Crush(plateau_force=2.1e6, stroke=0.385))
+
+
+def anti_climbers() -> Device:
+    """Two anti-climbers, 900 kN together, 335 mm stroke (reference study)."""
+    return Device(name="anti_climbers", law=Crush(plateau_force=0.9e6, stroke=0.335))
+
+
+END_GAP = 0.6
+"""Free gap before neighbouring car bodies meet, m (estimate: beyond the coupler's
+maximum stroke plus its stage-3 travel to the buckling load, 0.475 + 0.084 m)."""
+
+
+def reference_train(buckling_force: float | None = 4.994e6) -> Train:
+    """The study's 8-car EMU (M1 leads) with front absorbers and anti-climbers."""
+    cars = [
+        Car(name=n, mass=CAR_MASS, front_structure=car_body_end(FRONT_END_MAX), rear_structure=car_body_end(REAR_END_MAX))
+        for n in CAR_NAMES
+    ]
+    itf = Interface(
+        coupler=Coupler(law=reference_coupler(buckling_force), mass=400.0),
+        end_gap=END_GAP,
+        end_contact=car_body_end(REAR_END_MAX),
+    )
+    return Train.uniform(cars, itf, front=[honeycomb_absorbers(), anti_climbers()])
+
+
+def reference_1d() -> Scenario:
+    """The reference study's 8-car EMU at 25 km/h into a rigid wall carrying the same
+    front devices, four-stage couplers at 4994 kN; longitudinal model."""
+    return Scenario(
+        name="reference-1d",
+        speed=REFERENCE_SPEED,
+        train=reference_train(4.994e6),
+        obstacle=RigidWall(devices=[honeycomb_absorbers(), anti_climbers()]),
+        end_time=0.6,
+    )
+
+
+# --- exact-oracle cases ----------------------------------------------------------------
+def _rigid_plastic(force: float, stroke: float = 50.0, stiffness: float = 1e9) -> Crush:
+    """A stiff rigid–plastic element: plateau ``force`` reached in force/stiffness."""
+    return Crush(plateau_force=force, stroke=stroke, initial_stiffness=stiffness, densification_stiffness=stiffness)
+
+
+def single_absorber(mass: float = 50_000.0, speed: float = 25 * KMH, force: float = 1.5e6) -> Scenario:
+    """One mass on a constant-force absorber against a wall: crush m·v²/(2F), stop time m·v/F."""
+    return Scenario(
+        name="single-absorber",
+        speed=speed,
+        train=Train(cars=[Car(name="M1", mass=mass)], front=[Device(name="absorber", law=_rigid_plastic(force))]),
+        end_time=1.2 * mass * speed / force,
+        output_interval=1e-4,
+    )
+
+
+def spring_wall(mass: float = 50_000.0, speed: float = 25 * KMH, stiffness: float = 5e7) -> Scenario:
+    """One mass on a linear, compression-only spring against a wall: peak force v·√(k·m),
+    contact time π·√(m/k)."""
+    spring = PiecewiseLinear(points=[(-1.0, 0.0), (0.0, 0.0), (1.0, stiffness)])
+    t_contact = 3.141592653589793 * (mass / stiffness) ** 0.5
+    return Scenario(
+        name="spring-wall",
+        speed=speed,
+        train=Train(cars=[Car(name="M1", mass=mass)], front=[Device(name="spring", law=spring)]),
+        end_time=1.5 * t_contact,
+        output_interval=t_contact / 2000,
+        dt=t_contact / 4000,
+    )
+
+
+def uniform_chain(
+    n_cars: int = 8, mass: float = 50_000.0, speed: float = 25 * KMH, front_force: float = 1.5e6,
+    coupler_force: float = 1.5e6, stroke: float = 50.0, end_time: float = 2.0, name: str = "equal-strength",
+) -> Scenario:
+    """N equal cars into a wall with rigid–plastic interfaces (a crush front of
+    ``front_force`` and couplers of ``coupler_force``, each over ``stroke`` then a stiff
+    stop)."""
+    cars = [Car(name=f"M{i + 1}", mass=mass) for i in range(n_cars)]
+    itf = Interface(coupler=Coupler(law=_rigid_plastic(coupler_force, stroke), mass=0.0))
+    return Scenario(
+        name=name,
+        speed=speed,
+        train=Train.uniform(cars, itf, front=[Device(name="front", law=_rigid_plastic(front_force, stroke))]),
+        end_time=end_time,
+        output_interval=1e-3,
+    )
+
+
+def front_3000() -> Scenario:
+    """8 × 50 t at 25 km/h, front 3000 kN, couplers 1500 kN, unlimited stroke."""
+    return uniform_chain(front_force=3.0e6, coupler_force=1.5e6, end_time=2.0, name="front-3000")
+
+
+def stroke_limited() -> Scenario:
+    """8 × 50 t at 25 km/h, front and every coupler 1500 kN over 0.5 m, then a stiff stop."""
+    return uniform_chain(front_force=1.5e6, coupler_force=1.5e6, stroke=0.5, end_time=3.0, name="stroke-limited")
+
+
+def train_to_train(speed: float = 25 * KMH) -> Scenario:
+    """An 8-car train at v into an identical, standing, unbraked train (rigid–plastic
+    interfaces, front crush on both)."""
+    base = uniform_chain(front_force=3.0e6, coupler_force=1.5e6, stroke=50.0)
+    return Scenario(
+        name="train-to-train",
+        speed=speed,
+        train=base.train,
+        obstacle=TrainObstacle(train=base.train, speed=0.0),
+        end_time=1.5,
+        output_interval=1e-3,
+    )
+
+
+def wagon_with_buffers(speed: float = 25 * KMH) -> Scenario:
+    """The reference train into an 80 t free wagon with side buffers (rigid–plastic
+    buffers: an example of the free-mass obstacle)."""
+    return Scenario(
+        name="wagon",
+        speed=speed,
+        train=reference_train(),
+        obstacle=FreeMass(name="wagon", mass=80_000.0, devices=[Device(name="buffers", law=_rigid_plastic(1.0e6, 0.2, 2e8))]),
+        end_time=0.6,
+    )
+
+
+PRESETS: dict[str, tuple[str, Callable[[], Scenario]]] = {
+    "reference-1d": ("the reference study's 8-car EMU at 25 km/h into a rigid wall, four-stage couplers at 4994 kN", reference_1d),
+    "single-absorber": ("one 50 t mass on a 1500 kN constant-force absorber (oracle: m·v²/2F)", single_absorber),
+    "spring-wall": ("one 50 t mass on a linear spring against a wall (oracle: v·√(km), π·√(m/k))", spring_wall),
+    "equal-strength": ("8 × 50 t, every interface 1500 kN rigid–plastic (oracle: only the front crushes)", uniform_chain),
+    "front-3000": ("8 × 50 t, front 3000 kN, couplers 1500 kN, unlimited stroke (oracle: 25 % / 75 %)", front_3000),
+    "stroke-limited": ("8 × 50 t, front and couplers 1500 kN over 0.5 m then a stop (oracle: sequential locking)", stroke_limited),
+    "train-to-train": ("8-car train at 25 km/h into an identical standing unbraked train (oracle: v/2, ¼·M·v²)", train_to_train),
+    "wagon": ("the reference train at 25 km/h into a free 80 t wagon with buffers", wagon_with_buffers),
+}
+
+
+def names() -> list[str]:
+    return list(PRESETS)
+
+
+def get(name: str) -> Scenario:
+    """The preset called ``name``; an unknown name is a ScenarioError suggesting the
+    closest one."""
+    try:
+        return PRESETS[name][1]()
+    except KeyError:
+        import difflib
+
+        close = difflib.get_close_matches(name, PRESETS, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ScenarioError(
+            f"preset = {name!r}: expected one of {', '.join(PRESETS)}{hint}",
+            [{"field": "preset", "value": name, "expected": list(PRESETS)}],
+        ) from None

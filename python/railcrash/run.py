@@ -1,0 +1,38 @@
+"""Running scenarios."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from . import _core
+from .errors import ScenarioError
+from .result import Result
+from .scenario import Scenario
+
+__all__ = ["run", "model_info"]
+
+
+def _checked(scenario: Any) -> Scenario:
+    if not isinstance(scenario, Scenario):
+        raise ScenarioError(
+            f"scenario = {type(scenario).__name__}: expected a railcrash.Scenario "
+            "(see railcrash.presets.get or Scenario.from_toml)"
+        )
+    return scenario
+
+
+def run(scenario: Scenario) -> Result:
+    """Simulate a scenario. The work runs in Rust without the GIL; Ctrl-C stops it.
+
+    Raises :class:`~railcrash.errors.ScenarioError` for inputs the core rejects (including
+    :class:`~railcrash.errors.UnstableTimeStep`) and
+    :class:`~railcrash.errors.SimulationDiverged` for a numerical blow-up.
+    """
+    s = _checked(scenario)
+    return Result(s, _core.run_longitudinal(s.to_spec()))
+
+
+def model_info(scenario: Scenario) -> dict[str, Any]:
+    """The built model without running it: nodes, elements, the time step (s) and what
+    limits it."""
+    return _core.longitudinal_model(_checked(scenario).to_spec())

@@ -1,0 +1,188 @@
+"""The scenario schema: a validated, frozen description of a collision, read from and
+written to TOML. Every quantity is SI (m, s, kg, N); each field says its unit.
+
+A scenario is a train (cars from the leading car backwards, one interface per pair of
+neighbouring cars, devices on the front), its initial speed and an obstacle: a rigid wall
+(optionally with its own devices), a second train facing it, or a free mass with buffers.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import tomli_w
+from pydantic import Field, model_validator
+
+from ._model import Frozen, register_tag
+from .errors import ScenarioError
+from .laws import AxialLaw, StagedCoupler
+
+__all__ = ["Car", "Coupler", "Interface", "Device", "Train", "RigidWall", "TrainObstacle", "FreeMass", "Scenario"]
+
+
+class Device(Frozen):
+    """An energy-absorbing device (absorber, anti-climber, buffer) acting in parallel with
+    the others of its stack."""
+
+    name: str = Field(description="name, unique within its stack")
+    law: AxialLaw = Field(description="force law of the device")
+    gap: float = Field(0.0, ge=0, description="free travel before the device engages, m")
+
+
+class Car(Frozen):
+    """One car, as a point mass with its car-body end structures."""
+
+    name: str = Field(description="car name, e.g. M1")
+    mass: float = Field(gt=0, description="total mass of the car (body, bogies, wheelsets), kg")
+    front_structure: AxialLaw | None = Field(
+        None, description="car-body end structure behind the front coupler mounting base; None: rigid"
+    )
+    rear_structure: AxialLaw | None = Field(
+        None, description="car-body end structure behind the rear coupler mounting base; None: rigid"
+    )
+
+
+class Coupler(Frozen):
+    """The coupler between two cars."""
+
+    law: AxialLaw = Field(default_factory=StagedCoupler, description="axial force law")
+    mass: float = Field(400.0, ge=0, description="coupler mass, kg (estimate: REFERENCE_STUDY.md)")
+
+
+class Interface(Frozen):
+    """What acts between two neighbouring cars: the coupler, and the car-body ends once
+    their free gap has closed."""
+
+    coupler: Coupler = Field(default_factory=Coupler)
+    end_gap: float = Field(0.0, ge=0, description="free gap before the car-body ends meet, m")
+    end_contact: AxialLaw | None = Field(None, description="law of the car-body ends in contact; None: they never meet")
+
+
+class Train(Frozen):
+    """A train: cars from the leading car backwards and the interfaces between them."""
+
+    cars: list[Car] = Field(min_length=1, description="cars, leading car first")
+    interfaces: list[Interface] = Field(default_factory=list, description="one per pair of neighbouring cars")
+    front: list[Device] = Field(default_factory=list, description="devices on the leading car's front")
+
+    @model_validator(mode="after")
+    def _one_interface_per_pair(self) -> "Train":
+        if len(self.interfaces) != len(self.cars) - 1:
+            raise ValueError(
+                f"interfaces = {len(self.interfaces)} interfaces: expected {len(self.cars) - 1}, "
+                "one per pair of neighbouring cars"
+            )
+        names = [c.name for c in self.cars]
+        dup = {n for n in names if names.count(n) > 1}
+        if dup:
+            raise ValueError(f"cars = {sorted(dup)}: expected unique car names")
+        return self
+
+    @classmethod
+    def uniform(cls, cars: list[Car], interface: Interface | None = None, front: list[Device] | None = None) -> "Train":
+        """A train with the same interface between every pair of cars."""
+        itf = interface or Interface()
+        return cls(cars=cars, interfaces=[itf] * (len(cars) - 1), front=front or [])
+
+
+class RigidWall(Frozen):
+    """An immovable wall, optionally carrying its own devices."""
+
+    kind: Literal["rigid_wall"] = "rigid_wall"
+    devices: list[Device] = Field(default_factory=list, description="devices on the wall")
+
+
+class TrainObstacle(Frozen):
+    """A second train facing the first, its leading car nearest."""
+
+    kind: Literal["train"] = "train"
+    train: Train
+    speed: float = Field(0.0, ge=0, description="speed towards the first train, m/s")
+    brake_deceleration: float | None = Field(
+        None, ge=0, description="braking deceleration of every car, m/s² (friction μ·g); None: unbraked"
+    )
+    brake_slip_velocity: float = Field(0.01, gt=0, description="regularisation speed of the brake friction, m/s")
+
+
+class FreeMass(Frozen):
+    """A free mass with buffers (a wagon, a deformable obstacle)."""
+
+    kind: Literal["free_mass"] = "free_mass"
+    name: str = Field("mass", description="name")
+    mass: float = Field(gt=0, description="kg")
+    devices: list[Device] = Field(default_factory=list, description="devices (buffers) on the mass")
+    speed: float = Field(0.0, ge=0, description="speed towards the train, m/s")
+
+
+Obstacle = Annotated[Union[RigidWall, TrainObstacle, FreeMass], Field(discriminator="kind")]
+for _tag in ("rigid_wall", "train", "free_mass"):
+    register_tag(_tag)
+
+
+class Scenario(Frozen):
+    """A collision scenario. ``railcrash.run(scenario)`` simulates it."""
+
+    name: str = Field("scenario", description="name shown in reports")
+    model: Literal["longitudinal"] = Field("longitudinal", description="which model runs it")
+    speed: float = Field(ge=0, description="initial speed of the train, m/s")
+    train: Train
+    obstacle: Obstacle = Field(default_factory=RigidWall)
+    end_time: float = Field(0.6, gt=0, description="simulated time, s")
+    output_interval: float = Field(1e-3, gt=0, description="interval between recorded samples, s")
+    dt: float | None = Field(None, gt=0, description="time step, s; None: the stable estimate × dt_safety")
+    dt_safety: float = Field(0.9, gt=0, le=1, description="fraction of the stable time step used, -")
+    energy_limit: float = Field(
+        0.05, gt=0, description="energy-balance error (fraction of the initial energy) at which a run is stopped, -"
+    )
+    interface_mass: float = Field(
+        200.0, gt=0, description="mass of the striker plates between two device stacks in series, kg (estimate)"
+    )
+
+    @model_validator(mode="after")
+    def _output_within_run(self) -> "Scenario":
+        if self.output_interval > self.end_time:
+            raise ValueError(
+                f"output_interval = {self.output_interval}: expected at most end_time = {self.end_time} s"
+            )
+        return self
+
+    # --- TOML ------------------------------------------------------------------------
+    @classmethod
+    def from_toml(cls, source: str | Path) -> "Scenario":
+        """Read a scenario from a TOML file (a path) or TOML text."""
+        text = source
+        if isinstance(source, Path) or (isinstance(source, str) and "\n" not in source and source.endswith(".toml")):
+            path = Path(source)
+            try:
+                text = path.read_text(encoding="utf-8")
+            except OSError as e:
+                raise ScenarioError(f"{path}: cannot read the scenario file ({e.strerror})") from None
+        try:
+            data = tomllib.loads(str(text))
+        except tomllib.TOMLDecodeError as e:
+            raise ScenarioError(f"malformed TOML: {e}") from None
+        return cls.parse(data)
+
+    def to_toml(self, path: str | Path | None = None) -> str:
+        """The scenario as TOML text (fields left at None are omitted); written to ``path``
+        if given, atomically."""
+        text = tomli_w.dumps(_drop_none(self.model_dump(mode="python")))
+        if path is not None:
+            from ._io import write_text_atomic
+
+            write_text_atomic(Path(path), text)
+        return text
+
+    def to_spec(self) -> dict[str, Any]:
+        """The plain dict the Rust core reads."""
+        return self.model_dump(mode="python")
+
+
+def _drop_none(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {k: _drop_none(v) for k, v in obj.items() if v is not None}
+    if isinstance(obj, (list, tuple)):
+        return [_drop_none(v) for v in obj]
+    return obj
