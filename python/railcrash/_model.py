@@ -15,14 +15,16 @@ _VALUE_ERROR = re.compile(r"^Value error, (?P<param>[A-Za-z_][\w.\[\]]*) = (?P<r
 
 def _path(loc: tuple[Any, ...]) -> str:
     out = ""
+    prev: Any = None
     for part in loc:
         if isinstance(part, int):
             out += f"[{part}]"
+        elif part in _TAGS and prev is not None and not isinstance(prev, int) and prev not in _TAGS:
+            # A discriminated union puts its tag ("staged_coupler") after the field name.
+            pass
         else:
-            # Discriminated unions add the tag ("staged_coupler") to the location: drop it.
-            if part in _TAGS:
-                continue
             out += f".{part}" if out else str(part)
+        prev = part
     return out
 
 

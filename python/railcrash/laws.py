@@ -202,6 +202,9 @@ class Crush(_AxialLaw):
     )
     densification_stiffness: float = Field(5.0e8, gt=0, description="stiffness past the usable stroke, N/m (estimate)")
     unloading_stiffness: float | None = Field(None, gt=0, description="N/m; None: the steepest loading slope")
+    damping: float = Field(
+        0.0, ge=0, description="viscous damping while in contact and not crushing (damps ringing), N·s/m"
+    )
 
 
 class SpringDamper(_AxialLaw):

@@ -96,9 +96,24 @@ def reference_1d() -> Scenario:
 
 
 # --- exact-oracle cases ----------------------------------------------------------------
-def _rigid_plastic(force: float, stroke: float = 50.0, stiffness: float = 1e9) -> Crush:
-    """A stiff rigid–plastic element: plateau ``force`` reached in force/stiffness."""
-    return Crush(plateau_force=force, stroke=stroke, initial_stiffness=stiffness, densification_stiffness=stiffness)
+ORACLE_STIFFNESS = 1e11
+"""Elastic stiffness of the oracle cases' rigid–plastic elements, N/m. The oracles are
+rigid–plastic; a finite stiffness k delays each element's yield by the time its elastic
+deflection F/k takes to build up, during which the cars ahead decelerate harder. At
+1e9 N/m that costs 3.8 % of the front crush of `front-3000`, at 1e11 N/m 0.4 %."""
+ORACLE_DAMPING = 5e7
+"""Damping of their elastic part, N·s/m: half the critical 2·√(k·m) for k = 1e11 N/m and
+m = 25 t, so that stress waves die out as the rigid–plastic model assumes (damping acts
+only while an element does not crush)."""
+
+
+def _rigid_plastic(force: float, stroke: float = 50.0, stiffness: float = ORACLE_STIFFNESS,
+                   damping: float = ORACLE_DAMPING) -> Crush:
+    """A stiff, damped rigid–plastic element: plateau ``force`` over ``stroke``, then a
+    hard stop of the same stiffness that unloads ten times stiffer (an inelastic stop, as
+    the oracle's locking assumes)."""
+    return Crush(plateau_force=force, stroke=stroke, initial_stiffness=stiffness, densification_stiffness=stiffness,
+                 unloading_stiffness=10 * stiffness, damping=damping)
 
 
 def single_absorber(mass: float = 50_000.0, speed: float = 25 * KMH, force: float = 1.5e6) -> Scenario:
@@ -106,7 +121,7 @@ def single_absorber(mass: float = 50_000.0, speed: float = 25 * KMH, force: floa
     return Scenario(
         name="single-absorber",
         speed=speed,
-        train=Train(cars=[Car(name="M1", mass=mass)], front=[Device(name="absorber", law=_rigid_plastic(force))]),
+        train=Train(cars=[Car(name="M1", mass=mass)], front=[Device(name="absorber", law=_rigid_plastic(force, damping=0.0))]),
         end_time=1.2 * mass * speed / force,
         output_interval=1e-4,
     )

@@ -187,6 +187,7 @@ proptest! {
             peak_width: 0.02,
             densification_stiffness: 1e8,
             unloading_stiffness: None,
+            damping: 0.0,
         }).unwrap());
         check_energy(&law, &path)?;
     }

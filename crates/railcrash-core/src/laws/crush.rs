@@ -31,6 +31,11 @@ pub struct CrushParams {
     pub densification_stiffness: f64,
     /// Unloading stiffness, N/m (None: the steepest loading slope).
     pub unloading_stiffness: Option<f64>,
+    /// Viscous damping of the elastic part, N·s/m: it acts while the element is in
+    /// contact and not crushing (below its envelope), so it damps ringing of stiff
+    /// elements without adding to the crush force.
+    #[serde(default)]
+    pub damping: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -72,6 +77,7 @@ impl Crush {
         let stroke = positive("stroke", p.stroke)?;
         let k0 = positive("initial_stiffness", p.initial_stiffness)?;
         let w = non_negative("peak_width", p.peak_width)?;
+        non_negative("damping", p.damping)?;
         let kd = positive("densification_stiffness", p.densification_stiffness)?;
         let d_peak = fpk / k0;
         let plateau_start = d_peak + w;
@@ -125,8 +131,12 @@ impl Crush {
         }
     }
 
-    pub fn update(&self, h: &mut AxialHistory, d: f64) -> f64 {
-        let f = self.bounds().update(h.deflection, h.force, d);
+    /// Force at deflection d and rate v. `h.force` keeps the rate-independent part.
+    pub fn update(&self, h: &mut AxialHistory, d: f64, v: f64) -> f64 {
+        let b = self.bounds();
+        let f = b.update(h.deflection, h.force, d);
+        let elastic = f > 0.0 && f < b.upper_at(d) * (1.0 - 1e-12);
+        let viscous = if elastic { self.p.damping * v } else { 0.0 };
         h.max_deflection = h.max_deflection.max(d);
         h.stage = if f <= 0.0 {
             stage::IDLE
@@ -140,7 +150,8 @@ impl Crush {
         h.max_stage = h.max_stage.max(h.stage);
         h.deflection = d;
         h.force = f;
-        f
+        // Damping may slow an unloading element but never make it pull.
+        (f + viscous).max(0.0)
     }
 
     pub fn increment_work(&self, h: &AxialHistory, d1: f64) -> f64 {

@@ -63,7 +63,7 @@ impl AxialLaw {
         match self {
             AxialLaw::PiecewiseLinear(l) => l.update(h, d),
             AxialLaw::StagedCoupler(l) => l.update(h, d),
-            AxialLaw::Crush(l) => l.update(h, d),
+            AxialLaw::Crush(l) => l.update(h, d, v),
             AxialLaw::SpringDamper(l) => l.update(h, d, v),
             AxialLaw::BumpStop(l) => l.update(h, d),
         }
@@ -120,6 +120,7 @@ impl AxialLaw {
     pub fn damping(&self) -> f64 {
         match self {
             AxialLaw::SpringDamper(l) => l.damping,
+            AxialLaw::Crush(l) => l.params().damping,
             _ => 0.0,
         }
     }

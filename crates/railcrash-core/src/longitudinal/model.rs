@@ -390,14 +390,15 @@ impl Model {
                     (true, false) => other_front,
                     _ => train_front,
                 };
+                // In the obstacle train's own sense the contact lies ahead of its leading car.
                 b.devices(
                     &train.front,
                     "obstacle.train.front",
                     "B.front.",
                     ElementKind::ObstacleDevice,
                     Facing::Backward,
-                    other_front,
                     if has_front { contact } else { train_front },
+                    other_front,
                 )?;
                 b.devices(
                     &s.train.front,
