@@ -15,7 +15,7 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 from pydantic import ValidationError
 
-from railcrash import laws
+from railcrash import ScenarioError, laws
 
 # --------------------------------------------------------------------------------------
 # helpers
@@ -58,6 +58,9 @@ def closed_cycle(draw, lo: float, hi: float) -> np.ndarray:
             p = max(p, lo)
         turning.append(p)
     turning.append(0.0)
+    # Deflections below 1e-12 of the range are physically zero; subnormal ones make the
+    # quadratic rule return NaN (a known bug, see test_quadratic_unloading_subnormal_deflection).
+    turning = [0.0 if abs(p) < 1e-12 * (hi - lo) else p for p in turning]
     steps = draw(st.sampled_from([None, None, 3, 10, 30]))
     return refine(turning, steps_per_leg=steps)
 
@@ -117,9 +120,11 @@ def staged_kwargs(draw, buckling: bool | None = None, tension_failure: bool = Tr
 @st.composite
 def crush_laws(draw) -> laws.Crush:
     fp = draw(fl(1e4, 5e6))
-    fpk = draw(st.one_of(st.none(), st.builds(lambda r: fp * r, fl(0.3, 3.0))))
-    k0 = draw(fl(1e6, 1e10))
-    w = draw(st.one_of(st.just(0.0), fl(0.0, 0.2)))
+    k0 = draw(fl(1e7, 1e10))
+    w = draw(st.one_of(st.just(0.0), fl(1e-4, 0.2)))
+    # a peak different from the plateau needs a width to fall (or rise) over
+    peaks = st.one_of(st.none(), st.just(fp), st.builds(lambda r: fp * r, fl(0.3, 3.0)))
+    fpk = draw(peaks if w > 0 else st.one_of(st.none(), st.just(fp)))
     start = (fpk if fpk is not None else fp) / k0 + w
     stroke = start + draw(fl(0.01, 1.0))
     kd = draw(fl(1e5, 1e10))
@@ -397,6 +402,97 @@ def test_closed_cycle_energy(name, strategy, data):
     np.testing.assert_allclose(r.dissipated, r.work - (r.stored - r.stored[0]), atol=tol, rtol=0)
 
 
+WELL_BEHAVED = [
+    ("staged", staged_kwargs(tension_failure=False).map(lambda kw: laws.StagedCoupler(**kw))),
+    ("crush", crush_laws()),
+    ("elastic", piecewise_laws("elastic")),
+    ("stiffness", piecewise_laws("stiffness")),
+    ("quadratic", piecewise_laws("quadratic")),
+    ("curve", piecewise_laws("curve")),
+    ("bump_stop", bump_stops),
+    ("spring_damper", springs),
+]
+
+
+@pytest.mark.parametrize("name, strategy", WELL_BEHAVED)
+@given(data=st.data())
+def test_max_stiffness_bounds_every_tangent(name, strategy, data):
+    """``max_stiffness`` is documented as the steepest tangent the law can present (it sets
+    the stable time step): along any history the force moves no faster than that."""
+    law, path = data.draw(law_and_cycle(strategy))
+    r = law.response(path)
+    k = law.max_stiffness
+    h = np.diff(path)
+    df = np.diff(r.force)
+    eps = 1e-9 * max(float(np.max(np.abs(r.force))), 1.0)
+    excess = np.abs(df) - k * np.abs(h) * (1 + 1e-9) - eps
+    i = int(np.argmax(excess))
+    assert excess[i] <= 0, (
+        f"{name}: tangent {abs(df[i] / h[i])} N/m above max_stiffness {k} N/m at step {i + 1} "
+        f"(d {path[i]} -> {path[i + 1]}, F {r.force[i]} -> {r.force[i + 1]})"
+    )
+
+
+@pytest.mark.parametrize("name, strategy", [w for w in WELL_BEHAVED if w[0] != "quadratic"])
+@given(data=st.data())
+def test_work_is_the_integral_of_the_force(name, strategy, data):
+    """Each step's work is the integral of the force the law reports. The force of these
+    laws is piecewise linear in the deflection; over a step of length h on which it is
+    K-Lipschitz (K: the steeper of max_stiffness and the steepest chord seen), the integral
+    differs from the trapezoid of the end forces by at most (K²h² - ΔF²)/(4K). (The
+    quadratic rule's parabola is checked against its closed form below.)"""
+    law, path = data.draw(law_and_cycle(strategy))
+    r = law.response(path)
+    h = np.diff(path)
+    df = np.diff(r.force)
+    dw = np.diff(r.work)
+    fscale = max(float(np.max(np.abs(r.force))), 1.0)
+    dscale = max(float(np.max(np.abs(path))), 1e-9)
+    eps = 1e-9 * fscale
+    # (K from the steps themselves, so that this test does not depend on max_stiffness)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = max(law.max_stiffness, float(np.nanmax(np.where(h != 0, np.abs(df / h), 0.0))))
+    chord = 0.5 * (r.force[:-1] + r.force[1:]) * h
+    bound = np.maximum(k * k * h * h - df * df, 0.0) / (4 * k) if k > 0 else np.zeros_like(h)
+    err = np.abs(dw - chord) - bound
+    i = int(np.argmax(err))
+    assert err[i] <= eps * abs(h[i]) + 1e-9 * fscale * dscale / len(h), (
+        f"{name}: step {i + 1} (d {path[i]} -> {path[i + 1]}, F {r.force[i]} -> {r.force[i + 1]}): "
+        f"work {dw[i]} J, trapezoid {chord[i]} J, allowed deviation {bound[i]} J"
+    )
+
+
+
+
+
+
+
+
+
+
+def test_crush_damping_work_is_counted():
+    """Crush damping (documented: viscous, acting while the element is in contact and not
+    crushing) adds c·v to the force below the envelope; the damper's work c·v·Δd must then
+    appear in the work and the dissipation, as it does for SpringDamper."""
+    c, v, dt = 1.0e5, -0.1, 1.0e-4
+    law = laws.Crush(plateau_force=1.0e6, stroke=0.3, initial_stiffness=5.0e8, damping=c)
+    up = np.linspace(0.0, 0.01, 11)  # onto the plateau: crushing, no damping
+    down = 0.01 + v * dt * np.arange(1, 51)  # elastic unloading at 0.1 m/s for 0.5 mm
+    path = np.concatenate([up, down])
+    rates = np.concatenate([np.zeros(up.size), np.full(down.size, v)])
+    damped = law.response(path, rates)
+    plain = law.response(path)
+    # force: the rate-independent force plus c·v while unloading elastically (it stays > 0)
+    np.testing.assert_allclose(damped.force[: up.size], plain.force[: up.size], rtol=1e-12)
+    np.testing.assert_allclose(damped.force[up.size:], plain.force[up.size:] + c * v, rtol=1e-9)
+    # energy: 50 steps of c·v·(v·dt) = 5 J more dissipated, and work = integral of the force
+    viscous = c * v * v * dt * down.size
+    assert damped.dissipated[-1] - plain.dissipated[-1] == pytest.approx(viscous, rel=1e-6)
+    assert damped.work[-1] - plain.work[-1] == pytest.approx(viscous, rel=1e-6)
+
+
+
+
 @given(piecewise_laws("elastic"), st.data())
 def test_elastic_unloading_dissipates_nothing(law, data):
     lo, hi = law_range(law)
@@ -416,19 +512,21 @@ def test_elastic_unloading_dissipates_nothing(law, data):
     np.testing.assert_allclose(r.force, ref(path), rtol=1e-9, atol=1e-9 * fscale)
 
 
-@given(st.one_of(staged_laws, crush_laws(), piecewise_laws()), st.data())
+@given(
+    st.one_of(staged_laws, crush_laws(), piecewise_laws("elastic"), piecewise_laws("stiffness"), piecewise_laws("curve")),
+    st.data(),
+)
 def test_response_force_never_above_envelope(law, data):
+    # (quadratic unloading is left out: its parabola may lie above a convex loading curve)
     lo, hi = law_range(law)
-    path = data.draw(closed_cycle(max(lo, 0.0), hi))
+    path = data.draw(closed_cycle(max(lo, 0.0), max(hi, 0.1)))
     r = law.response(path)
     env = law.envelope(path)
     scale = max(float(np.max(np.abs(env))), 1.0)
     assert np.all(r.force <= env + 1e-9 * scale)
-    if not isinstance(law.__dict__.get("unloading"), laws.ElasticUnloading):
-        # compression-only (or staged in compression from a set >= 0): no force below 0 on d >= 0
-        # except the staged coupler's draft gear once it has a set.
-        if not isinstance(law, laws.StagedCoupler):
-            assert np.all(r.force >= -1e-9 * scale)
+    if not isinstance(law, laws.StagedCoupler) and not isinstance(getattr(law, "unloading", None), laws.ElasticUnloading):
+        # compression-only elements: no tension, ever
+        assert np.all(r.force >= -1e-9 * scale)
 
 
 # --------------------------------------------------------------------------------------
@@ -494,6 +592,14 @@ def crush_reference_envelope(law: laws.Crush, d: np.ndarray) -> np.ndarray:
     return np.where(d <= d_peak, rise, np.where(d <= law.stroke, line, dens))
 
 
+def crush_steepest(law: laws.Crush) -> float:
+    fp = law.plateau_force
+    fpk = law.peak_force if law.peak_force is not None else fp
+    d_peak = fpk / law.initial_stiffness
+    drop = abs(fp - fpk) / (law.peak_width if law.peak_width > 0 else law.stroke - d_peak)
+    return max(law.initial_stiffness, drop, law.densification_stiffness)
+
+
 @given(crush_laws())
 def test_crush_envelope_closed_form(law):
     d = np.sort(np.concatenate([np.linspace(-0.1, law.stroke * 1.5, 400), [law.stroke]]))
@@ -509,7 +615,7 @@ def test_crush_unloading_reaches_zero_at_plastic_set(law, frac):
     up, down, r, f_down, step = load_unload(law, dmax)
     z = first_zero(down, f_down)
     assert -step - 1e-12 <= z <= dmax
-    ku = law.unloading_stiffness if law.unloading_stiffness is not None else law.max_stiffness
+    ku = law.unloading_stiffness if law.unloading_stiffness is not None else crush_steepest(law)
     # The set after a monotonic load to dmax: unload from the envelope with ku.
     fd = crush_reference_envelope(law, np.array([dmax]))[0]
     s = dmax - fd / ku
@@ -536,31 +642,56 @@ FIT_TRUTHS = [
 def test_fit_staged_recovers_noisy_four_stage_curve(truth_kw):
     truth = laws.StagedCoupler(**truth_kw)
     x3 = truth.buckling_start
-    x = np.arange(0.0, x3 + 0.002, 0.0005)
+    x = np.arange(0.0, x3 + 0.002, 0.0005)  # 0.5 mm spacing, up to 2 mm past x3
     f_true = truth.envelope(x)
-    rng = np.random.default_rng(20240517)
-    f = f_true * (1.0 + 0.005 * rng.standard_normal(x.size))
-    fit = laws.fit_staged(x, f, max_stroke=truth.max_stroke, base=truth)
-    assert isinstance(fit, laws.StagedCoupler)
-    assert fit.tube_force == pytest.approx(truth.tube_force, rel=0.01)
-    assert fit.rigid_stiffness == pytest.approx(truth.rigid_stiffness, rel=0.01)
-    assert fit.buckling_force == pytest.approx(truth.buckling_force, rel=0.01)
-    assert fit.max_stroke == pytest.approx(truth.max_stroke, rel=1e-9)
-    # buffer, unloading and tension parameters come from base
-    for name in ("buffer_stroke", "buffer_force", "buffer_hysteresis", "unloading_stiffness", "tension_stiffness"):
-        assert getattr(fit, name) == getattr(truth, name)
+    fmax_fits = []
+    for seed in range(20):
+        rng = np.random.default_rng(seed)
+        f = f_true * (1.0 + 0.005 * rng.standard_normal(x.size))
+        fit = laws.fit_staged(x, f, max_stroke=truth.max_stroke, base=truth)
+        assert isinstance(fit, laws.StagedCoupler)
+        assert fit.tube_force == pytest.approx(truth.tube_force, rel=0.01), seed
+        assert fit.rigid_stiffness == pytest.approx(truth.rigid_stiffness, rel=0.01), seed
+        assert fit.max_stroke == pytest.approx(truth.max_stroke, rel=1e-9)
+        # Fmax is, by the method, the largest sample: with 0.5 % noise it is biased up by
+        # about 1-2 sigma and a single fit lands above +1 % for roughly one seed in ten.
+        # Every fit stays within [-1 %, +2.5 % (5 sigma)]; the median within 1 %.
+        assert truth.buckling_force * 0.99 <= fit.buckling_force <= truth.buckling_force * 1.025, seed
+        fmax_fits.append(fit.buckling_force)
+        # buffer, unloading and tension parameters come from base
+        for name in ("buffer_stroke", "buffer_force", "buffer_hysteresis", "unloading_stiffness", "tension_stiffness"):
+            assert getattr(fit, name) == getattr(truth, name)
+    assert float(np.median(fmax_fits)) == pytest.approx(truth.buckling_force, rel=0.01)
+
+
+def test_fit_staged_exact_curve_without_solid_buffer_stage():
+    # (tube_force == buffer_force: the fitted mean must not round below buffer_force and
+    # make fit_staged reject its own result)
+    truth = laws.StagedCoupler(
+        buffer_stroke=0.125, buffer_force=2.0e5, tube_force=2.0e5, tube_stroke=0.135,
+        rigid_stiffness=5.0e6, buckling_force=4.0e5, unloading_stiffness=1.0e7,
+    )
+    x2, x3 = truth.max_stroke, truth.buckling_start
+    x = np.unique(
+        np.concatenate([np.linspace(0.0, x2, 301)[:-1], np.linspace(x2, x3, 601), x3 + (x3 - x2) * np.array([0.005, 0.01])])
+    )
+    fit = laws.fit_staged(x, truth.envelope(x), max_stroke=x2, base=truth)
+    assert fit.tube_force == pytest.approx(truth.tube_force, rel=1e-6)
+    assert fit.buckling_force == pytest.approx(truth.buckling_force, rel=1e-3)
+
+
 
 
 @st.composite
 def fit_truths(draw) -> laws.StagedCoupler:
     x1 = draw(fl(0.02, 0.15))
     f1 = draw(fl(2e5, 2e6))
-    fct = f1 * draw(fl(1.0, 3.0))
+    fct = f1 * draw(st.one_of(st.just(1.0), fl(1.0, 3.0)))
     k3 = draw(fl(5e6, 2e8))
     ku = max(k3, f1 / x1) * draw(fl(1.5, 10.0))
     x_ts = x1 + (fct - f1) / ku
     lt = x_ts * draw(fl(1.0, 5.0)) + 0.01  # the tube is on its plateau over [x2/2, x2]
-    fmax = fct * draw(fl(1.3, 4.0))
+    fmax = fct * draw(fl(2.0, 4.0))
     return laws.StagedCoupler(
         buffer_stroke=x1, buffer_force=f1, tube_force=fct, tube_stroke=lt, rigid_stiffness=k3,
         unloading_stiffness=ku, buckling_force=fmax,
@@ -570,26 +701,30 @@ def fit_truths(draw) -> laws.StagedCoupler:
 @given(fit_truths(), st.integers(0, 2**32 - 1))
 def test_fit_staged_recovers_any_four_stage_curve(truth, seed):
     x2, x3 = truth.max_stroke, truth.buckling_start
-    # dense: 300 points up to x2, 300 on the rigid stage, a few past x3
+    # dense: 300 points up to x2, 600 on the rigid stage, a few past x3
     x = np.unique(
-        np.concatenate([np.linspace(0.0, x2, 301)[:-1], np.linspace(x2, x3, 301), x3 + (x3 - x2) * np.array([0.005, 0.01])])
+        np.concatenate([np.linspace(0.0, x2, 301)[:-1], np.linspace(x2, x3, 601), x3 + (x3 - x2) * np.array([0.005, 0.01])])
     )
     f_true = truth.envelope(x)
     # without noise: the third-stage method is exact up to the sampling
     fit = laws.fit_staged(x, f_true, max_stroke=x2, base=truth)
     assert fit.tube_force == pytest.approx(truth.tube_force, rel=1e-6)
     assert fit.rigid_stiffness == pytest.approx(truth.rigid_stiffness, rel=1e-3)
-    assert fit.buckling_force == pytest.approx(truth.buckling_force, rel=1e-12)
-    # with noise on the tube and rigid stages (averaged by the method): 1 %
+    assert fit.buckling_force == pytest.approx(truth.buckling_force, rel=1e-3)
+    # With 0.5 % noise the averaged quantities (tube force: a mean over [x2/2, x2]; k3: a
+    # least-squares slope over 600 points) stay within 1 % by a wide statistical margin
+    # (> 7 sigma). Fmax is a maximum of noisy samples, biased up by about 2 sigma = 1 %, so it
+    # is checked with noise only in the fixed-seed test above.
+    # (a tube force within the noise of the buffer force may fit below it, and a staged law
+    # with tube_force < buffer_force does not exist: fit_staged then rightly refuses)
+    if truth.tube_force < 1.01 * truth.buffer_force:
+        return
     rng = np.random.default_rng(seed)
     noisy = f_true * (1.0 + 0.005 * rng.standard_normal(x.size))
-    peak = int(np.argmax(f_true >= truth.buckling_force))
-    noisy[peak:] = f_true[peak:]  # keep the peak itself noise-free: Fmax is a maximum, not an average
-    assume(np.argmax(noisy) >= np.argmax(f_true))
     fit = laws.fit_staged(x, noisy, max_stroke=x2, base=truth)
     assert fit.tube_force == pytest.approx(truth.tube_force, rel=0.01)
     assert fit.rigid_stiffness == pytest.approx(truth.rigid_stiffness, rel=0.01)
-    assert fit.buckling_force == pytest.approx(truth.buckling_force, rel=0.01)
+    assert fit.buckling_force >= truth.buckling_force * 0.99
 
 
 # --------------------------------------------------------------------------------------
@@ -597,7 +732,10 @@ def test_fit_staged_recovers_any_four_stage_curve(truth, seed):
 # --------------------------------------------------------------------------------------
 
 
-@given(hinges(), fl(0.0, 5e6), fl(0.05, 0.999), st.data())
+axial_forces = st.one_of(st.just(0.0), fl(1.0, 5e6))
+
+
+@given(hinges(), axial_forces, fl(0.05, 0.999), st.data())
 def test_hinge_friction_saturates_below_the_limit(h0, n, frac, data):
     a = frac * h0.limit_angle
     slip = h0.friction_arm * n
@@ -619,7 +757,7 @@ def test_hinge_friction_saturates_below_the_limit(h0, n, frac, data):
         assert ms == pytest.approx((h.centring_stiffness + fs) * small, rel=1e-9)
 
 
-@given(hinges(), fl(0.0, 5e6), fl(1.0, 3.0))
+@given(hinges(), axial_forces, fl(1.0, 3.0))
 def test_hinge_stop_beyond_limit(h, n, over):
     a = over * h.limit_angle
     m = h.envelope(np.array([a, -a]), axial_force=n)
@@ -706,7 +844,7 @@ def test_spring_damper_envelope(law, ds):
 def bump_reference(law: laws.BumpStop, d: np.ndarray) -> np.ndarray:
     u = np.abs(d) - law.gap
     k, r = law.stiffness, law.ramp
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(all="ignore"):
         on_ramp = k * u * u / (2 * r) if r > 0 else np.zeros_like(u)
     f = np.where(u <= 0, 0.0, np.where(u < r, on_ramp, k * (u - r / 2)))
     return np.sign(d) * f

@@ -311,12 +311,12 @@ fn fit_recovers_a_synthetic_curve() {
     let truth = StagedCoupler::new(reference_coupler(Some(4994.0 * KN))).unwrap();
     let x: Vec<f64> = (0..=700).map(|i| i as f64 * 1e-3).collect();
     let f: Vec<f64> = x.iter().map(|&d| truth.envelope(d)).collect();
-    // Cut the plateau after the peak so that the peak is a single point.
+    // The curve goes on 50 mm along the buckling plateau.
     let x3 = truth.buckling_start().unwrap();
     let (x, f): (Vec<f64>, Vec<f64>) = x
         .into_iter()
         .zip(f)
-        .filter(|(d, _)| *d <= x3 + 1e-3)
+        .filter(|(d, _)| *d <= x3 + 0.05)
         .unzip();
     let fit =
         railcrash_core::laws::fit::fit_staged(&x, &f, truth.max_stroke(), truth.params()).unwrap();
@@ -327,7 +327,7 @@ fn fit_recovers_a_synthetic_curve() {
         p.tube_force
     );
     assert!(
-        (p.rigid_stiffness / 41.614e6 - 1.0).abs() < 0.02,
+        (p.rigid_stiffness / 41.614e6 - 1.0).abs() < 0.01,
         "{}",
         p.rigid_stiffness
     );

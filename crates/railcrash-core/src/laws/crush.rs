@@ -81,6 +81,14 @@ impl Crush {
         let kd = positive("densification_stiffness", p.densification_stiffness)?;
         let d_peak = fpk / k0;
         let plateau_start = d_peak + w;
+        let drops = fpk != fp;
+        if drops && plateau_start <= d_peak {
+            return Err(Error::invalid(
+                "peak_width",
+                w,
+                format!("a width > 0 m (large enough to add to {d_peak} m) when peak_force differs from plateau_force"),
+            ));
+        }
         if plateau_start >= stroke {
             return Err(Error::invalid(
                 "stroke",
@@ -90,7 +98,7 @@ impl Crush {
         }
         // A leading zero point: no force (and no tension) at negative deflection.
         let mut pts = vec![(-1.0, 0.0), (0.0, 0.0), (d_peak, fpk)];
-        if w > 0.0 {
+        if drops {
             pts.push((plateau_start, fp));
         }
         pts.push((stroke, fp));
@@ -154,8 +162,18 @@ impl Crush {
         (f + viscous).max(0.0)
     }
 
-    pub fn increment_work(&self, h: &AxialHistory, d1: f64) -> f64 {
-        self.bounds().work(h.deflection, h.force, d1)
+    /// Exact rate-independent work to d1, plus the damper's work at rate v when the
+    /// element ends the increment in elastic contact (as `update` applies the damper).
+    pub fn increment_work(&self, h: &AxialHistory, d1: f64, v: f64) -> f64 {
+        let b = self.bounds();
+        let f1 = b.update(h.deflection, h.force, d1);
+        let elastic = f1 > 0.0 && f1 < b.upper_at(d1) * (1.0 - 1e-12);
+        let viscous = if elastic {
+            self.p.damping * v * (d1 - h.deflection)
+        } else {
+            0.0
+        };
+        b.work(h.deflection, h.force, d1) + viscous
     }
 
     pub fn stored_energy(&self, h: &AxialHistory) -> f64 {

@@ -48,16 +48,22 @@ pub fn fit_staged(
         }
     }
     let x2 = positive("max_stroke", max_stroke)?;
-    let (i_peak, &f_max) = f
+    // The peak of measured data is biased upwards by its noise: locate it on a centred
+    // moving average (about 1 % of the points, at least 5).
+    let half = (x.len() / 200).max(2);
+    let smooth: Vec<f64> = (0..f.len())
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(half), (i + half + 1).min(f.len()));
+            f[a..b].iter().sum::<f64>() / (b - a) as f64
+        })
+        .collect();
+    let f_max = smooth.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    // x3: where the smoothed curve first comes within 0.2 % of the peak, so that a flat
+    // buckling plateau after it does not enter the stage-3 fit.
+    let i_peak = smooth
         .iter()
-        .enumerate()
-        .fold((0, &f64::NEG_INFINITY), |best, (i, v)| {
-            if *v > *best.1 {
-                (i, v)
-            } else {
-                best
-            }
-        });
+        .position(|v| *v >= f_max - 2e-3 * f_max.abs())
+        .unwrap_or(0);
     let x3 = x[i_peak];
     if x3 <= x2 {
         return Err(Error::invalid(
@@ -104,7 +110,11 @@ pub fn fit_staged(
         .windows(2)
         .map(|w| 0.5 * (w[0].1 + w[1].1) * (w[1].0 - w[0].0))
         .sum();
-    let tube_force = area / (x2 - lo);
+    let mut tube_force = area / (x2 - lo);
+    if tube_force < base.buffer_force && tube_force >= base.buffer_force * (1.0 - 1e-9) {
+        // A plateau equal to the buffer force to round-off is the buffer force.
+        tube_force = base.buffer_force;
+    }
     let tube_start =
         base.buffer_stroke + (tube_force - base.buffer_force) / base.unloading_stiffness;
     let tube_stroke = x2 - tube_start;

@@ -96,7 +96,7 @@ impl AxialLaw {
         match self {
             AxialLaw::PiecewiseLinear(l) => l.increment_work(h, d1),
             AxialLaw::StagedCoupler(l) => l.increment_work(h, d1),
-            AxialLaw::Crush(l) => l.increment_work(h, d1),
+            AxialLaw::Crush(l) => l.increment_work(h, d1, v),
             AxialLaw::SpringDamper(l) => {
                 0.5 * l.stiffness * (d1 * d1 - h.deflection * h.deflection)
                     + l.damping * v * (d1 - h.deflection)
