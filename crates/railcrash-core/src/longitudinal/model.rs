@@ -299,6 +299,56 @@ impl Builder {
     }
 }
 
+impl Builder {
+    /// The train's front devices against an obstacle node carrying its own devices: two
+    /// stacks in series meet at an interface plate; a single stack acts directly.
+    fn meet(
+        &mut self,
+        obstacle: usize,
+        devices: &[spec::Device],
+        prefix: &str,
+        train_devices: &[spec::Device],
+        train_front: usize,
+        plate_mass: f64,
+    ) -> Result<()> {
+        if devices.is_empty() && train_devices.is_empty() {
+            return Err(Error::invalid(
+                "obstacle.devices",
+                "[]",
+                "devices on the obstacle or on the train front (train.front): nothing would meet",
+            ));
+        }
+        let contact = if devices.is_empty() || train_devices.is_empty() {
+            obstacle
+        } else {
+            self.node("interface".into(), plate_mass, 0.0, None)
+        };
+        let behind = if train_devices.is_empty() {
+            train_front
+        } else {
+            contact
+        };
+        self.devices(
+            devices,
+            "obstacle.devices",
+            prefix,
+            ElementKind::ObstacleDevice,
+            Facing::Forward,
+            obstacle,
+            behind,
+        )?;
+        self.devices(
+            train_devices,
+            "train.front",
+            "front.",
+            ElementKind::FrontDevice,
+            Facing::Forward,
+            contact,
+            train_front,
+        )
+    }
+}
+
 impl Model {
     pub fn build(s: &Scenario) -> Result<Model> {
         let speed = non_negative("speed", s.speed)?;
@@ -324,31 +374,13 @@ impl Model {
         match &s.obstacle {
             Obstacle::RigidWall { devices } => {
                 let wall = fixed(&mut b, "wall");
-                if devices.is_empty() && !has_front {
-                    return Err(Error::invalid("obstacle.devices", "[]", "devices on the wall or on the train front (train.front): nothing would meet the wall"));
-                }
-                let contact = if devices.is_empty() || !has_front {
-                    wall
-                } else {
-                    b.node("interface".into(), plate_mass, 0.0, None)
-                };
-                b.devices(
-                    devices,
-                    "obstacle.devices",
-                    "wall.",
-                    ElementKind::ObstacleDevice,
-                    Facing::Forward,
+                b.meet(
                     wall,
-                    if has_front { contact } else { train_front },
-                )?;
-                b.devices(
+                    devices,
+                    "wall.",
                     &s.train.front,
-                    "train.front",
-                    "front.",
-                    ElementKind::FrontDevice,
-                    Facing::Forward,
-                    contact,
                     train_front,
+                    plate_mass,
                 )?;
             }
             Obstacle::Train {
@@ -419,35 +451,13 @@ impl Model {
                 let m = positive("obstacle.mass", *mass)?;
                 let v_m = non_negative("obstacle.speed", *v_m)?;
                 let body = b.node(name.clone(), m, -v_m, None);
-                if devices.is_empty() && !has_front {
-                    return Err(Error::invalid(
-                        "obstacle.devices",
-                        "[]",
-                        "devices on the mass or on the train front",
-                    ));
-                }
-                let contact = if devices.is_empty() || !has_front {
-                    body
-                } else {
-                    b.node("interface".into(), plate_mass, 0.0, None)
-                };
-                b.devices(
-                    devices,
-                    "obstacle.devices",
-                    &format!("{name}."),
-                    ElementKind::ObstacleDevice,
-                    Facing::Forward,
+                b.meet(
                     body,
-                    if has_front { contact } else { train_front },
-                )?;
-                b.devices(
+                    devices,
+                    &format!("{name}."),
                     &s.train.front,
-                    "train.front",
-                    "front.",
-                    ElementKind::FrontDevice,
-                    Facing::Forward,
-                    contact,
                     train_front,
+                    plate_mass,
                 )?;
             }
         }
