@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -55,12 +56,12 @@ def format_summary(s: dict[str, Any], wall_time: float | None = None) -> str:
         out.append("")
     f = s["front"]
     out.append(f"Front: peak force {kn(f['max_force'])} kN, crush {mm(f['crush'])} mm")
-    for d in f["devices"]:
+    for d in f.get("devices", []):
         out.append(f"  {d['name']}: peak {kn(d['max_force'])} kN, crush {mm(d['crush'])} mm")
-    for d in s["obstacle_devices"]:
+    for d in s.get("obstacle_devices", []):
         out.append(f"  obstacle {d['name']}: peak {kn(d['max_force'])} kN, crush {mm(d['crush'])} mm")
     out.append("")
-    if s["structures"]:
+    if s.get("structures"):
         worst = sorted(s["structures"], key=lambda e: -e["max_force"])[:4]
         out.append("Car-body ends (highest loads): " + ", ".join(f"{e['name']} {kn(e['max_force'])} kN / {mm(e['crush'])} mm" for e in worst))
         out.append("")
@@ -75,9 +76,14 @@ def format_summary(s: dict[str, Any], wall_time: float | None = None) -> str:
         "",
         f"Energy: initial {e['initial'] / 1e6:.3f} MJ, final kinetic {e['final_kinetic'] / 1e6:.3f} MJ, "
         f"stored {e['stored'] / 1e6:.3f} MJ, dissipated {e['dissipated'] / 1e6:.3f} MJ",
-        "  dissipated by " + ", ".join(f"{k} {v / 1e6:.3f} MJ" for k, v in e["dissipated_by_kind"].items() if abs(v) > 0),
+        "  " + ("dissipated by " if "dissipated_by_kind" in e else "work taken by ")
+        + ", ".join(
+            f"{k} {v / 1e6:.3f} MJ" for k, v in e.get("dissipated_by_kind", e.get("work_by_kind", {})).items() if abs(v) > 0
+        ),
         f"  balance error {e['balance_error'] * 100:.4f} % (worst {e['max_balance_error'] * 100:.4f} %)",
     ]
+    if s["model"] == "multibody":
+        out += _multibody_sections(s)
     key = [ev for ev in s["events"] if ev["kind"] not in ("contact_closed", "contact_opened")]
     if key:
         out += ["", "Events"]
@@ -85,6 +91,48 @@ def format_summary(s: dict[str, Any], wall_time: float | None = None) -> str:
         if len(key) > 30:
             out.append(f"  ... {len(key) - 30} more (see --summary-json)")
     return "\n".join(out)
+
+
+def _multibody_sections(s: dict[str, Any]) -> list[str]:
+    mm = lambda d: f"{d * 1e3:,.1f}"  # noqa: E731
+    deg = lambda a: f"{math.degrees(a):.2f}"  # noqa: E731
+    out = ["", "Coupler angles and buckling onset"]
+    rows = []
+    for c in s["couplers"]:
+        o = c["buckling_onset"]
+        onset = "-" if o is None else f"{o['time']:.3f} s, {o['force'] / 1e3:,.0f} kN, pitch {o['pitch_deg']:.2f}°, yaw {o['yaw_deg']:.2f}°"
+        rows.append([c["name"], deg(c["pitch_max"]), deg(c["yaw_max"]), onset])
+    out.append(_table(["interface", "pitch max °", "yaw max °", "buckling onset"], rows))
+    out += ["", "Car bodies"]
+    rows = []
+    for c in s["cars"]:
+        u = c["underframe_crush"]
+        rows.append([
+            c["name"], mm(c["lateral_buckling"]), deg(c["yaw_max"]),
+            f"{mm(u['front_left'])}/{mm(u['front_right'])}", f"{mm(u['rear_left'])}/{mm(u['rear_right'])}",
+            f"{mm(u['front_vertical'])}/{mm(u['rear_vertical'])}",
+        ])
+    out.append(_table(
+        ["car", "lateral buckling mm", "yaw max °", "front crush L/R mm", "rear crush L/R mm", "vertical F/R mm"], rows
+    ))
+    out += ["", "Wheelsets"]
+    rows = [
+        [w["name"], "/".join(mm(x) for x in w["max_lift"]), mm(w["max_lateral"]), f"{w['max_y_over_q']:.2f}",
+         "yes" if w["derailed"] else "no", "-" if w["derail_time"] is None else f"{w['derail_time']:.3f}"]
+        for w in s["wheelsets"]
+    ]
+    out.append(_table(["wheelset", "max lift L/R mm", "max lateral mm", "max Y/Q", "derailed", "at s"], rows))
+    en = s["en15227"]
+    saw = s["sawtooth"]
+    out += [
+        "",
+        f"EN 15227 wheel lift limit {mm(en['wheel_lift_limit'])} mm: largest lift {mm(en['max_wheel_lift'])} mm — "
+        + ("within the limit" if en["within_limit"] else "EXCEEDED"),
+        f"Derailed wheelsets: {', '.join(s['derailed_wheelsets']) or 'none'}",
+        f"Buckled connections: {', '.join(s['buckled_connections']) or 'none'}; sawtooth buckling: "
+        + (f"yes, cars {', '.join(saw['cars'])}" if saw["detected"] else "no"),
+    ]
+    return out
 
 
 def cmd_run(args: argparse.Namespace) -> int:

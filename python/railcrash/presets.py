@@ -10,6 +10,7 @@ from typing import Callable
 
 from .errors import ScenarioError
 from .laws import Crush, PiecewiseLinear, StagedCoupler, StiffnessUnloading
+from .vehicle import Sides
 from .scenario import Car, Coupler, Device, FreeMass, Interface, RigidWall, Scenario, Train, TrainObstacle
 
 KMH = 1 / 3.6
@@ -34,6 +35,10 @@ FRONT_END_MAX = 8.246e6
 """Maximum load of an intermediate car's front end, N (reference study)."""
 REAR_END_MAX = 7.643e6
 """Maximum load of its rear end (weaker: a hole in the underframe floor), N (reference study)."""
+REAR_RIGHT_STRENGTH = 2 * REAR_END_MAX / FRONT_END_MAX - 1
+"""Strength of the rear end's right half relative to its left (0.854): the rear end is the
+front end's structure with the hole weakening its right side, so that the two halves
+together carry REAR_END_MAX (reference study: the rear end deflects toward the hole)."""
 
 
 def car_body_end(max_load: float) -> PiecewiseLinear:
@@ -54,14 +59,26 @@ def reference_coupler(buckling_force: float | None = 4.994e6) -> StagedCoupler:
     return StagedCoupler(buckling_force=buckling_force)
 
 
-def honeycomb_absorbers() -> Device:
+ABSORBER_Y, ABSORBER_Z = 0.6, 1.0
+"""Lateral position (±) and height of the two honeycomb absorbers, m (estimate: either side
+of the coupler, at its height)."""
+ANTI_CLIMBER_Y, ANTI_CLIMBER_Z = 0.5, 1.2
+"""Lateral position (±) and height of the two anti-climbers, m (estimate: at floor level)."""
+
+
+def honeycomb_absorbers() -> list[Device]:
     """Two honeycomb absorbers, 2100 kN together, 385 mm stroke (reference study)."""
-    return Device(name="absorbers", law=Crush(plateau_force=2.1e6, stroke=0.385))
+    law = Crush(plateau_force=1.05e6, stroke=0.385)
+    return [Device(name=f"absorber_{s}", law=law, y=y, z=ABSORBER_Z) for s, y in (("L", ABSORBER_Y), ("R", -ABSORBER_Y))]
 
 
-def anti_climbers() -> Device:
+def anti_climbers() -> list[Device]:
     """Two anti-climbers, 900 kN together, 335 mm stroke (reference study)."""
-    return Device(name="anti_climbers", law=Crush(plateau_force=0.9e6, stroke=0.335))
+    law = Crush(plateau_force=0.45e6, stroke=0.335)
+    return [
+        Device(name=f"anti_climber_{s}", law=law, y=y, z=ANTI_CLIMBER_Z)
+        for s, y in (("L", ANTI_CLIMBER_Y), ("R", -ANTI_CLIMBER_Y))
+    ]
 
 
 END_GAP = 0.6
@@ -72,7 +89,13 @@ maximum stroke plus its stage-3 travel to the buckling load, 0.475 + 0.084 m).""
 def reference_train(buckling_force: float | None = 4.994e6) -> Train:
     """The study's 8-car EMU (M1 leads) with front absorbers and anti-climbers."""
     cars = [
-        Car(name=n, mass=CAR_MASS, front_structure=car_body_end(FRONT_END_MAX), rear_structure=car_body_end(REAR_END_MAX))
+        Car(
+            name=n,
+            mass=CAR_MASS,
+            front_structure=car_body_end(FRONT_END_MAX),
+            rear_structure=car_body_end(FRONT_END_MAX),
+            rear_sides=Sides(left=1.0, right=REAR_RIGHT_STRENGTH),
+        )
         for n in CAR_NAMES
     ]
     itf = Interface(
@@ -80,7 +103,7 @@ def reference_train(buckling_force: float | None = 4.994e6) -> Train:
         end_gap=END_GAP,
         end_contact=car_body_end(REAR_END_MAX),
     )
-    return Train.uniform(cars, itf, front=[honeycomb_absorbers(), anti_climbers()])
+    return Train.uniform(cars, itf, front=[*honeycomb_absorbers(), *anti_climbers()])
 
 
 def reference_1d() -> Scenario:
@@ -90,9 +113,15 @@ def reference_1d() -> Scenario:
         name="reference-1d",
         speed=REFERENCE_SPEED,
         train=reference_train(4.994e6),
-        obstacle=RigidWall(devices=[honeycomb_absorbers(), anti_climbers()]),
+        obstacle=RigidWall(devices=[*honeycomb_absorbers(), *anti_climbers()]),
         end_time=0.6,
     )
+
+
+def reference_3d() -> Scenario:
+    """The reference study's train in the multibody model: Model 3 couplers (four-stage at
+    4994 kN), every rear end weaker on its right side, into the rigid wall at 25 km/h."""
+    return reference_1d().replace(name="reference-3d", model="multibody")
 
 
 # --- exact-oracle cases ----------------------------------------------------------------
@@ -198,6 +227,7 @@ def wagon_with_buffers(speed: float = 25 * KMH) -> Scenario:
 
 PRESETS: dict[str, tuple[str, Callable[[], Scenario]]] = {
     "reference-1d": ("the reference study's 8-car EMU at 25 km/h into a rigid wall, four-stage couplers at 4994 kN", reference_1d),
+    "reference-3d": ("the same train in the multibody model: bogies, wheel–rail contact, 3D couplers, weak rear ends", reference_3d),
     "single-absorber": ("one 50 t mass on a 1500 kN constant-force absorber (oracle: m·v²/2F)", single_absorber),
     "spring-wall": ("one 50 t mass on a linear spring against a wall (oracle: v·√(km), π·√(m/k))", spring_wall),
     "equal-strength": ("8 × 50 t, every interface 1500 kN rigid–plastic (oracle: only the front crushes)", uniform_chain),

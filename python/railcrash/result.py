@@ -41,6 +41,12 @@ class Result:
     """
 
     def __init__(self, scenario: Scenario, raw: dict[str, Any]) -> None:
+        self._init_channels(scenario, raw)
+        self.elements: list[dict[str, Any]] = [
+            {**e, **s} for e, s in zip(raw["elements"], raw["element_stats"], strict=True)
+        ]
+
+    def _init_channels(self, scenario: Scenario, raw: dict[str, Any]) -> None:
         self.scenario = scenario
         self._raw = raw
         data: np.ndarray = raw["channels"]
@@ -51,9 +57,6 @@ class Result:
         self.channels: dict[str, np.ndarray] = {n: data[i] for i, n in enumerate(self.channel_names)}
         self.time: np.ndarray = self.channels["time"]
         self.events: list[Event] = [Event(float(t), str(k), str(w)) for t, k, w in raw["events"]]
-        self.elements: list[dict[str, Any]] = [
-            {**e, **s} for e, s in zip(raw["elements"], raw["element_stats"], strict=True)
-        ]
         self.dt: float = float(raw["dt"])
         """Time step used, s."""
         self.dt_critical: float = float(raw["dt_critical"])
@@ -87,6 +90,17 @@ class Result:
         return [e for e in self.elements if e["kind"] == kind]
 
     # --- summary -----------------------------------------------------------------------
+    def _run_info(self) -> dict[str, Any]:
+        return {
+            "scenario": self.scenario.name,
+            "model": self.scenario.model,
+            "end_time": float(self.time[-1]),
+            "dt": self.dt,
+            "dt_critical": self.dt_critical,
+            "dt_limited_by": self._raw["dt_limited_by"],
+            "steps": int(self._raw["n_steps"]),
+        }
+
     def _car_decelerations(self, node: str) -> tuple[float, float]:
         v = self.velocity(node)
         t = self.time
@@ -164,13 +178,7 @@ class Result:
             "max_balance_error": float(np.abs(ch["energy:balance_error"]).max()),
         }
         return {
-            "scenario": self.scenario.name,
-            "model": self.scenario.model,
-            "end_time": float(self.time[-1]),
-            "dt": self.dt,
-            "dt_critical": self.dt_critical,
-            "dt_limited_by": self._raw["dt_limited_by"],
-            "steps": int(self._raw["n_steps"]),
+            **self._run_info(),
             "couplers": couplers,
             "front": front,
             "obstacle_devices": obstacle_devices,

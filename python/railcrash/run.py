@@ -6,6 +6,7 @@ from typing import Any
 
 from . import _core
 from .errors import ScenarioError
+from .multibody_result import MultibodyResult
 from .result import Result
 from .scenario import Scenario
 
@@ -29,10 +30,15 @@ def run(scenario: Scenario) -> Result:
     :class:`~railcrash.errors.SimulationDiverged` for a numerical blow-up.
     """
     s = _checked(scenario)
+    if s.model == "multibody":
+        return MultibodyResult(s, _core.run_multibody(s.to_spec()))
     return Result(s, _core.run_longitudinal(s.to_spec()))
 
 
 def model_info(scenario: Scenario) -> dict[str, Any]:
     """The built model without running it: nodes, elements, the time step (s) and what
     limits it."""
-    return _core.longitudinal_model(_checked(scenario).to_spec())
+    s = _checked(scenario)
+    if s.model == "multibody":
+        return _core.multibody_model(s.to_spec())
+    return _core.longitudinal_model(s.to_spec())

@@ -17,7 +17,8 @@ from pydantic import Field, model_validator
 
 from ._model import Frozen, register_tag
 from .errors import ScenarioError
-from .laws import AxialLaw, StagedCoupler
+from .laws import AxialLaw, Hinge, StagedCoupler
+from .vehicle import Criteria, Imperfection, Push, Sides, Vehicle
 
 __all__ = ["Car", "Coupler", "Interface", "Device", "Train", "RigidWall", "TrainObstacle", "FreeMass", "Scenario"]
 
@@ -29,6 +30,10 @@ class Device(Frozen):
     name: str = Field(description="name, unique within its stack")
     law: AxialLaw = Field(description="force law of the device")
     gap: float = Field(0.0, ge=0, description="free travel before the device engages, m")
+    y: float = Field(0.0, description="lateral position of its centre of force, m (+y: left; multibody model)")
+    z: float | None = Field(
+        None, gt=0, description="height of its centre of force above the rail, m; None: the coupler height (multibody)"
+    )
 
 
 class Car(Frozen):
@@ -42,6 +47,10 @@ class Car(Frozen):
     rear_structure: AxialLaw | None = Field(
         None, description="car-body end structure behind the rear coupler mounting base; None: rigid"
     )
+    front_sides: Sides = Field(
+        default_factory=Sides, description="strength of the front end's left and right halves (multibody model)"
+    )
+    rear_sides: Sides = Field(default_factory=Sides, description="strength of the rear end's left and right halves")
 
 
 class Coupler(Frozen):
@@ -49,6 +58,11 @@ class Coupler(Frozen):
 
     law: AxialLaw = Field(default_factory=StagedCoupler, description="axial force law")
     mass: float = Field(400.0, ge=0, description="coupler mass, kg (estimate: REFERENCE_STUDY.md)")
+    length: float = Field(
+        2.0, gt=0, description="distance between the hinge points on the two mounting bases, m (estimate: REFERENCE_STUDY.md)"
+    )
+    pitch_hinge: Hinge | None = Field(None, description="pitch joint at each end; None: vehicle.pitch_hinge")
+    yaw_hinge: Hinge | None = Field(None, description="yaw joint at each end; None: vehicle.yaw_hinge")
 
 
 class Interface(Frozen):
@@ -125,7 +139,9 @@ class Scenario(Frozen):
     """A collision scenario. ``railcrash.run(scenario)`` simulates it."""
 
     name: str = Field("scenario", description="name shown in reports")
-    model: Literal["longitudinal"] = Field("longitudinal", description="which model runs it")
+    model: Literal["longitudinal", "multibody"] = Field(
+        "longitudinal", description="which model runs it: cars as point masses, or every body in 3D"
+    )
     speed: float = Field(ge=0, description="initial speed of the train, m/s")
     train: Train
     obstacle: Obstacle = Field(default_factory=RigidWall)
@@ -139,6 +155,12 @@ class Scenario(Frozen):
     interface_mass: float = Field(
         200.0, gt=0, description="mass of the striker plates between two device stacks in series, kg (estimate)"
     )
+    vehicle: Vehicle = Field(default_factory=Vehicle, description="vehicle data of the multibody model")
+    imperfections: list[Imperfection] = Field(
+        default_factory=list, description="cars set off the track centre line at the start (multibody model)"
+    )
+    push: Push | None = Field(None, description="a slowly rising force on the last car (multibody model)")
+    criteria: Criteria = Field(default_factory=Criteria, description="thresholds of the multibody summary")
 
     @model_validator(mode="after")
     def _output_within_run(self) -> "Scenario":

@@ -1,10 +1,14 @@
 //! railcrash-core: train-collision physics in pure Rust.
 //!
-//! `laws` holds the force laws (data, evaluated against small histories);
-//! `longitudinal` the 1D collision engine built on them.
+//! `laws` holds the force laws (data, evaluated against small histories); `scenario` the
+//! serde mirror of the Python schema; `longitudinal` the 1D collision engine and
+//! `multibody` the 3D one, both built on the same laws.
 
 pub mod error;
 pub mod laws;
 pub mod longitudinal;
+pub mod multibody;
+pub mod scenario;
+pub mod timestep;
 
 pub use error::{Error, Result};

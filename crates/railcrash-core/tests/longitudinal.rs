@@ -32,12 +32,16 @@ fn one_mass(mass: f64, speed: f64, force: f64) -> Scenario {
                 mass,
                 front_structure: None,
                 rear_structure: None,
+                front_sides: Default::default(),
+                rear_sides: Default::default(),
             }],
             interfaces: vec![],
             front: vec![Device {
                 name: "absorber".into(),
                 law: absorber(force),
                 gap: 0.0,
+                y: 0.0,
+                z: None,
             }],
         },
         obstacle: Obstacle::RigidWall { devices: vec![] },
@@ -47,6 +51,10 @@ fn one_mass(mass: f64, speed: f64, force: f64) -> Scenario {
         dt_safety: 0.9,
         energy_limit: 0.05,
         interface_mass: 200.0,
+        vehicle: None,
+        imperfections: vec![],
+        push: None,
+        criteria: Default::default(),
     }
 }
 

@@ -4,6 +4,7 @@
 
 mod errors;
 mod interrupt;
+mod multibody;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -323,6 +324,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit_staged, m)?)?;
     m.add_function(wrap_pyfunction!(longitudinal_model, m)?)?;
     m.add_function(wrap_pyfunction!(run_longitudinal, m)?)?;
+    m.add_function(wrap_pyfunction!(multibody::multibody_model, m)?)?;
+    m.add_function(wrap_pyfunction!(multibody::run_multibody, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     Ok(())
 }

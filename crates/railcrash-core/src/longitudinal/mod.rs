@@ -3,7 +3,7 @@
 
 pub mod model;
 pub mod run;
-pub mod spec;
+pub use crate::scenario as spec;
 
 pub use model::{ElementKind, Model};
 pub use run::{run, Output, State};

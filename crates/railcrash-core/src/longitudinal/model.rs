@@ -54,6 +54,8 @@ pub struct Element {
     pub rear: usize,
     pub law: AxialLaw,
     pub gap: f64,
+    /// Factor on the law's force (the mean strength of a car end's two sides).
+    pub scale: f64,
 }
 
 /// Friction between a node and the track (a braked car), F = μ·m·g·tanh(v / v_slip).
@@ -143,7 +145,19 @@ impl Builder {
             rear,
             law,
             gap,
+            scale: 1.0,
         });
+    }
+
+    /// Scale the force of the element just added by a car end's mean side strength.
+    fn scale_last(&mut self, sides: &spec::Sides, path: &str) -> Result<()> {
+        positive(&format!("{path}.left"), sides.left)?;
+        positive(&format!("{path}.right"), sides.right)?;
+        self.elements
+            .last_mut()
+            .expect("an element was just added")
+            .scale = sides.mean();
+        Ok(())
     }
 
     /// Cars and interfaces of one train; returns the node the front devices act on.
@@ -208,6 +222,7 @@ impl Builder {
                     law.clone(),
                     0.0,
                 );
+                self.scale_last(&a.rear_sides, &format!("{path}.cars[{i}].rear_sides"))?;
                 ahead = n;
             } else {
                 self.nodes[car_nodes[i]].mass += 0.5 * m;
@@ -224,6 +239,10 @@ impl Builder {
                     law.clone(),
                     0.0,
                 );
+                self.scale_last(
+                    &b.front_sides,
+                    &format!("{path}.cars[{}].front_sides", i + 1),
+                )?;
                 behind = n;
             } else {
                 self.nodes[car_nodes[i + 1]].mass += 0.5 * m;
@@ -267,6 +286,7 @@ impl Builder {
                     law.clone(),
                     0.0,
                 );
+                self.scale_last(&lead.front_sides, &format!("{path}.cars[0].front_sides"))?;
                 n
             }
             None => car_nodes[0],
@@ -466,23 +486,8 @@ impl Model {
             b.nodes[p].v0 = speed;
         }
         let (dt_crit, limiter) = stable_time_step(&b.nodes, &b.elements, &b.brakes);
-        let dt = match s.dt {
-            Some(dt) => {
-                let dt = positive("dt", dt)?;
-                if dt > dt_crit * safety {
-                    return Err(Error::UnstableTimeStep {
-                        dt,
-                        suggested: dt_crit * safety,
-                        element: limiter,
-                    });
-                }
-                dt
-            }
-            // The largest step below the estimate that divides the output interval, so
-            // samples fall on its multiples.
-            None => interval / (interval / (dt_crit * safety)).ceil(),
-        };
-        let sample_every = ((interval / dt).round() as u64).max(1);
+        let (dt, sample_every) =
+            crate::timestep::choose(s.dt, dt_crit, safety, interval, &limiter)?;
         let n_steps = (end_time / dt).ceil() as u64;
         Ok(Model {
             name: s.name.clone(),
@@ -515,8 +520,8 @@ pub fn stable_time_step(nodes: &[Node], elements: &[Element], brakes: &[Brake]) 
     let mut c_row = vec![0.0; n];
     let mut strongest: Vec<(f64, usize)> = vec![(0.0, usize::MAX); n];
     for (ie, e) in elements.iter().enumerate() {
-        let k = e.law.max_stiffness();
-        let c = e.law.damping();
+        let k = e.scale * e.law.max_stiffness();
+        let c = e.scale * e.law.damping();
         for (me, other) in [(e.front, e.rear), (e.rear, e.front)] {
             // Diagonal term, plus the off-diagonal one when the other end can move.
             let w = if nodes[other].inv_mass > 0.0 {

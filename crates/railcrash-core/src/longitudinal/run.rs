@@ -4,7 +4,7 @@
 //! positions and half-step velocities, half-kick. `step` allocates nothing; the recorder's
 //! buffers are sized once from the model.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use crate::error::{Error, Result};
 use crate::laws::{crush, staged, AxialHistory, AxialLaw};
@@ -87,7 +87,7 @@ impl State {
             .elements
             .iter()
             .zip(&self.history)
-            .map(|(e, h)| e.law.stored_energy(h))
+            .map(|(e, h)| e.scale * e.law.stored_energy(h))
             .sum()
     }
 
@@ -97,7 +97,7 @@ impl State {
 }
 
 /// Event names for a law's stage as it is first reached.
-fn stage_event(law: &AxialLaw, stage: u8) -> Option<&'static str> {
+pub(crate) fn stage_event(law: &AxialLaw, stage: u8) -> Option<&'static str> {
     match law {
         AxialLaw::StagedCoupler(_) => match stage {
             staged::stage::TUBE => Some("tube_crush_started"),
@@ -133,7 +133,7 @@ fn forces(model: &Model, s: &mut State, events: &mut Events) {
         let rate = s.v[e.rear] - s.v[e.front];
         let h = &mut s.history[i];
         let stage_before = h.max_stage;
-        let f = e.law.update(h, d, rate);
+        let f = e.scale * e.law.update(h, d, rate);
         if h.max_stage > stage_before {
             for st in stage_before + 1..=h.max_stage {
                 if let Some(kind) = stage_event(&e.law, st) {
@@ -210,7 +210,7 @@ impl Events {
         }
     }
     #[inline]
-    fn push(&mut self, time: f64, kind: &'static str, element: usize) {
+    pub(crate) fn push(&mut self, time: f64, kind: &'static str, element: usize) {
         if self.list.len() < Self::CAPACITY {
             self.list.push(Event {
                 time,
@@ -340,19 +340,7 @@ pub fn run(model: &Model, cancel: &AtomicBool) -> Result<Output> {
         }
         check_finite(model, &s)?;
         let err = record(model, &s, e0, &mut buf, n_samples, k);
-        if err.abs() > model.energy_limit {
-            return Err(Error::Diverged {
-                time: s.time,
-                step: s.step,
-                dt: model.dt,
-                element: "the whole model".into(),
-                quantity: "energy balance error (fraction of the initial energy)".into(),
-                value: err,
-            });
-        }
-        if cancel.load(Ordering::Relaxed) {
-            return Err(Error::Cancelled);
-        }
+        crate::timestep::check_sample(err, model.energy_limit, s.time, s.step, model.dt, cancel)?;
     }
     Ok(Output {
         channel_names: names,

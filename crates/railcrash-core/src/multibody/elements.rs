@@ -1,0 +1,344 @@
+//! Bodies and the force elements between them. Each element reads the bodies' poses and
+//! velocities (`Kinematics`), adds its forces and torques (world frame) to the bodies it
+//! joins, and advances its own history and work. Nothing here allocates.
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::laws::{AxialHistory, AxialLaw, Hinge, HingeHistory};
+
+pub type V3 = Vector3<f64>;
+pub type M3 = Matrix3<f64>;
+
+/// How a body may move.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Motion {
+    /// Six degrees of freedom, under gravity.
+    Free,
+    /// Along x only, no gravity (an interface plate, a free mass on its own track).
+    AxialOnly,
+    /// Never moves (a rigid wall).
+    Fixed,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Body {
+    pub name: String,
+    pub mass: f64,
+    /// Principal inertias about the centre of mass, body frame, kg·m².
+    pub inertia: V3,
+    pub motion: Motion,
+}
+
+/// Poses and velocities the elements read, one entry per body.
+pub struct Kinematics<'a> {
+    pub x: &'a [V3],
+    pub r: &'a [M3],
+    pub v: &'a [V3],
+    /// Angular velocity in the world frame, rad/s.
+    pub w: &'a [V3],
+}
+
+impl Kinematics<'_> {
+    /// World position and velocity of a point given in body `b`'s frame.
+    #[inline]
+    pub fn point(&self, b: usize, local: &V3) -> (V3, V3) {
+        let arm = self.r[b] * local;
+        (self.x[b] + arm, self.v[b] + self.w[b].cross(&arm))
+    }
+}
+
+/// Force and torque accumulators (world frame), one entry per body.
+pub struct Loads<'a> {
+    pub f: &'a mut [V3],
+    pub t: &'a mut [V3],
+}
+
+impl Loads<'_> {
+    /// Apply a world force at world point `p` on body `b` whose centre is at `x`.
+    #[inline]
+    pub fn at(&mut self, b: usize, x: &V3, p: &V3, force: &V3) {
+        self.f[b] += force;
+        self.t[b] += (p - x).cross(force);
+    }
+}
+
+/// A linear spring–damper in three translations and three rotations between a point on
+/// body `a` and a point on body `b`, in `a`'s frame (suspension springs and dampers,
+/// traction rods, the mounting base's ties to its car body). `preload` is the force on
+/// `b` (a's frame, N) in the initial pose: the static load it carries.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bushing {
+    pub name: String,
+    pub a: usize,
+    pub b: usize,
+    pub pa: V3,
+    pub pb: V3,
+    /// Translational stiffness and damping, N/m and N·s/m.
+    pub k: V3,
+    pub c: V3,
+    /// Rotational stiffness and damping, N·m/rad and N·m·s/rad.
+    pub kr: V3,
+    pub cr: V3,
+    pub preload: V3,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BushingState {
+    /// Relative displacement of b's point from a's, a's frame, m.
+    pub d: V3,
+    /// Relative rotation (small-angle vector), a's frame, rad.
+    pub rot: V3,
+    /// Force the element exerts on b (a's frame), N, and moment, N·m.
+    pub f: V3,
+    pub m: V3,
+    pub work: f64,
+}
+
+impl Bushing {
+    #[inline]
+    pub fn apply(&self, k: &Kinematics, s: &mut BushingState, out: &mut Loads) {
+        let (pa, va) = k.point(self.a, &self.pa);
+        let (pb, vb) = k.point(self.b, &self.pb);
+        let ra = &k.r[self.a];
+        let d = ra.transpose() * (pb - pa);
+        let dv = ra.transpose() * (vb - va);
+        let f = self.preload - self.k.component_mul(&d) - self.c.component_mul(&dv);
+        let world = ra * f;
+        out.at(self.b, &k.x[self.b], &pb, &world);
+        out.at(self.a, &k.x[self.a], &pb, &(-world));
+        let mut work = -0.5 * (s.f + f).dot(&(d - s.d));
+        s.d = d;
+        s.f = f;
+        if self.kr != V3::zeros() || self.cr != V3::zeros() {
+            // Small relative rotation from the skew part of Ra^T Rb (both bodies start
+            // aligned with each other in every bushing this model builds).
+            let rel = ra.transpose() * k.r[self.b];
+            let rot = 0.5
+                * V3::new(
+                    rel[(2, 1)] - rel[(1, 2)],
+                    rel[(0, 2)] - rel[(2, 0)],
+                    rel[(1, 0)] - rel[(0, 1)],
+                );
+            let dw = ra.transpose() * (k.w[self.b] - k.w[self.a]);
+            let m = -self.kr.component_mul(&rot) - self.cr.component_mul(&dw);
+            let mw = ra * m;
+            out.t[self.b] += mw;
+            out.t[self.a] -= mw;
+            work -= 0.5 * (s.m + m).dot(&(rot - s.rot));
+            s.rot = rot;
+            s.m = m;
+        }
+        s.work += work;
+    }
+
+    /// Elastic energy, J: measured from the free length (preload / stiffness).
+    pub fn stored_energy(&self, s: &BushingState) -> f64 {
+        let mut e = 0.0;
+        for i in 0..3 {
+            if self.k[i] > 0.0 {
+                let u = s.d[i] - self.preload[i] / self.k[i];
+                e += 0.5 * self.k[i] * u * u;
+            }
+            e += 0.5 * self.kr[i] * s.rot[i] * s.rot[i];
+        }
+        e
+    }
+}
+
+/// What an axial element is, for events and summaries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AxialKind {
+    /// One side (left or right) of a car-body end structure.
+    EndCrush,
+    LateralStop,
+    VerticalStop,
+    FrontDevice,
+    ObstacleDevice,
+    EndContact,
+}
+
+/// A force law acting along one axis of body `a`'s frame between a point on `a` and one
+/// on `b`. Its deflection is `sign` × the change of the points' separation along that axis,
+/// less `gap`; compression (positive) pushes the points apart. Faces in contact
+/// (`friction` > 0) also carry Coulomb friction on their sliding, as an elastic–slip
+/// element (stiffness `shear_stiffness` up to μ × the normal force): rate-independent, so
+/// it stays stable on a light body under a meganewton normal force, where a
+/// velocity-regularised friction would chatter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axial {
+    pub name: String,
+    pub kind: AxialKind,
+    pub a: usize,
+    pub b: usize,
+    pub pa: V3,
+    pub pb: V3,
+    pub axis: usize,
+    pub sign: f64,
+    /// Separation along the axis in the initial pose, m.
+    pub s0: f64,
+    pub gap: f64,
+    pub law: AxialLaw,
+    /// Factor on the law's force (a car-end side's strength).
+    pub scale: f64,
+    pub friction: f64,
+    /// N/m
+    pub shear_stiffness: f64,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AxialState {
+    pub h: AxialHistory,
+    pub d: f64,
+    pub f: f64,
+    /// Friction force on b (world frame, normal to the axis), N.
+    pub shear: V3,
+    pub work: f64,
+}
+
+impl Axial {
+    #[inline]
+    pub fn apply(&self, k: &Kinematics, dt: f64, s: &mut AxialState, out: &mut Loads) {
+        let (pa, va) = k.point(self.a, &self.pa);
+        let (pb, vb) = k.point(self.b, &self.pb);
+        let e = k.r[self.a].column(self.axis).into_owned();
+        let rel_v = vb - va;
+        let d = self.sign * ((pb - pa).dot(&e) - self.s0) - self.gap;
+        let rate = self.sign * rel_v.dot(&e);
+        let f = self.scale * self.law.update(&mut s.h, d, rate);
+        let mut on_b = -self.sign * f * e;
+        let mut friction_work = 0.0;
+        if self.friction > 0.0 {
+            let slide = (rel_v - rel_v.dot(&e) * e) * dt;
+            let old = s.shear - s.shear.dot(&e) * e;
+            let trial = old - self.shear_stiffness * slide;
+            let limit = self.friction * f.max(0.0);
+            let n = trial.norm();
+            let shear = if n > limit {
+                trial * (limit / n)
+            } else {
+                trial
+            };
+            friction_work = -0.5 * (old + shear).dot(&slide);
+            // Snapping to a lower limit releases elastic energy without work: it is
+            // dissipated, as the stored energy drops.
+            on_b += shear;
+            s.shear = shear;
+        }
+        out.at(self.b, &k.x[self.b], &pb, &on_b);
+        out.at(self.a, &k.x[self.a], &pb, &(-on_b));
+        s.work += 0.5 * (s.f + f) * (d - s.d) + friction_work;
+        s.d = d;
+        s.f = f;
+    }
+
+    pub fn stored_energy(&self, s: &AxialState) -> f64 {
+        let shear = if self.shear_stiffness > 0.0 {
+            0.5 * s.shear.norm_squared() / self.shear_stiffness
+        } else {
+            0.0
+        };
+        self.scale * self.law.stored_energy(&s.h) + shear
+    }
+}
+
+/// A coupler between two mounting bases: a massless bar from the hinge point of base `a`
+/// (the rear base of the car ahead) to that of base `b` (the front base of the car
+/// behind). The staged law acts along the bar; pitch and yaw hinges at both ends resist
+/// the bar's angles to each base, with friction that follows the axial compression. The
+/// hinge moments are the gradient of the hinge energy with respect to the bar direction,
+/// so they reach the bases as a couple and a pair of transverse forces that conserve
+/// momentum and do exactly the hinge's work.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Coupler {
+    pub name: String,
+    pub a: usize,
+    pub b: usize,
+    pub law: AxialLaw,
+    /// Free length between the hinge points, m.
+    pub length: f64,
+    pub pitch: Hinge,
+    pub yaw: Hinge,
+}
+
+/// Angles of the bar to one base and the hinge histories there.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EndState {
+    pub pitch: HingeHistory,
+    pub yaw: HingeHistory,
+    pub pitch_moment: f64,
+    pub yaw_moment: f64,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CouplerState {
+    pub h: AxialHistory,
+    pub d: f64,
+    pub f: f64,
+    pub ends: [EndState; 2],
+    pub work: f64,
+}
+
+/// Yaw and pitch of the unit direction `u` (base frame) from the base's outward axis
+/// `sigma`·x (rad), and their gradients with respect to `u`.
+#[inline]
+pub fn bar_angles(u: &V3, sigma: f64) -> (f64, f64, V3, V3) {
+    let ax = sigma * u.x;
+    let yaw = u.y.atan2(ax);
+    let pitch = u.z.atan2(ax);
+    let gy = sigma * V3::new(-u.y, u.x, 0.0) / (u.x * u.x + u.y * u.y);
+    let gp = sigma * V3::new(-u.z, 0.0, u.x) / (u.x * u.x + u.z * u.z);
+    (yaw, pitch, gy, gp)
+}
+
+impl Coupler {
+    #[inline]
+    pub fn apply(&self, k: &Kinematics, s: &mut CouplerState, out: &mut Loads) {
+        let (pa, pb) = (k.x[self.a], k.x[self.b]);
+        let r = pb - pa;
+        let l = r.norm();
+        let n = r / l;
+        let d = self.length - l;
+        let rate = -n.dot(&(k.v[self.b] - k.v[self.a]));
+        let f = self.law.update(&mut s.h, d, rate);
+        // Compression pushes the bases apart.
+        let mut fb = f * n;
+        let mut work = 0.5 * (s.f + f) * (d - s.d);
+        // End 0 at base a (outward axis −x, towards b), end 1 at base b (outward +x).
+        for (end, (base, sigma, dir)) in [(self.a, -1.0, 1.0), (self.b, 1.0, -1.0)]
+            .into_iter()
+            .enumerate()
+        {
+            let rot = &k.r[base];
+            let u = rot.transpose() * (dir * n);
+            let (yaw, pitch, gy, gp) = bar_angles(&u, sigma);
+            let es = &mut s.ends[end];
+            let (y0, p0) = (es.yaw.angle, es.pitch.angle);
+            let my = self.yaw.update(&mut es.yaw, yaw, f);
+            let mp = self.pitch.update(&mut es.pitch, pitch, f);
+            work += 0.5 * (es.yaw_moment + my) * (yaw - y0)
+                + 0.5 * (es.pitch_moment + mp) * (pitch - p0);
+            es.yaw_moment = my;
+            es.pitch_moment = mp;
+            let g_local = my * gy + mp * gp;
+            // The base turns with the moment u × G; the bar direction's share acts as
+            // transverse forces ±dir·G⊥/l on the two ends.
+            out.t[base] += rot * u.cross(&g_local);
+            let gw = rot * g_local;
+            let g_perp = gw - gw.dot(&n) * n;
+            fb -= dir * g_perp / l;
+        }
+        out.f[self.b] += fb;
+        out.f[self.a] -= fb;
+        s.work += work;
+        s.d = d;
+        s.f = f;
+    }
+
+    pub fn stored_energy(&self, s: &CouplerState) -> f64 {
+        self.law.stored_energy(&s.h)
+            + s.ends
+                .iter()
+                .map(|e| self.pitch.stored_energy(&e.pitch) + self.yaw.stored_energy(&e.yaw))
+                .sum::<f64>()
+    }
+}

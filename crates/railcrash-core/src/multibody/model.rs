@@ -1,0 +1,933 @@
+//! The immutable multibody model, built from a `Scenario` and its `vehicle` data.
+//!
+//! Every car is laid out in its loaded, static pose: the suspensions carry their share of
+//! the weight as preload, so a train at rest starts in equilibrium. Elements are built on
+//! the perfect geometry; imperfections then move whole cars rigidly.
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+use crate::error::{non_negative, positive, Error, Result};
+use crate::laws::{AxialLaw, SpringDamper};
+use crate::scenario::{self as spec, Obstacle, Scenario, Vehicle};
+
+use super::elements::{Axial, AxialKind, Body, Bushing, Coupler, Motion, V3};
+use super::wheel::Wheel;
+
+pub const GRAVITY: f64 = 9.80665;
+
+/// Stiffness of a car end that has no end structure (rigid), N/m per side.
+const RIGID_END: f64 = 1e9;
+
+/// Where each car's parts are.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CarParts {
+    pub name: String,
+    pub body: usize,
+    pub bogies: [usize; 2],
+    pub wheelsets: [usize; 4],
+    /// Front and rear coupler mounting bases.
+    pub bases: [usize; 2],
+    /// Axial elements: front left, front right, rear left, rear right.
+    pub crush: [usize; 4],
+    /// Bushings tying the front and rear bases to the body.
+    pub ties: [usize; 2],
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct WheelsetInfo {
+    pub name: String,
+    pub body: usize,
+    /// Left and right wheel.
+    pub wheels: [usize; 2],
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    pub name: String,
+    pub bodies: Vec<Body>,
+    pub x0: Vec<V3>,
+    pub q0: Vec<UnitQuaternion<f64>>,
+    pub v0: Vec<V3>,
+    /// Initial angular velocity, body frame, rad/s.
+    pub w0: Vec<V3>,
+    pub bushings: Vec<Bushing>,
+    pub axials: Vec<Axial>,
+    pub couplers: Vec<Coupler>,
+    pub wheels: Vec<Wheel>,
+    pub cars: Vec<CarParts>,
+    pub wheelsets: Vec<WheelsetInfo>,
+    /// The pushed body, the force (N) and its ramp time (s).
+    pub push: Option<(usize, f64, f64)>,
+    pub criteria: spec::Criteria,
+    pub dt: f64,
+    pub dt_critical: f64,
+    pub dt_limited_by: String,
+    pub n_steps: u64,
+    pub sample_every: u64,
+    pub end_time: f64,
+    pub energy_limit: f64,
+}
+
+impl Model {
+    pub fn n_samples(&self) -> usize {
+        (self.n_steps / self.sample_every) as usize + 1
+    }
+}
+
+struct Builder<'a> {
+    veh: &'a Vehicle,
+    bodies: Vec<Body>,
+    x0: Vec<V3>,
+    v0: Vec<V3>,
+    w0: Vec<V3>,
+    bushings: Vec<Bushing>,
+    axials: Vec<Axial>,
+    couplers: Vec<Coupler>,
+    wheels: Vec<Wheel>,
+    cars: Vec<CarParts>,
+    wheelsets: Vec<WheelsetInfo>,
+}
+
+fn inertia(path: &str, i: &spec::Inertia) -> Result<(f64, V3)> {
+    Ok((
+        positive(&format!("{path}.mass"), i.mass)?,
+        V3::new(
+            positive(&format!("{path}.ixx"), i.ixx)?,
+            positive(&format!("{path}.iyy"), i.iyy)?,
+            positive(&format!("{path}.izz"), i.izz)?,
+        ),
+    ))
+}
+
+impl Builder<'_> {
+    fn body(
+        &mut self,
+        name: String,
+        mass: f64,
+        inertia: V3,
+        motion: Motion,
+        x: V3,
+        v: V3,
+    ) -> usize {
+        self.bodies.push(Body {
+            name,
+            mass,
+            inertia,
+            motion,
+        });
+        self.x0.push(x);
+        self.v0.push(v);
+        self.w0.push(V3::zeros());
+        self.bodies.len() - 1
+    }
+
+    /// Local coordinates of world point `p` in body `b` (all bodies start unrotated).
+    fn local(&self, b: usize, p: V3) -> V3 {
+        p - self.x0[b]
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn bushing(
+        &mut self,
+        name: String,
+        a: usize,
+        b: usize,
+        at: V3,
+        k: V3,
+        c: V3,
+        preload: V3,
+    ) -> usize {
+        self.bushings.push(Bushing {
+            name,
+            a,
+            b,
+            pa: self.local(a, at),
+            pb: self.local(b, at),
+            k,
+            c,
+            kr: V3::zeros(),
+            cr: V3::zeros(),
+            preload,
+        });
+        self.bushings.len() - 1
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn axial(
+        &mut self,
+        name: String,
+        kind: AxialKind,
+        (a, at_a): (usize, V3),
+        (b, at_b): (usize, V3),
+        axis: usize,
+        sign: f64,
+        law: AxialLaw,
+        gap: f64,
+        scale: f64,
+        friction: f64,
+    ) -> usize {
+        let s0 = (at_b - at_a)[axis];
+        self.axials.push(Axial {
+            name,
+            kind,
+            a,
+            b,
+            pa: self.local(a, at_a),
+            pb: self.local(b, at_b),
+            axis,
+            sign,
+            s0,
+            gap,
+            law,
+            scale,
+            friction,
+            shear_stiffness: if friction > 0.0 {
+                self.veh.face_shear_stiffness
+            } else {
+                0.0
+            },
+        });
+        self.axials.len() - 1
+    }
+
+    /// One car centred at x = `xc`: bodies, suspensions, car-end structures.
+    fn car(
+        &mut self,
+        path: &str,
+        c: &spec::Car,
+        xc: f64,
+        v: f64,
+        base_offsets: [f64; 2],
+        coupler_masses: [f64; 2],
+    ) -> Result<()> {
+        let veh = self.veh;
+        let g = GRAVITY;
+        let (mb, ib) = inertia("vehicle.bogie", &veh.bogie)?;
+        let (mw, iw) = inertia("vehicle.wheelset", &veh.wheelset)?;
+        let end = &veh.car_end;
+        let base_mass = [
+            positive("vehicle.car_end.base_mass", end.base_mass)? + 0.5 * coupler_masses[0],
+            end.base_mass + 0.5 * coupler_masses[1],
+        ];
+        let body_mass = c.mass - 2.0 * mb - 4.0 * mw - 2.0 * end.base_mass;
+        if body_mass <= 0.0 {
+            return Err(Error::invalid(
+                format!("{path}.mass"),
+                c.mass,
+                format!(
+                    "more than the bogies, wheelsets and mounting bases weigh ({} kg)",
+                    2.0 * mb + 4.0 * mw + 2.0 * end.base_mass
+                ),
+            ));
+        }
+        let body_i = V3::new(
+            positive("vehicle.body_ixx", veh.body_ixx)?,
+            positive("vehicle.body_iyy", veh.body_iyy)?,
+            positive("vehicle.body_izz", veh.body_izz)?,
+        );
+        let wr = &veh.wheel_rail;
+        let r = positive("vehicle.wheel_rail.wheel_radius", wr.wheel_radius)?;
+        let kn = positive("vehicle.wheel_rail.normal_stiffness", wr.normal_stiffness)?;
+        let zc = positive("vehicle.coupler_height", veh.coupler_height)?;
+        let vel = V3::new(v, 0.0, 0.0);
+
+        // Static loads: the body and its bases hang on the two bogies' air springs (the
+        // bases' unequal masses shift load between the bogies), each bogie on four axle
+        // boxes, each wheelset on two wheels.
+        let hung = (body_mass + base_mass[0] + base_mass[1]) * g;
+        let moment = (base_mass[0] * base_offsets[0] - base_mass[1] * base_offsets[1]) * g;
+        let bogie_load = [
+            0.5 * hung + moment / veh.bogie_spacing,
+            0.5 * hung - moment / veh.bogie_spacing,
+        ];
+
+        let body = self.body(
+            c.name.clone(),
+            body_mass,
+            body_i,
+            Motion::Free,
+            V3::new(xc, 0.0, veh.body_cog_height),
+            vel,
+        );
+        let mut bogies = [0; 2];
+        let mut wheelsets = [0; 4];
+        let p = &veh.primary;
+        let s = &veh.secondary;
+        for (jb, sb) in [1.0, -1.0].into_iter().enumerate() {
+            let xb = xc + sb * 0.5 * veh.bogie_spacing;
+            let air = 0.5 * bogie_load[jb];
+            let primary = (mb * g + 2.0 * air) / 4.0;
+            let wheel_load = (mw * g + 2.0 * primary) / 2.0;
+            let bname = format!("{}-B{}", c.name, jb + 1);
+            let bogie = self.body(
+                bname.clone(),
+                mb,
+                ib,
+                Motion::Free,
+                V3::new(xb, 0.0, veh.bogie_cog_height),
+                vel,
+            );
+            bogies[jb] = bogie;
+            for (jw, sw) in [1.0, -1.0].into_iter().enumerate() {
+                let xw = xb + sw * 0.5 * veh.wheelbase;
+                let wname = format!("{bname}-W{}", jw + 1);
+                let ws = self.body(
+                    wname.clone(),
+                    mw,
+                    iw,
+                    Motion::Free,
+                    V3::new(xw, 0.0, r - wheel_load / kn),
+                    vel,
+                );
+                self.w0[ws] = V3::new(0.0, v / r, 0.0);
+                wheelsets[2 * jb + jw] = ws;
+                let mut wheel_ids = [0; 2];
+                for (k, side) in [1.0, -1.0].into_iter().enumerate() {
+                    let at = V3::new(xw, side * veh.primary_half_spacing, self.x0[ws].z);
+                    self.bushing(
+                        format!("{wname}.primary.{}", if side > 0.0 { "L" } else { "R" }),
+                        bogie,
+                        ws,
+                        at,
+                        V3::new(p.kx, p.ky, p.kz),
+                        V3::new(0.0, 0.0, p.cz),
+                        V3::new(0.0, 0.0, -primary),
+                    );
+                    wheel_ids[k] = self.wheel(
+                        format!("{wname}.{}", if side > 0.0 { "L" } else { "R" }),
+                        ws,
+                        side,
+                    )?;
+                }
+                self.wheelsets.push(WheelsetInfo {
+                    name: wname,
+                    body: ws,
+                    wheels: wheel_ids,
+                });
+            }
+            for side in [1.0, -1.0] {
+                let at = V3::new(
+                    xb,
+                    side * veh.air_spring_half_spacing,
+                    veh.air_spring_height,
+                );
+                self.bushing(
+                    format!("{bname}.air_spring.{}", if side > 0.0 { "L" } else { "R" }),
+                    body,
+                    bogie,
+                    at,
+                    V3::new(s.kx, s.ky, s.kz),
+                    V3::new(0.0, s.cy, s.cz),
+                    V3::new(0.0, 0.0, -air),
+                );
+                let at = V3::new(xb, side * veh.yaw_damper_half_spacing, veh.bogie_cog_height);
+                self.bushing(
+                    format!("{bname}.yaw_damper.{}", if side > 0.0 { "L" } else { "R" }),
+                    body,
+                    bogie,
+                    at,
+                    V3::zeros(),
+                    V3::new(s.yaw_damping, 0.0, 0.0),
+                    V3::zeros(),
+                );
+            }
+            let pin = V3::new(xb, 0.0, veh.bogie_cog_height);
+            self.bushing(
+                format!("{bname}.traction_rod"),
+                body,
+                bogie,
+                pin,
+                V3::new(s.traction_stiffness, 0.0, 0.0),
+                V3::zeros(),
+                V3::zeros(),
+            );
+            for (axis, kind, law, what) in [
+                (1, AxialKind::LateralStop, &s.lateral_stop, "lateral_stop"),
+                (
+                    2,
+                    AxialKind::VerticalStop,
+                    &s.vertical_stop,
+                    "vertical_stop",
+                ),
+            ] {
+                self.axial(
+                    format!("{bname}.{what}"),
+                    kind,
+                    (body, pin),
+                    (bogie, pin),
+                    axis,
+                    1.0,
+                    law.clone(),
+                    0.0,
+                    1.0,
+                    0.0,
+                );
+            }
+        }
+
+        // Car-body ends: a mounting base at each end, tied to the body by a left and a
+        // right longitudinal structure element and lateral, vertical, roll and pitch ties.
+        let hs = positive("vehicle.car_end.half_spacing", end.half_spacing)?;
+        let mut bases = [0; 2];
+        let mut crush = [0; 4];
+        let mut ties = [0; 2];
+        for (je, (sigma, what)) in [(1.0, "front"), (-1.0, "rear")].into_iter().enumerate() {
+            let at = V3::new(xc + sigma * base_offsets[je], 0.0, zc);
+            let bi = positive("vehicle.car_end.base_inertia", end.base_inertia)?;
+            let base = self.body(
+                format!("{}.{what}_base", c.name),
+                base_mass[je],
+                V3::new(bi, bi, bi),
+                Motion::Free,
+                at,
+                vel,
+            );
+            bases[je] = base;
+            let kr = positive(
+                "vehicle.car_end.rotational_stiffness",
+                end.rotational_stiffness,
+            )?;
+            let cr = end.rotational_damping;
+            ties[je] = self.bushing(
+                format!("{}.{what}.underframe", c.name),
+                body,
+                base,
+                at,
+                V3::new(0.0, end.lateral_stiffness, end.vertical_stiffness),
+                V3::new(0.0, end.damping, end.damping),
+                V3::new(0.0, 0.0, base_mass[je] * g),
+            );
+            self.bushings[ties[je]].kr = V3::new(kr, kr, 0.0);
+            self.bushings[ties[je]].cr = V3::new(cr, cr, 0.0);
+            let (law, sides, field) = if je == 0 {
+                (&c.front_structure, &c.front_sides, "front")
+            } else {
+                (&c.rear_structure, &c.rear_sides, "rear")
+            };
+            let law = law.clone().unwrap_or(AxialLaw::SpringDamper(SpringDamper {
+                stiffness: RIGID_END,
+                damping: 0.0,
+            }));
+            for (js, (side, factor, sname)) in
+                [(1.0, sides.left, "left"), (-1.0, sides.right, "right")]
+                    .into_iter()
+                    .enumerate()
+            {
+                let factor = positive(&format!("{path}.{field}_sides.{sname}"), factor)?;
+                let pt = at + V3::new(0.0, side * hs, 0.0);
+                // Compression: the base moves towards the car's centre.
+                crush[2 * je + js] = self.axial(
+                    format!("{}.{what}.{sname}", c.name),
+                    AxialKind::EndCrush,
+                    (body, pt),
+                    (base, pt),
+                    0,
+                    -sigma,
+                    law.clone(),
+                    0.0,
+                    0.5 * factor,
+                    0.0,
+                );
+            }
+        }
+        self.cars.push(CarParts {
+            name: c.name.clone(),
+            body,
+            bogies,
+            wheelsets,
+            bases,
+            crush,
+            ties,
+        });
+        Ok(())
+    }
+
+    fn wheel(&mut self, name: String, body: usize, side: f64) -> Result<usize> {
+        let wr = &self.veh.wheel_rail;
+        let p = "vehicle.wheel_rail";
+        let delta = positive(&format!("{p}.flange_angle"), wr.flange_angle)?;
+        if delta >= std::f64::consts::FRAC_PI_2 {
+            return Err(Error::invalid(
+                format!("{p}.flange_angle"),
+                delta,
+                "an angle below π/2 rad",
+            ));
+        }
+        let mu = non_negative(&format!("{p}.friction"), wr.friction)?;
+        self.wheels.push(Wheel {
+            name,
+            body,
+            side,
+            radius: wr.wheel_radius,
+            half_spacing: positive(
+                &format!("{p}.contact_half_spacing"),
+                wr.contact_half_spacing,
+            )?,
+            flange_height: positive(&format!("{p}.flange_height"), wr.flange_height)?,
+            sin_flange: delta.sin(),
+            cos_flange: delta.cos(),
+            clearance: non_negative(&format!("{p}.flange_clearance"), wr.flange_clearance)?,
+            stiffness: wr.normal_stiffness,
+            damping: non_negative(&format!("{p}.normal_damping"), wr.normal_damping)?,
+            friction: mu,
+            slip_velocity: positive(&format!("{p}.slip_velocity"), wr.slip_velocity)?,
+            flange_slip_velocity: positive(
+                &format!("{p}.flange_slip_velocity"),
+                wr.flange_slip_velocity,
+            )?,
+            mass: 0.5 * self.bodies[body].mass,
+            nadal_limit: (delta.tan() - mu) / (1.0 + mu * delta.tan()),
+            nadal_time: non_negative(&format!("{p}.nadal_time"), wr.nadal_time)?,
+            rail_head_width: positive(&format!("{p}.rail_head_width"), wr.rail_head_width)?,
+            rail_height: positive(&format!("{p}.rail_height"), wr.rail_height)?,
+            sleeper_friction: non_negative(&format!("{p}.sleeper_friction"), wr.sleeper_friction)?,
+        });
+        Ok(self.wheels.len() - 1)
+    }
+
+    /// Devices acting along x between body `a` (ahead, at `at_a`) and body `b` (behind);
+    /// `at_b` gives each device's point on `b` from its lateral position and height.
+    #[allow(clippy::too_many_arguments)]
+    fn devices(
+        &mut self,
+        devices: &[spec::Device],
+        path: &str,
+        prefix: &str,
+        kind: AxialKind,
+        a: usize,
+        b: usize,
+        face_x: f64,
+    ) -> Result<()> {
+        let zc = self.veh.coupler_height;
+        for (i, d) in devices.iter().enumerate() {
+            let gap = non_negative(&format!("{path}[{i}].gap"), d.gap)?;
+            let z = d.z.unwrap_or(zc);
+            let pt = V3::new(face_x, d.y, z);
+            self.axial(
+                format!("{prefix}{}", d.name),
+                kind,
+                (a, pt),
+                (b, pt),
+                0,
+                1.0,
+                d.law.clone(),
+                gap,
+                1.0,
+                self.veh.face_friction,
+            );
+        }
+        Ok(())
+    }
+}
+
+impl Model {
+    pub fn build(s: &Scenario) -> Result<Model> {
+        let veh = s.vehicle.as_ref().ok_or_else(|| {
+            Error::invalid("vehicle", "None", "vehicle data for the multibody model")
+        })?;
+        let speed = non_negative("speed", s.speed)?;
+        let end_time = positive("end_time", s.end_time)?;
+        let interval = positive("output_interval", s.output_interval)?;
+        let safety = positive("dt_safety", s.dt_safety)?;
+        if safety > 1.0 {
+            return Err(Error::invalid("dt_safety", safety, "a fraction in (0, 1]"));
+        }
+        let energy_limit = positive("energy_limit", s.energy_limit)?;
+        let t = &s.train;
+        if t.cars.is_empty() {
+            return Err(Error::invalid("train.cars", "[]", "at least one car"));
+        }
+        if t.interfaces.len() + 1 != t.cars.len() {
+            return Err(Error::invalid(
+                "train.interfaces",
+                format!("{} interfaces", t.interfaces.len()),
+                format!("{} (one per pair of neighbouring cars)", t.cars.len() - 1),
+            ));
+        }
+        let car_length = positive("vehicle.car_length", veh.car_length)?;
+        let mut b = Builder {
+            veh,
+            bodies: vec![],
+            x0: vec![],
+            v0: vec![],
+            w0: vec![],
+            bushings: vec![],
+            axials: vec![],
+            couplers: vec![],
+            wheels: vec![],
+            cars: vec![],
+            wheelsets: vec![],
+        };
+        let n = t.cars.len();
+        let default_len = 2.0;
+        let lengths: Vec<f64> = t
+            .interfaces
+            .iter()
+            .enumerate()
+            .map(|(i, itf)| {
+                positive(
+                    &format!("train.interfaces[{i}].coupler.length"),
+                    itf.coupler.length,
+                )
+            })
+            .collect::<Result<_>>()?;
+        for (i, c) in t.cars.iter().enumerate() {
+            positive(&format!("train.cars[{i}].mass"), c.mass)?;
+            let front_len = if i == 0 { default_len } else { lengths[i - 1] };
+            let rear_len = if i + 1 == n { default_len } else { lengths[i] };
+            if front_len >= car_length || rear_len >= car_length {
+                return Err(Error::invalid(
+                    format!("train.interfaces[{}].coupler.length", i.saturating_sub(1)),
+                    front_len.max(rear_len),
+                    format!("less than vehicle.car_length = {car_length} m"),
+                ));
+            }
+            let masses = [
+                if i == 0 {
+                    0.0
+                } else {
+                    t.interfaces[i - 1].coupler.mass
+                },
+                if i + 1 == n {
+                    0.0
+                } else {
+                    t.interfaces[i].coupler.mass
+                },
+            ];
+            b.car(
+                &format!("train.cars[{i}]"),
+                c,
+                -(i as f64) * car_length,
+                speed,
+                [
+                    0.5 * (car_length - front_len),
+                    0.5 * (car_length - rear_len),
+                ],
+                masses,
+            )?;
+        }
+        for (i, itf) in t.interfaces.iter().enumerate() {
+            let (ca, cb) = (&b.cars[i], &b.cars[i + 1]);
+            b.couplers.push(Coupler {
+                name: format!("{}-{}", ca.name, cb.name),
+                a: ca.bases[1],
+                b: cb.bases[0],
+                law: itf.coupler.law.clone(),
+                length: lengths[i],
+                pitch: itf
+                    .coupler
+                    .pitch_hinge
+                    .as_ref()
+                    .unwrap_or(&veh.pitch_hinge)
+                    .hinge()
+                    .clone(),
+                yaw: itf
+                    .coupler
+                    .yaw_hinge
+                    .as_ref()
+                    .unwrap_or(&veh.yaw_hinge)
+                    .hinge()
+                    .clone(),
+            });
+            if let Some(law) = &itf.end_contact {
+                let gap = non_negative(&format!("train.interfaces[{i}].end_gap"), itf.end_gap)?;
+                let (ba, bb) = (ca.body, cb.body);
+                let x_face = -(i as f64 + 0.5) * car_length;
+                let pt = V3::new(x_face, 0.0, veh.coupler_height);
+                b.axial(
+                    format!("{}-{}.ends", ca.name, cb.name),
+                    AxialKind::EndContact,
+                    (ba, pt),
+                    (bb, pt),
+                    0,
+                    1.0,
+                    law.clone(),
+                    gap,
+                    1.0,
+                    veh.face_friction,
+                );
+            }
+        }
+        let front_base = b.cars[0].bases[0];
+        let face_x = b.x0[front_base].x;
+        let plate_mass = positive("interface_mass", s.interface_mass)?;
+        let none = V3::new(f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        let obstacle_devices: &[spec::Device] = match &s.obstacle {
+            Obstacle::RigidWall { devices } => devices,
+            Obstacle::FreeMass { devices, .. } => devices,
+            Obstacle::Train { .. } => return Err(Error::invalid(
+                "obstacle.kind",
+                "train",
+                "rigid_wall or free_mass: the multibody model does not build a second train yet \
+                     (run train-to-train impacts with model = \"longitudinal\")",
+            )),
+        };
+        if obstacle_devices.is_empty() && t.front.is_empty() {
+            return Err(Error::invalid(
+                "obstacle.devices",
+                "[]",
+                "devices on the obstacle or on the train front (train.front): nothing would meet",
+            ));
+        }
+        let at = V3::new(face_x, 0.0, veh.coupler_height);
+        let obstacle = match &s.obstacle {
+            Obstacle::FreeMass {
+                name,
+                mass,
+                speed: vm,
+                ..
+            } => {
+                let m = positive("obstacle.mass", *mass)?;
+                let vm = non_negative("obstacle.speed", *vm)?;
+                b.body(
+                    name.clone(),
+                    m,
+                    none,
+                    Motion::AxialOnly,
+                    at,
+                    V3::new(-vm, 0.0, 0.0),
+                )
+            }
+            _ => b.body(
+                "wall".into(),
+                f64::INFINITY,
+                none,
+                Motion::Fixed,
+                at,
+                V3::zeros(),
+            ),
+        };
+        let (ahead_of_train, behind_obstacle) = if obstacle_devices.is_empty() || t.front.is_empty()
+        {
+            (obstacle, front_base)
+        } else {
+            let plate = b.body(
+                "interface".into(),
+                plate_mass,
+                none,
+                Motion::AxialOnly,
+                at,
+                V3::new(speed, 0.0, 0.0),
+            );
+            (plate, plate)
+        };
+        let prefix = match &s.obstacle {
+            Obstacle::FreeMass { name, .. } => format!("{name}."),
+            _ => "wall.".into(),
+        };
+        b.devices(
+            obstacle_devices,
+            "obstacle.devices",
+            &prefix,
+            AxialKind::ObstacleDevice,
+            obstacle,
+            behind_obstacle,
+            face_x,
+        )?;
+        let front_a = if t.front.is_empty() {
+            obstacle
+        } else {
+            ahead_of_train
+        };
+        b.devices(
+            &t.front,
+            "train.front",
+            "front.",
+            AxialKind::FrontDevice,
+            front_a,
+            front_base,
+            face_x,
+        )?;
+
+        // Imperfections: whole cars moved rigidly off the perfect line.
+        let mut q0 = vec![UnitQuaternion::identity(); b.bodies.len()];
+        for (k, imp) in s.imperfections.iter().enumerate() {
+            let Some(car) = b.cars.iter().find(|c| c.name == imp.car) else {
+                return Err(Error::invalid(
+                    format!("imperfections[{k}].car"),
+                    &imp.car,
+                    format!(
+                        "one of the train's cars ({})",
+                        t.cars
+                            .iter()
+                            .map(|c| c.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            };
+            let xc = b.x0[car.body].x;
+            let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), imp.yaw);
+            let parts: Vec<usize> = [car.body]
+                .into_iter()
+                .chain(car.bogies)
+                .chain(car.wheelsets)
+                .chain(car.bases)
+                .collect();
+            for p in parts {
+                let rel = b.x0[p] - V3::new(xc, 0.0, 0.0);
+                b.x0[p] = V3::new(xc, imp.lateral, 0.0) + rot * rel;
+                q0[p] = rot * q0[p];
+                b.v0[p] = rot * b.v0[p];
+            }
+        }
+
+        let push = match &s.push {
+            Some(p) => Some((
+                b.cars[n - 1].body,
+                p.force,
+                positive("push.ramp_time", p.ramp_time)?,
+            )),
+            None => None,
+        };
+        let (dt_crit, limiter) = stable_time_step(&b);
+        let (dt, sample_every) =
+            crate::timestep::choose(s.dt, dt_crit, safety, interval, &limiter)?;
+        Ok(Model {
+            name: s.name.clone(),
+            bodies: b.bodies,
+            x0: b.x0,
+            q0,
+            v0: b.v0,
+            w0: b.w0,
+            bushings: b.bushings,
+            axials: b.axials,
+            couplers: b.couplers,
+            wheels: b.wheels,
+            cars: b.cars,
+            wheelsets: b.wheelsets,
+            push,
+            criteria: s.criteria.clone(),
+            dt,
+            dt_critical: dt_crit,
+            dt_limited_by: limiter,
+            n_steps: (end_time / dt).ceil() as u64,
+            sample_every,
+            end_time,
+            energy_limit,
+        })
+    }
+}
+
+/// Row sums of the tangent stiffness (and damping) each body sees, translational and per
+/// rotation axis, with the element that contributes most.
+struct Rows {
+    k: Vec<f64>,
+    c: Vec<f64>,
+    kr: Vec<V3>,
+    cr: Vec<V3>,
+    strongest: Vec<(f64, String)>,
+}
+
+impl Rows {
+    /// Element of stiffness k and damping c acting at lever `arm` from body `i`'s centre.
+    fn add(&mut self, i: usize, arm: V3, k: f64, c: f64, other_free: bool, name: &str) {
+        let w = if other_free { 2.0 } else { 1.0 };
+        self.k[i] += w * k;
+        self.c[i] += w * c;
+        let r2 = arm.norm_squared();
+        for j in 0..3 {
+            let lever = r2 - arm[j] * arm[j];
+            self.kr[i][j] += w * k * lever;
+            self.cr[i][j] += w * c * lever;
+        }
+        if k > self.strongest[i].0 {
+            self.strongest[i] = (k, name.to_string());
+        }
+    }
+}
+
+/// Stable step of the explicit scheme, 2/ω (reduced for damping), with ω bounded by
+/// Gershgorin row sums of M⁻¹K over every translational and rotational degree of freedom.
+fn stable_time_step(b: &Builder) -> (f64, String) {
+    let nb = b.bodies.len();
+    let mut rows = Rows {
+        k: vec![0.0; nb],
+        c: vec![0.0; nb],
+        kr: vec![V3::zeros(); nb],
+        cr: vec![V3::zeros(); nb],
+        strongest: vec![(0.0, String::new()); nb],
+    };
+    let free = |i: usize| b.bodies[i].motion != Motion::Fixed;
+    for e in &b.bushings {
+        for (me, other, arm) in [(e.a, e.b, e.pa), (e.b, e.a, e.pb)] {
+            rows.add(me, arm, e.k.max(), e.c.max(), free(other), &e.name);
+            for j in 0..3 {
+                let w = if free(other) { 2.0 } else { 1.0 };
+                rows.kr[me][j] += w * e.kr[j];
+                rows.cr[me][j] += w * e.cr[j];
+            }
+        }
+    }
+    for e in &b.axials {
+        let k = e.scale * e.law.max_stiffness() + e.shear_stiffness;
+        let c = e.scale * e.law.damping();
+        for (me, other, arm) in [(e.a, e.b, e.pa), (e.b, e.a, e.pb)] {
+            rows.add(me, arm, k, c, free(other), &e.name);
+        }
+    }
+    for c in &b.couplers {
+        let k = c.law.max_stiffness();
+        let kh = c.pitch.max_stiffness().max(c.yaw.max_stiffness());
+        for me in [c.a, c.b] {
+            rows.add(
+                me,
+                V3::zeros(),
+                k + 2.0 * kh / (c.length * c.length),
+                c.law.damping(),
+                true,
+                &c.name,
+            );
+            for j in 0..3 {
+                rows.kr[me][j] += 2.0 * kh;
+            }
+        }
+    }
+    for w in &b.wheels {
+        let arm = V3::new(0.0, w.side * w.half_spacing, -w.radius);
+        // Friction under the static load acts like a damper of μ·Q / v_slip.
+        let m = b.bodies[w.body].mass;
+        let load = m * GRAVITY * 4.0;
+        let c = w.friction * load / w.slip_velocity + w.damping;
+        rows.add(w.body, arm, w.stiffness, c, false, &w.name);
+    }
+    let mut best = (f64::INFINITY, String::from("no element"));
+    let mut consider = |omega2: f64, c_over_m: f64, i: usize, rows: &Rows| {
+        let omega = omega2.sqrt();
+        let dt = if omega > 0.0 {
+            let zeta = c_over_m / (2.0 * omega);
+            2.0 / omega * ((1.0 + zeta * zeta).sqrt() - zeta)
+        } else if c_over_m > 0.0 {
+            2.0 / c_over_m
+        } else {
+            return;
+        };
+        if dt < best.0 {
+            best = (
+                dt,
+                format!(
+                    "element {} at body {}",
+                    rows.strongest[i].1, b.bodies[i].name
+                ),
+            );
+        }
+    };
+    for i in 0..nb {
+        let body = &b.bodies[i];
+        if body.motion == Motion::Fixed {
+            continue;
+        }
+        consider(rows.k[i] / body.mass, rows.c[i] / body.mass, i, &rows);
+        if body.motion == Motion::Free {
+            for j in 0..3 {
+                consider(
+                    rows.kr[i][j] / body.inertia[j],
+                    rows.cr[i][j] / body.inertia[j],
+                    i,
+                    &rows,
+                );
+            }
+        }
+    }
+    best
+}

@@ -1,0 +1,550 @@
+//! State, step and run of the multibody engine.
+//!
+//! Velocity Verlet: half-kick (translation, and Euler's equations with their gyroscopic
+//! term for the body-frame angular velocity), drift (positions; orientations by the
+//! exponential map), forces at the new pose, half-kick. `step` allocates nothing.
+
+use std::sync::atomic::AtomicBool;
+
+use nalgebra::UnitQuaternion;
+
+use crate::error::{Error, Result};
+use crate::laws::staged;
+use crate::longitudinal::run::{stage_event, Event, Events};
+
+use super::elements::{
+    AxialKind, AxialState, BushingState, CouplerState, Kinematics, Loads, Motion, M3, V3,
+};
+use super::model::{Model, GRAVITY};
+use super::wheel::WheelState;
+
+/// What a run remembers of each coupler beyond the samples.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CouplerStats {
+    pub max_force: f64,
+    pub time_of_max_force: f64,
+    pub max_deflection: f64,
+    /// Largest pitch and yaw of the bar to either car, rad (absolute).
+    pub max_pitch: f64,
+    pub max_yaw: f64,
+    /// Buckling onset: time (s), force (N), pitch and yaw (rad) at the end that turned most.
+    pub onset: Option<[f64; 4]>,
+}
+
+#[derive(Clone, Debug)]
+pub struct State {
+    pub time: f64,
+    pub step: u64,
+    pub x: Vec<V3>,
+    pub q: Vec<UnitQuaternion<f64>>,
+    pub r: Vec<M3>,
+    pub v: Vec<V3>,
+    /// Angular velocity, body frame and world frame, rad/s.
+    pub w: Vec<V3>,
+    pub w_world: Vec<V3>,
+    /// Force and torque on each body, world frame, N and N·m.
+    pub f: Vec<V3>,
+    pub t: Vec<V3>,
+    pub bushings: Vec<BushingState>,
+    pub axials: Vec<AxialState>,
+    pub couplers: Vec<CouplerState>,
+    pub wheels: Vec<WheelState>,
+    pub push_force: f64,
+    pub external_work: f64,
+    pub coupler_stats: Vec<CouplerStats>,
+    /// Largest lateral displacement of each wheelset, m (absolute).
+    pub max_lateral: Vec<f64>,
+}
+
+impl State {
+    pub fn new(m: &Model) -> Self {
+        let nb = m.bodies.len();
+        let mut s = State {
+            time: 0.0,
+            step: 0,
+            x: m.x0.clone(),
+            q: m.q0.clone(),
+            r: m.q0
+                .iter()
+                .map(|q| q.to_rotation_matrix().into_inner())
+                .collect(),
+            v: m.v0.clone(),
+            w: m.w0.clone(),
+            w_world: vec![V3::zeros(); nb],
+            f: vec![V3::zeros(); nb],
+            t: vec![V3::zeros(); nb],
+            bushings: vec![BushingState::default(); m.bushings.len()],
+            axials: vec![AxialState::default(); m.axials.len()],
+            couplers: vec![CouplerState::default(); m.couplers.len()],
+            wheels: vec![WheelState::default(); m.wheels.len()],
+            push_force: 0.0,
+            external_work: 0.0,
+            coupler_stats: vec![CouplerStats::default(); m.couplers.len()],
+            max_lateral: vec![0.0; m.wheelsets.len()],
+        };
+        for i in 0..nb {
+            s.w_world[i] = s.r[i] * s.w[i];
+        }
+        // Bushings start at their preload; axial elements at their initial separation.
+        for (bs, b) in s.bushings.iter_mut().zip(&m.bushings) {
+            bs.f = b.preload;
+        }
+        s
+    }
+
+    pub fn kinetic_energy(&self, m: &Model) -> f64 {
+        m.bodies
+            .iter()
+            .enumerate()
+            .map(|(i, b)| match b.motion {
+                Motion::Fixed => 0.0,
+                Motion::AxialOnly => 0.5 * b.mass * self.v[i].x * self.v[i].x,
+                Motion::Free => {
+                    0.5 * b.mass * self.v[i].norm_squared()
+                        + 0.5 * b.inertia.dot(&self.w[i].component_mul(&self.w[i]))
+                }
+            })
+            .sum()
+    }
+
+    pub fn potential_energy(&self, m: &Model) -> f64 {
+        m.bodies
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.motion == Motion::Free)
+            .map(|(i, b)| b.mass * GRAVITY * self.x[i].z)
+            .sum()
+    }
+
+    pub fn stored_energy(&self, m: &Model) -> f64 {
+        let mut e = 0.0;
+        for (el, s) in m.bushings.iter().zip(&self.bushings) {
+            e += el.stored_energy(s);
+        }
+        for (el, s) in m.axials.iter().zip(&self.axials) {
+            e += el.stored_energy(s);
+        }
+        for (el, s) in m.couplers.iter().zip(&self.couplers) {
+            e += el.stored_energy(s);
+        }
+        for (w, s) in m.wheels.iter().zip(&self.wheels) {
+            e += 0.5 * w.stiffness * (s.pen.max(0.0).powi(2) + s.flange_pen.max(0.0).powi(2));
+        }
+        e
+    }
+
+    /// Work done on all elements since the start, J.
+    pub fn work(&self) -> f64 {
+        self.bushings.iter().map(|s| s.work).sum::<f64>()
+            + self.axials.iter().map(|s| s.work).sum::<f64>()
+            + self.couplers.iter().map(|s| s.work).sum::<f64>()
+            + self.wheels.iter().map(|s| s.work).sum::<f64>()
+    }
+}
+
+/// Element indices in events: couplers first, then axial elements, then wheels.
+pub fn element_name(m: &Model, i: usize) -> &str {
+    let (nc, na) = (m.couplers.len(), m.axials.len());
+    if i < nc {
+        &m.couplers[i].name
+    } else if i < nc + na {
+        &m.axials[i - nc].name
+    } else {
+        &m.wheels[i - nc - na].name
+    }
+}
+
+fn forces(m: &Model, s: &mut State, ev: &mut Events) {
+    for (i, b) in m.bodies.iter().enumerate() {
+        s.f[i] = if b.motion == Motion::Free {
+            V3::new(0.0, 0.0, -b.mass * GRAVITY)
+        } else {
+            V3::zeros()
+        };
+        s.t[i] = V3::zeros();
+    }
+    let k = Kinematics {
+        x: &s.x,
+        r: &s.r,
+        v: &s.v,
+        w: &s.w_world,
+    };
+    let mut out = Loads {
+        f: &mut s.f,
+        t: &mut s.t,
+    };
+    let dt = m.dt;
+    for (e, st) in m.bushings.iter().zip(s.bushings.iter_mut()) {
+        e.apply(&k, st, &mut out);
+    }
+    let nc = m.couplers.len();
+    for (i, (e, st)) in m.axials.iter().zip(s.axials.iter_mut()).enumerate() {
+        let before = st.h.max_stage;
+        let was_loaded = st.f > 0.0;
+        e.apply(&k, dt, st, &mut out);
+        for stage in before + 1..=st.h.max_stage {
+            if let Some(kind) = stage_event(&e.law, stage) {
+                ev.push(s.time, kind, nc + i);
+            }
+        }
+        let contact = matches!(
+            e.kind,
+            AxialKind::FrontDevice
+                | AxialKind::ObstacleDevice
+                | AxialKind::EndContact
+                | AxialKind::LateralStop
+        );
+        if contact && was_loaded != (st.f > 0.0) {
+            let kind = match (e.kind, st.f > 0.0) {
+                (AxialKind::LateralStop, true) => "lateral_stop_hit",
+                (AxialKind::LateralStop, false) => "lateral_stop_released",
+                (_, true) => "contact_closed",
+                (_, false) => "contact_opened",
+            };
+            ev.push(s.time, kind, nc + i);
+        }
+    }
+    let onset_angle = m.criteria.onset_angle;
+    for (i, (e, st)) in m.couplers.iter().zip(s.couplers.iter_mut()).enumerate() {
+        let before = st.h.max_stage;
+        e.apply(&k, st, &mut out);
+        for stage in before + 1..=st.h.max_stage {
+            if let Some(kind) = stage_event(&e.law, stage) {
+                ev.push(s.time, kind, i);
+            }
+        }
+        let cs = &mut s.coupler_stats[i];
+        if st.f > cs.max_force {
+            cs.max_force = st.f;
+            cs.time_of_max_force = s.time;
+        }
+        cs.max_deflection = cs.max_deflection.max(st.d);
+        let mut turned = (0.0f64, 0.0, 0.0);
+        for end in &st.ends {
+            let (p, y) = (end.pitch.angle, end.yaw.angle);
+            cs.max_pitch = cs.max_pitch.max(p.abs());
+            cs.max_yaw = cs.max_yaw.max(y.abs());
+            let a = p.hypot(y);
+            if a > turned.0 {
+                turned = (a, p, y);
+            }
+        }
+        let buckling = st.h.stage == staged::stage::BUCKLING;
+        if cs.onset.is_none() && st.f > 0.0 && (turned.0 > onset_angle || buckling) {
+            cs.onset = Some([s.time, st.f, turned.1, turned.2]);
+            ev.push(s.time, "buckling_onset", i);
+        }
+    }
+    let nw0 = nc + m.axials.len();
+    for (i, (w, st)) in m.wheels.iter().zip(s.wheels.iter_mut()).enumerate() {
+        let was = st.derailed;
+        w.apply(&k, dt, s.time, st, &mut out);
+        if st.derailed && !was {
+            ev.push(s.time, "derailed", nw0 + i);
+        }
+    }
+    for (j, ws) in m.wheelsets.iter().enumerate() {
+        s.max_lateral[j] = s.max_lateral[j].max(s.x[ws.body].y.abs());
+    }
+    if let Some((body, force, ramp)) = m.push {
+        let fp = force * (s.time / ramp).min(1.0);
+        let dir = s.r[body].column(0).into_owned();
+        s.f[body] += fp * dir;
+        // Trapezoid over the last drift at the mid-step velocity.
+        s.external_work += 0.5 * (s.push_force + fp) * s.v[body].dot(&dir) * dt;
+        s.push_force = fp;
+    }
+}
+
+#[inline]
+fn kick(m: &Model, s: &mut State, h: f64) {
+    for (i, b) in m.bodies.iter().enumerate() {
+        match b.motion {
+            Motion::Fixed => {}
+            Motion::AxialOnly => s.v[i].x += h * s.f[i].x / b.mass,
+            Motion::Free => {
+                s.v[i] += h / b.mass * s.f[i];
+                let w = s.w[i];
+                let tb = s.r[i].transpose() * s.t[i];
+                let gyro = w.cross(&b.inertia.component_mul(&w));
+                s.w[i] += h * (tb - gyro).component_div(&b.inertia);
+            }
+        }
+    }
+}
+
+/// One time step.
+pub fn step(m: &Model, s: &mut State, ev: &mut Events) {
+    let dt = m.dt;
+    kick(m, s, 0.5 * dt);
+    for (i, b) in m.bodies.iter().enumerate() {
+        match b.motion {
+            Motion::Fixed => {}
+            Motion::AxialOnly => s.x[i].x += dt * s.v[i].x,
+            Motion::Free => {
+                s.x[i] += dt * s.v[i];
+                let mut q = s.q[i] * UnitQuaternion::from_scaled_axis(dt * s.w[i]);
+                q.renormalize_fast();
+                s.q[i] = q;
+                s.r[i] = q.to_rotation_matrix().into_inner();
+                s.w_world[i] = s.r[i] * s.w[i];
+            }
+        }
+    }
+    s.time += dt;
+    s.step += 1;
+    forces(m, s, ev);
+    kick(m, s, 0.5 * dt);
+    for (i, b) in m.bodies.iter().enumerate() {
+        if b.motion == Motion::Free {
+            s.w_world[i] = s.r[i] * s.w[i];
+        }
+    }
+}
+
+/// Channel layout (each name's unit in brackets is SI): time; per coupler force, stroke,
+/// stage and the bar's pitch and yaw to car a and car b; per car the body's position,
+/// attitude and speed, its mounting bases' lateral position and yaw on the body, the
+/// underframe's vertical deflection and the crush of each end side; per wheel its lift;
+/// per wheelset its lateral position; per device and car-end contact force and
+/// deflection; the energy terms.
+pub fn channel_names(m: &Model) -> Vec<String> {
+    let mut n = vec!["time".to_string()];
+    for c in &m.couplers {
+        for q in [
+            "force",
+            "deflection",
+            "stage",
+            "pitch_a",
+            "yaw_a",
+            "pitch_b",
+            "yaw_b",
+        ] {
+            n.push(format!("{q}:{}", c.name));
+        }
+    }
+    for c in &m.cars {
+        for q in ["x", "y", "z", "roll", "pitch", "yaw", "velocity"] {
+            n.push(format!("{q}:{}", c.name));
+        }
+        for end in ["front", "rear"] {
+            n.push(format!("base_y:{}.{end}", c.name));
+            n.push(format!("base_yaw:{}.{end}", c.name));
+            n.push(format!("underframe_z:{}.{end}", c.name));
+            for side in ["left", "right"] {
+                n.push(format!("crush:{}.{end}.{side}", c.name));
+            }
+        }
+    }
+    for w in &m.wheels {
+        n.push(format!("lift:{}", w.name));
+    }
+    for w in &m.wheelsets {
+        n.push(format!("lateral:{}", w.name));
+    }
+    for a in m.axials.iter().filter(|a| is_face(a.kind)) {
+        n.push(format!("force:{}", a.name));
+        n.push(format!("deflection:{}", a.name));
+    }
+    for e in [
+        "kinetic",
+        "potential",
+        "stored",
+        "work",
+        "dissipated",
+        "external",
+        "balance_error",
+    ] {
+        n.push(format!("energy:{e}"));
+    }
+    n
+}
+
+fn is_face(k: AxialKind) -> bool {
+    matches!(
+        k,
+        AxialKind::FrontDevice | AxialKind::ObstacleDevice | AxialKind::EndContact
+    )
+}
+
+/// Reference energies of the balance: initial kinetic, potential and stored energy.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Reference {
+    pub kinetic: f64,
+    pub potential: f64,
+    pub stored: f64,
+}
+
+impl Reference {
+    /// Energy-balance error as a fraction of the energy put in (initial kinetic and
+    /// stored energy plus external work).
+    pub fn error(&self, m: &Model, s: &State) -> f64 {
+        let lhs = s.kinetic_energy(m) + s.potential_energy(m) - self.potential + s.work()
+            - s.external_work;
+        let scale = self.kinetic + self.stored + s.external_work.abs();
+        if scale > 0.0 {
+            (lhs - self.kinetic) / scale
+        } else {
+            0.0
+        }
+    }
+}
+
+fn record(m: &Model, s: &State, r0: &Reference, buf: &mut [f64], ns: usize, k: usize) -> f64 {
+    let mut c = 0;
+    let mut put = |v: f64| {
+        buf[c * ns + k] = v;
+        c += 1;
+    };
+    put(s.time);
+    for st in &s.couplers {
+        put(st.f);
+        put(st.d);
+        put(st.h.stage as f64);
+        for end in &st.ends {
+            put(end.pitch.angle);
+            put(end.yaw.angle);
+        }
+    }
+    for car in &m.cars {
+        let b = car.body;
+        put(s.x[b].x - m.x0[b].x);
+        put(s.x[b].y);
+        put(s.x[b].z - m.x0[b].z);
+        let (roll, pitch, yaw) = s.q[b].euler_angles();
+        put(roll);
+        put(pitch);
+        put(yaw);
+        put(s.v[b].x);
+        for je in 0..2 {
+            let base = car.bases[je];
+            put(s.x[base].y);
+            let rel = s.r[b].transpose() * s.r[base];
+            put(rel[(1, 0)].atan2(rel[(0, 0)]));
+            let tie = &s.bushings[car.ties[je]];
+            put(tie.d.z);
+            put(s.axials[car.crush[2 * je]].d);
+            put(s.axials[car.crush[2 * je + 1]].d);
+        }
+    }
+    for w in &s.wheels {
+        put(w.lift);
+    }
+    for w in &m.wheelsets {
+        put(s.x[w.body].y);
+    }
+    for (a, st) in m.axials.iter().zip(&s.axials) {
+        if is_face(a.kind) {
+            put(st.f);
+            put(st.d);
+        }
+    }
+    let ke = s.kinetic_energy(m);
+    let pe = s.potential_energy(m) - r0.potential;
+    let stored = s.stored_energy(m);
+    let work = s.work();
+    let err = r0.error(m, s);
+    put(ke);
+    put(pe);
+    put(stored);
+    put(work);
+    put(work - (stored - r0.stored));
+    put(s.external_work);
+    put(err);
+    err
+}
+
+fn check_finite(m: &Model, s: &State) -> Result<()> {
+    for (i, b) in m.bodies.iter().enumerate() {
+        for (q, v) in [
+            ("velocity", s.v[i].norm()),
+            ("position", s.x[i].norm()),
+            ("angular velocity", s.w[i].norm()),
+        ] {
+            if !v.is_finite() {
+                return Err(Error::Diverged {
+                    time: s.time,
+                    step: s.step,
+                    dt: m.dt,
+                    element: b.name.clone(),
+                    quantity: q.to_string(),
+                    value: v,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+#[derive(Clone, Debug)]
+pub struct Output {
+    pub channel_names: Vec<String>,
+    pub n_samples: usize,
+    pub channels: Vec<f64>,
+    pub state: State,
+    pub events: Events,
+    pub reference: Reference,
+    pub dt: f64,
+}
+
+impl Output {
+    pub fn channel(&self, name: &str) -> Option<&[f64]> {
+        let i = self.channel_names.iter().position(|n| n == name)?;
+        Some(&self.channels[i * self.n_samples..(i + 1) * self.n_samples])
+    }
+
+    /// Events with element names.
+    pub fn named_events<'a>(&'a self, m: &'a Model) -> impl Iterator<Item = (&'a Event, &'a str)> {
+        self.events
+            .list
+            .iter()
+            .map(move |e| (e, element_name(m, e.element)))
+    }
+}
+
+/// Run the model to its end time. `cancel` is polled between samples.
+pub fn run(m: &Model, cancel: &AtomicBool) -> Result<Output> {
+    let names = channel_names(m);
+    let ns = m.n_samples();
+    let mut buf = vec![0.0; names.len() * ns];
+    let mut s = State::new(m);
+    let mut ev = Events::new();
+    forces(m, &mut s, &mut ev);
+    // The first force evaluation sets the elements' histories at the initial pose; work
+    // counts from there.
+    for st in s.bushings.iter_mut() {
+        st.work = 0.0;
+    }
+    for st in s.axials.iter_mut() {
+        st.work = 0.0;
+    }
+    for st in s.couplers.iter_mut() {
+        st.work = 0.0;
+    }
+    for st in s.wheels.iter_mut() {
+        st.work = 0.0;
+    }
+    let r0 = Reference {
+        kinetic: s.kinetic_energy(m),
+        potential: s.potential_energy(m),
+        stored: s.stored_energy(m),
+    };
+    record(m, &s, &r0, &mut buf, ns, 0);
+    for k in 1..ns {
+        for _ in 0..m.sample_every {
+            step(m, &mut s, &mut ev);
+        }
+        check_finite(m, &s)?;
+        let err = record(m, &s, &r0, &mut buf, ns, k);
+        crate::timestep::check_sample(err, m.energy_limit, s.time, s.step, m.dt, cancel)?;
+    }
+    Ok(Output {
+        channel_names: names,
+        n_samples: ns,
+        channels: buf,
+        state: s,
+        events: ev,
+        reference: r0,
+        dt: m.dt,
+    })
+}

@@ -1,0 +1,333 @@
+//! The scenario as the engines read it: a serde mirror of the Python `railcrash.Scenario`
+//! schema (which documents every field and its unit). The longitudinal engine reads the
+//! train and obstacle; the multibody engine reads them too, plus `vehicle`, the coupler
+//! geometry and hinges, and the car-end sides.
+
+use serde::{Deserialize, Serialize};
+
+use crate::laws::{AxialLaw, Hinge};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Scenario {
+    pub name: String,
+    /// Initial speed of the train, m/s (it runs towards +x, into the obstacle).
+    pub speed: f64,
+    pub train: Train,
+    pub obstacle: Obstacle,
+    /// Simulated time, s.
+    pub end_time: f64,
+    /// Interval between recorded samples, s.
+    pub output_interval: f64,
+    /// Time step, s (None: the stable estimate × dt_safety).
+    pub dt: Option<f64>,
+    /// Fraction of the stable time step used when dt is None.
+    pub dt_safety: f64,
+    /// Largest energy-balance error (fraction of the initial energy) before the run is
+    /// stopped as diverged.
+    pub energy_limit: f64,
+    /// Mass of the striker plates between two device stacks in series, kg.
+    pub interface_mass: f64,
+    /// Vehicle data of the multibody model (bodies, suspensions, wheel–rail contact); the
+    /// Python schema supplies its documented defaults.
+    #[serde(default)]
+    pub vehicle: Option<Vehicle>,
+    /// Initial misalignments of whole cars (multibody model).
+    #[serde(default)]
+    pub imperfections: Vec<Imperfection>,
+    /// A slowly rising force on the last car (multibody quasi-static pushes).
+    #[serde(default)]
+    pub push: Option<Push>,
+    /// Thresholds that define a buckled connection and a coupler's buckling onset.
+    #[serde(default)]
+    pub criteria: Criteria,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Train {
+    /// Cars from the leading car backwards.
+    pub cars: Vec<Car>,
+    /// One interface per pair of neighbouring cars (cars[i] and cars[i+1]).
+    pub interfaces: Vec<Interface>,
+    /// Devices on the leading car's front, acting in parallel.
+    pub front: Vec<Device>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Car {
+    pub name: String,
+    /// kg
+    pub mass: f64,
+    /// Car-body end structure behind the front coupler mounting base (None: rigid).
+    pub front_structure: Option<AxialLaw>,
+    /// Car-body end structure behind the rear coupler mounting base (None: rigid).
+    pub rear_structure: Option<AxialLaw>,
+    /// Strength of the front end's left and right halves, as factors on half the
+    /// structure's force.
+    #[serde(default)]
+    pub front_sides: Sides,
+    /// Strength of the rear end's left and right halves.
+    #[serde(default)]
+    pub rear_sides: Sides,
+}
+
+/// Left (+y) and right (−y) halves of a car-body end, each a factor on half the end
+/// structure's law (1: nominal; 0.85: 15 % weaker).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Sides {
+    pub left: f64,
+    pub right: f64,
+}
+
+impl Default for Sides {
+    fn default() -> Self {
+        Sides {
+            left: 1.0,
+            right: 1.0,
+        }
+    }
+}
+
+impl Sides {
+    /// The factor on the whole end's law when both halves act together (1D model).
+    pub fn mean(&self) -> f64 {
+        0.5 * (self.left + self.right)
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Interface {
+    pub coupler: Coupler,
+    /// Free gap before the car-body ends meet, m (only with `end_contact`).
+    pub end_gap: f64,
+    /// Law of the car-body ends once the gap has closed (None: they never meet).
+    pub end_contact: Option<AxialLaw>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Coupler {
+    pub law: AxialLaw,
+    /// kg
+    pub mass: f64,
+    /// Distance between the hinge points on the two mounting bases, m.
+    #[serde(default = "default_coupler_length")]
+    pub length: f64,
+    /// Pitch joint at each end (None: the vehicle's default).
+    #[serde(default)]
+    pub pitch_hinge: Option<HingeLaw>,
+    /// Yaw joint at each end (None: the vehicle's default).
+    #[serde(default)]
+    pub yaw_hinge: Option<HingeLaw>,
+}
+
+/// A hinge as the schema writes it, tagged `kind = "hinge"` like the axial laws.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum HingeLaw {
+    Hinge(Hinge),
+}
+
+impl HingeLaw {
+    pub fn hinge(&self) -> &Hinge {
+        match self {
+            HingeLaw::Hinge(h) => h,
+        }
+    }
+}
+
+fn default_coupler_length() -> f64 {
+    2.0
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Device {
+    pub name: String,
+    pub law: AxialLaw,
+    /// Free travel before the device engages, m.
+    pub gap: f64,
+    /// Lateral position of the device's centre of force, m (+y: left).
+    #[serde(default)]
+    pub y: f64,
+    /// Height of the device's centre of force above the rail, m (None: coupler height).
+    #[serde(default)]
+    pub z: Option<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Obstacle {
+    /// An immovable wall, optionally carrying its own devices.
+    RigidWall { devices: Vec<Device> },
+    /// A second train, facing the first; `speed` (m/s) is towards the first train.
+    Train {
+        train: Train,
+        speed: f64,
+        brake_deceleration: Option<f64>,
+        brake_slip_velocity: f64,
+    },
+    /// A free mass with buffers (e.g. a wagon), moving at `speed` towards the train.
+    FreeMass {
+        name: String,
+        mass: f64,
+        devices: Vec<Device>,
+        speed: f64,
+    },
+}
+
+/// A rigid body's mass, kg, and principal inertias about its centre of mass, kg·m².
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Inertia {
+    pub mass: f64,
+    pub ixx: f64,
+    pub iyy: f64,
+    pub izz: f64,
+}
+
+/// Everything the multibody model needs beyond the train's longitudinal data. The Python
+/// schema (`railcrash.Vehicle`) documents each default and its source.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Vehicle {
+    /// Car-body inertias (its mass is the car's mass less bogies and wheelsets), kg·m².
+    pub body_ixx: f64,
+    pub body_iyy: f64,
+    pub body_izz: f64,
+    pub bogie: Inertia,
+    pub wheelset: Inertia,
+    /// Car length over the coupler hinge points is `car_length`; bogie centres, m.
+    pub car_length: f64,
+    pub bogie_spacing: f64,
+    pub wheelbase: f64,
+    /// Heights above the rail, m.
+    pub body_cog_height: f64,
+    pub bogie_cog_height: f64,
+    pub coupler_height: f64,
+    pub air_spring_height: f64,
+    /// Lateral half-spacings, m.
+    pub primary_half_spacing: f64,
+    pub air_spring_half_spacing: f64,
+    pub yaw_damper_half_spacing: f64,
+    pub primary: Primary,
+    pub secondary: Secondary,
+    pub wheel_rail: WheelRail,
+    pub car_end: CarEnd,
+    /// Default coupler hinges (a coupler may give its own).
+    pub pitch_hinge: HingeLaw,
+    pub yaw_hinge: HingeLaw,
+    /// Friction coefficient between faces in contact (devices, car ends), -.
+    pub face_friction: f64,
+    /// Tangential stiffness of face friction before it slips, N/m.
+    pub face_shear_stiffness: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Primary {
+    /// Per axle box, N/m.
+    pub kx: f64,
+    pub ky: f64,
+    pub kz: f64,
+    /// Vertical damper per axle box, N·s/m.
+    pub cz: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Secondary {
+    /// Per air spring, N/m.
+    pub kx: f64,
+    pub ky: f64,
+    pub kz: f64,
+    /// Lateral and vertical dampers per air spring position, N·s/m.
+    pub cy: f64,
+    pub cz: f64,
+    /// Yaw damper (longitudinal, at ±yaw_damper_half_spacing), N·s/m.
+    pub yaw_damping: f64,
+    /// Traction rod, longitudinal, N/m.
+    pub traction_stiffness: f64,
+    /// Lateral bump stop between traction pin and bogie frame.
+    pub lateral_stop: AxialLaw,
+    /// Vertical bump stop between car body and bogie frame.
+    pub vertical_stop: AxialLaw,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WheelRail {
+    pub wheel_radius: f64,
+    pub gauge: f64,
+    /// Lateral distance of each tread contact point from the track centre, m.
+    pub contact_half_spacing: f64,
+    pub flange_height: f64,
+    /// Flange contact angle, rad.
+    pub flange_angle: f64,
+    /// Flangeway clearance per side, m.
+    pub flange_clearance: f64,
+    /// Normal contact stiffness and damping per wheel, N/m and N·s/m.
+    pub normal_stiffness: f64,
+    pub normal_damping: f64,
+    /// Rail–wheel friction coefficient and its regularisation speed, - and m/s.
+    pub friction: f64,
+    pub slip_velocity: f64,
+    /// Regularisation speed of flange friction, m/s.
+    pub flange_slip_velocity: f64,
+    /// A flanging wheel derails when its Y/Q stays above the Nadal limit this long, s.
+    pub nadal_time: f64,
+    /// Rail head width and rail height above the sleepers, m.
+    pub rail_head_width: f64,
+    pub rail_height: f64,
+    /// Friction of a derailed wheel on the sleepers, -.
+    pub sleeper_friction: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CarEnd {
+    /// Lateral half-spacing of the left and right crush elements, m.
+    pub half_spacing: f64,
+    /// Mass of the coupler mounting base (half the coupler's mass is added), kg.
+    pub base_mass: f64,
+    /// Rotational inertia of the base about each axis, kg·m².
+    pub base_inertia: f64,
+    /// Underframe stiffness at the base, lateral and vertical, N/m.
+    pub lateral_stiffness: f64,
+    pub vertical_stiffness: f64,
+    /// Roll and pitch stiffness of the base on the car body, N·m/rad.
+    pub rotational_stiffness: f64,
+    /// Damping of the base's lateral, vertical and rotational ties, N·s/m and N·m·s/rad.
+    pub damping: f64,
+    pub rotational_damping: f64,
+}
+
+/// A whole car (body, bogies, wheelsets) set off laterally and yawed at the start.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Imperfection {
+    pub car: String,
+    /// m, +y to the left.
+    pub lateral: f64,
+    /// rad, about +z.
+    #[serde(default)]
+    pub yaw: f64,
+}
+
+/// A longitudinal force on the last car's body, rising linearly to `force` over
+/// `ramp_time` and then held, N and s.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Push {
+    pub force: f64,
+    pub ramp_time: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Criteria {
+    /// A connection is buckled when its coupler's yaw to either car exceeds this, rad.
+    pub buckled_angle: f64,
+    /// … or when the lateral offset between the two car ends exceeds this, m.
+    pub buckled_offset: f64,
+    /// A compressed coupler's buckling onset: its angle to either car first exceeds this, rad.
+    pub onset_angle: f64,
+}
+
+impl Default for Criteria {
+    fn default() -> Self {
+        Criteria {
+            buckled_angle: 3f64.to_radians(),
+            buckled_offset: 0.05,
+            onset_angle: 1f64.to_radians(),
+        }
+    }
+}

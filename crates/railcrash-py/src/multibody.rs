@@ -1,0 +1,192 @@
+//! Binding of the multibody engine: scenario in, model description or run results out.
+
+use numpy::{IntoPyArray, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use railcrash_core::multibody::{self, elements::AxialKind, Model};
+use railcrash_core::scenario::Scenario;
+
+use crate::{errors, from_py, guarded, interrupt};
+
+fn build(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<Model> {
+    let spec: Scenario = from_py(scenario, "")?;
+    Model::build(&spec).map_err(|e| errors::to_py(py, e))
+}
+
+fn axial_kind(k: AxialKind) -> &'static str {
+    match k {
+        AxialKind::EndCrush => "end_crush",
+        AxialKind::LateralStop => "lateral_stop",
+        AxialKind::VerticalStop => "vertical_stop",
+        AxialKind::FrontDevice => "front_device",
+        AxialKind::ObstacleDevice => "obstacle_device",
+        AxialKind::EndContact => "end_contact",
+    }
+}
+
+fn model_dict<'py>(py: Python<'py>, m: &Model) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("model", "multibody")?;
+    d.set_item("dt", m.dt)?;
+    d.set_item("dt_critical", m.dt_critical)?;
+    d.set_item("dt_limited_by", &m.dt_limited_by)?;
+    d.set_item("n_steps", m.n_steps)?;
+    let bodies = PyList::empty(py);
+    for (i, b) in m.bodies.iter().enumerate() {
+        let bd = PyDict::new(py);
+        bd.set_item("name", &b.name)?;
+        bd.set_item("mass", b.mass)?;
+        bd.set_item("inertia", b.inertia.as_slice().to_vec())?;
+        bd.set_item("position", m.x0[i].as_slice().to_vec())?;
+        bodies.append(bd)?;
+    }
+    d.set_item("bodies", bodies)?;
+    let cars = PyList::empty(py);
+    for c in &m.cars {
+        let cd = PyDict::new(py);
+        cd.set_item("name", &c.name)?;
+        cd.set_item("body", &m.bodies[c.body].name)?;
+        cd.set_item(
+            "wheelsets",
+            c.wheelsets
+                .iter()
+                .map(|&w| m.bodies[w].name.clone())
+                .collect::<Vec<_>>(),
+        )?;
+        cars.append(cd)?;
+    }
+    d.set_item("cars", cars)?;
+    d.set_item(
+        "couplers",
+        m.couplers
+            .iter()
+            .map(|c| c.name.clone())
+            .collect::<Vec<_>>(),
+    )?;
+    let axials = PyList::empty(py);
+    for a in &m.axials {
+        let ad = PyDict::new(py);
+        ad.set_item("name", &a.name)?;
+        ad.set_item("kind", axial_kind(a.kind))?;
+        axials.append(ad)?;
+    }
+    d.set_item("axials", axials)?;
+    d.set_item(
+        "bushings",
+        m.bushings
+            .iter()
+            .map(|b| b.name.clone())
+            .collect::<Vec<_>>(),
+    )?;
+    let wheelsets = PyList::empty(py);
+    for w in &m.wheelsets {
+        let wd = PyDict::new(py);
+        wd.set_item("name", &w.name)?;
+        wd.set_item(
+            "wheels",
+            w.wheels
+                .iter()
+                .map(|&i| m.wheels[i].name.clone())
+                .collect::<Vec<_>>(),
+        )?;
+        wheelsets.append(wd)?;
+    }
+    d.set_item("wheelsets", wheelsets)?;
+    Ok(d)
+}
+
+/// The built multibody model without running it.
+#[pyfunction]
+pub fn multibody_model<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    guarded(py, || model_dict(py, &build(py, scenario)?))
+}
+
+/// Run a multibody scenario without the GIL; Ctrl-C stops it.
+#[pyfunction]
+pub fn run_multibody<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    guarded(py, || {
+        let model = build(py, scenario)?;
+        let out = interrupt::run_detached(py, |cancel| multibody::run(&model, cancel))?;
+        let d = model_dict(py, &model)?;
+        d.set_item("channel_names", &out.channel_names)?;
+        let events = PyList::empty(py);
+        for (e, name) in out.named_events(&model) {
+            events.append((e.time, e.kind, name))?;
+        }
+        d.set_item("events", events)?;
+        d.set_item("events_dropped", out.events.dropped)?;
+        let s = &out.state;
+        let r = &out.reference;
+        let energy = PyDict::new(py);
+        energy.set_item("initial_kinetic", r.kinetic)?;
+        energy.set_item("initial_stored", r.stored)?;
+        energy.set_item("final_kinetic", s.kinetic_energy(&model))?;
+        energy.set_item("final_stored", s.stored_energy(&model))?;
+        energy.set_item("potential_change", s.potential_energy(&model) - r.potential)?;
+        energy.set_item("external_work", s.external_work)?;
+        energy.set_item("balance_error", r.error(&model, s))?;
+        // Work taken by each kind of element (stored and dissipated together), J.
+        let by_kind = PyDict::new(py);
+        by_kind.set_item("couplers", s.couplers.iter().map(|c| c.work).sum::<f64>())?;
+        by_kind.set_item("suspension", s.bushings.iter().map(|b| b.work).sum::<f64>())?;
+        by_kind.set_item("wheel_rail", s.wheels.iter().map(|w| w.work).sum::<f64>())?;
+        for (a, st) in model.axials.iter().zip(&s.axials) {
+            let k = axial_kind(a.kind);
+            let prev: f64 = by_kind
+                .get_item(k)?
+                .map(|v| v.extract())
+                .transpose()?
+                .unwrap_or(0.0);
+            by_kind.set_item(k, prev + st.work)?;
+        }
+        energy.set_item("work_by_kind", by_kind)?;
+        d.set_item("energy", energy)?;
+        let couplers = PyList::empty(py);
+        for ((c, st), cs) in model.couplers.iter().zip(&s.coupler_stats).zip(&s.couplers) {
+            let cd = PyDict::new(py);
+            cd.set_item("max_stage", cs.h.max_stage)?;
+            cd.set_item(
+                "law_kind",
+                match c.law {
+                    railcrash_core::laws::AxialLaw::StagedCoupler(_) => "staged_coupler",
+                    _ => "other",
+                },
+            )?;
+            cd.set_item("name", &c.name)?;
+            cd.set_item("max_force", st.max_force)?;
+            cd.set_item("time_of_max_force", st.time_of_max_force)?;
+            cd.set_item("max_deflection", st.max_deflection)?;
+            cd.set_item("max_pitch", st.max_pitch)?;
+            cd.set_item("max_yaw", st.max_yaw)?;
+            cd.set_item("onset", st.onset.map(|o| o.to_vec()))?;
+            couplers.append(cd)?;
+        }
+        d.set_item("coupler_stats", couplers)?;
+        let wheels = PyList::empty(py);
+        for (w, st) in model.wheels.iter().zip(&s.wheels) {
+            let wd = PyDict::new(py);
+            wd.set_item("name", &w.name)?;
+            wd.set_item("max_lift", st.max_lift)?;
+            wd.set_item("max_y_over_q", st.max_y_over_q)?;
+            wd.set_item("derailed", st.derailed)?;
+            wd.set_item("derail_time", st.derailed.then_some(st.derail_time))?;
+            wd.set_item("final_load", st.q_force)?;
+            wheels.append(wd)?;
+        }
+        d.set_item("wheel_stats", wheels)?;
+        d.set_item("wheelset_max_lateral", s.max_lateral.clone())?;
+        let n_channels = out.channel_names.len();
+        let channels = out
+            .channels
+            .into_pyarray(py)
+            .reshape([n_channels, out.n_samples])?;
+        d.set_item("channels", channels)?;
+        Ok(d)
+    })
+}

@@ -1,0 +1,210 @@
+"""Vehicle data of the multibody model: bodies, geometry, suspensions, wheel–rail contact,
+car ends and coupler hinges. SI units (m, kg, N, s, rad).
+
+Defaults are those of REFERENCE_STUDY.md's table "Vehicle data the study does not give"
+where it has a value (cited there: Huo & Dai 2019 for the EMU's inertias and suspension,
+an S1002-type profile for the wheel), and otherwise an estimate marked as such. Every
+default is an input.
+"""
+
+from __future__ import annotations
+
+import math
+
+from pydantic import Field
+
+from ._model import Frozen
+from .laws import BumpStop, Hinge
+
+__all__ = ["Inertia", "Primary", "Secondary", "WheelRail", "CarEnd", "Vehicle", "Sides", "Imperfection", "Push", "Criteria"]
+
+
+class Inertia(Frozen):
+    """A rigid body's mass and principal inertias about its centre of mass."""
+
+    mass: float = Field(gt=0, description="kg")
+    ixx: float = Field(gt=0, description="roll inertia, kg·m²")
+    iyy: float = Field(gt=0, description="pitch inertia, kg·m²")
+    izz: float = Field(gt=0, description="yaw inertia, kg·m²")
+
+
+class Primary(Frozen):
+    """Primary suspension, per axle box (Huo & Dai 2019)."""
+
+    kx: float = Field(11.7e6, ge=0, description="longitudinal stiffness, N/m")
+    ky: float = Field(7.4e6, ge=0, description="lateral stiffness, N/m")
+    kz: float = Field(1.17e6, gt=0, description="vertical stiffness, N/m")
+    cz: float = Field(20e3, ge=0, description="vertical damper, N·s/m")
+
+
+class Secondary(Frozen):
+    """Secondary suspension, per air spring (Huo & Dai 2019) and per bogie."""
+
+    kx: float = Field(0.18e6, ge=0, description="air spring longitudinal stiffness, N/m")
+    ky: float = Field(0.18e6, ge=0, description="air spring lateral stiffness, N/m")
+    kz: float = Field(0.61e6, gt=0, description="air spring vertical stiffness, N/m")
+    cy: float = Field(55e3, ge=0, description="lateral damper at each air spring position, N·s/m")
+    cz: float = Field(10e3, ge=0, description="vertical damper at each air spring position, N·s/m")
+    yaw_damping: float = Field(
+        250e3, ge=0, description="yaw damper, longitudinal, one each side, N·s/m (estimate: a typical EMU yaw damper)"
+    )
+    traction_stiffness: float = Field(10e6, ge=0, description="traction rod, longitudinal, N/m (estimate ~10 MN/m)")
+    lateral_stop: BumpStop = Field(
+        default_factory=lambda: BumpStop(gap=0.03, ramp=0.01, stiffness=10e6),
+        description="lateral bump stop between the car body's traction pin and the bogie frame: 30 mm free gap, "
+        "then a stop stiffening over 10 mm to 10 MN/m (estimate)",
+    )
+    vertical_stop: BumpStop = Field(
+        default_factory=lambda: BumpStop(gap=0.04, ramp=0.01, stiffness=10e6),
+        description="vertical bump stop between car body and bogie frame: 40 mm gap (estimate)",
+    )
+
+
+class WheelRail(Frozen):
+    """Wheel, rail and their contact on straight, level track."""
+
+    wheel_radius: float = Field(0.43, gt=0, description="m (S1002-type wheel)")
+    gauge: float = Field(1.435, gt=0, description="track gauge, m")
+    contact_half_spacing: float = Field(
+        0.75, gt=0, description="lateral distance of each tread contact point from the track centre, m (1.5 m apart)"
+    )
+    flange_height: float = Field(0.028, gt=0, description="m (S1002)")
+    flange_angle: float = Field(
+        math.radians(70.0), gt=0, lt=math.pi / 2, description="flange contact angle, rad (70°, S1002-type)"
+    )
+    flange_clearance: float = Field(
+        0.009, ge=0, description="flangeway clearance per side, m (gauge minus back-to-back and flange widths)"
+    )
+    normal_stiffness: float = Field(
+        1.0e9, gt=0, description="contact stiffness per wheel, N/m (estimate: linearised Hertz at a 70 kN wheel load)"
+    )
+    normal_damping: float = Field(2.0e5, ge=0, description="contact damping per wheel, N·s/m (estimate: ~10 % critical)")
+    friction: float = Field(0.3, ge=0, description="wheel–rail friction coefficient, - (dry rail)")
+    slip_velocity: float = Field(
+        0.01, gt=0, description="regularisation speed of tread friction, m/s (estimate: gives creep-like damping)"
+    )
+    flange_slip_velocity: float = Field(0.05, gt=0, description="regularisation speed of flange friction, m/s (estimate)")
+    nadal_time: float = Field(
+        0.05, ge=0, description="a flanging wheel derails when Y/Q stays above Nadal's limit this long, s "
+        "(estimate: the 0.05 s duration of the JNR flange-climb criterion)"
+    )
+    rail_head_width: float = Field(0.07, gt=0, description="m (UIC 60: 72 mm)")
+    rail_height: float = Field(0.172, gt=0, description="rail top above the sleepers, m (UIC 60)")
+    sleeper_friction: float = Field(0.5, ge=0, description="friction of a derailed wheel on the sleepers, - (estimate)")
+
+
+class CarEnd(Frozen):
+    """The coupler mounting base at each car end and its ties to the car body."""
+
+    half_spacing: float = Field(
+        0.35, gt=0, description="lateral half-spacing of the left and right crush elements, m (REFERENCE_STUDY.md)"
+    )
+    base_mass: float = Field(
+        200.0, gt=0, description="mass of the mounting base, kg (estimate; half the coupler's mass is added)"
+    )
+    base_inertia: float = Field(40.0, gt=0, description="rotational inertia of the base about each axis, kg·m² (estimate)")
+    lateral_stiffness: float = Field(1.0e8, ge=0, description="underframe lateral stiffness at the base, N/m (estimate)")
+    vertical_stiffness: float = Field(1.0e8, gt=0, description="underframe vertical stiffness at the base, N/m (estimate)")
+    rotational_stiffness: float = Field(
+        1.0e8, gt=0, description="roll and pitch stiffness of the base on the car body, N·m/rad (estimate)"
+    )
+    damping: float = Field(1.0e5, ge=0, description="damping of the lateral and vertical ties, N·s/m (~25 % critical)")
+    rotational_damping: float = Field(3.0e4, ge=0, description="damping of the roll and pitch ties, N·m·s/rad (~25 % critical)")
+
+
+def _pitch_hinge() -> Hinge:
+    return Hinge(
+        centring_stiffness=5.0e4,
+        friction_arm=0.01,
+        friction_stiffness=1.0e7,
+        limit_angle=math.radians(6.0),
+        stop_stiffness=1.0e8,
+    )
+
+
+def _yaw_hinge() -> Hinge:
+    return _pitch_hinge().replace(limit_angle=math.radians(20.0))
+
+
+class Vehicle(Frozen):
+    """Everything the multibody model needs beyond the train's longitudinal data. A car
+    body's mass is the car's mass less its bogies, wheelsets and mounting bases."""
+
+    body_ixx: float = Field(1.2e5, gt=0, description="car-body roll inertia, kg·m² (Huo & Dai 2019)")
+    body_iyy: float = Field(1.6e6, gt=0, description="car-body pitch inertia, kg·m² (Huo & Dai 2019)")
+    body_izz: float = Field(1.5e6, gt=0, description="car-body yaw inertia, kg·m² (Huo & Dai 2019)")
+    bogie: Inertia = Field(
+        default_factory=lambda: Inertia(mass=3000.0, ixx=2500.0, iyy=1800.0, izz=3100.0),
+        description="bogie frame (Huo & Dai 2019)",
+    )
+    wheelset: Inertia = Field(
+        default_factory=lambda: Inertia(mass=2000.0, ixx=900.0, iyy=150.0, izz=900.0),
+        description="wheelset (Huo & Dai 2019)",
+    )
+    car_length: float = Field(25.0, gt=0, description="distance between neighbouring car centres, m (typical EMU)")
+    bogie_spacing: float = Field(17.5, gt=0, description="bogie centre distance, m (typical EMU)")
+    wheelbase: float = Field(2.5, gt=0, description="bogie wheelbase, m (typical EMU)")
+    body_cog_height: float = Field(1.7, gt=0, description="car-body centre of mass above the rail, m (typical EMU)")
+    bogie_cog_height: float = Field(0.65, gt=0, description="bogie frame centre of mass above the rail, m (estimate)")
+    coupler_height: float = Field(1.0, gt=0, description="coupler axis above the rail, m (typical EMU)")
+    air_spring_height: float = Field(0.9, gt=0, description="air spring seat above the rail, m (estimate)")
+    primary_half_spacing: float = Field(1.0, gt=0, description="lateral half-spacing of the axle boxes, m (estimate)")
+    air_spring_half_spacing: float = Field(1.0, gt=0, description="lateral half-spacing of the air springs, m (estimate)")
+    yaw_damper_half_spacing: float = Field(1.3, gt=0, description="lateral half-spacing of the yaw dampers, m (estimate)")
+    primary: Primary = Field(default_factory=Primary)
+    secondary: Secondary = Field(default_factory=Secondary)
+    wheel_rail: WheelRail = Field(default_factory=WheelRail)
+    car_end: CarEnd = Field(default_factory=CarEnd)
+    pitch_hinge: Hinge = Field(
+        default_factory=_pitch_hinge,
+        description="default coupler pitch joint: 6° limit (reference study), slip moment 0.01 m × axial force "
+        "(REFERENCE_STUDY.md), centring 50 kN·m/rad, stick stiffness 10 MN·m/rad, stop 100 MN·m/rad (estimates)",
+    )
+    yaw_hinge: Hinge = Field(default_factory=_yaw_hinge, description="default coupler yaw joint: as pitch, 20° limit")
+    face_friction: float = Field(0.3, ge=0, description="friction between faces in contact (devices, car ends), -")
+    face_shear_stiffness: float = Field(
+        1.0e8, gt=0, description="tangential stiffness of face friction before it slips, N/m (estimate: slips after "
+        "3 mm at a 1 MN normal force with μ = 0.3)"
+    )
+
+
+class Sides(Frozen):
+    """Strength of a car-body end's left (+y) and right halves, as factors on half the end
+    structure's force (1: nominal; 0.85: 15 % weaker). The longitudinal model uses their
+    mean."""
+
+    left: float = Field(1.0, gt=0, description="factor on the left half's force, -")
+    right: float = Field(1.0, gt=0, description="factor on the right half's force, -")
+
+
+class Imperfection(Frozen):
+    """A whole car (body, bogies, wheelsets, mounting bases) set off the track centre line
+    at the start."""
+
+    car: str = Field(description="car name")
+    lateral: float = Field(description="lateral offset, m (+y: left)")
+    yaw: float = Field(0.0, description="yaw about the car centre, rad")
+
+
+class Push(Frozen):
+    """A longitudinal force on the last car's body rising linearly to ``force`` over
+    ``ramp_time`` and then held (quasi-static pushes)."""
+
+    force: float = Field(description="N (towards +x: pushing the train forward)")
+    ramp_time: float = Field(gt=0, description="s")
+
+
+class Criteria(Frozen):
+    """Thresholds of the multibody summary."""
+
+    buckled_angle: float = Field(
+        math.radians(3.0),
+        gt=0,
+        description="a connection is buckled (laterally) when its coupler's yaw to either car exceeds this, rad",
+    )
+    buckled_offset: float = Field(
+        0.05, gt=0, description="… or when the lateral offset between the two mounting bases exceeds this, m"
+    )
+    onset_angle: float = Field(
+        math.radians(1.0), gt=0, description="a compressed coupler's buckling onset: its angle to either car passes this, rad"
+    )
