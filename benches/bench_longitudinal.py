@@ -10,21 +10,10 @@ the cost per body-step (nodes × steps).
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
-
 import railcrash
 from railcrash import presets
 
-
-def bench(scenario: railcrash.Scenario, repeats: int) -> tuple[float, railcrash.Result]:
-    result = railcrash.run(scenario)  # warm-up
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        result = railcrash.run(scenario)
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), result
+from _timing import bench
 
 
 def main() -> None:

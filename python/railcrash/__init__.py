@@ -11,11 +11,15 @@ from __future__ import annotations
 from . import laws, presets
 from ._core import __version__
 from .errors import RailcrashError, ScenarioError, SimulationDiverged, StoreMismatch, UnstableTimeStep
+from .multibody_result import MultibodyResult
 from .result import Event, Result
 from .run import model_info, run
+from .vehicle import Vehicle
 from .scenario import Car, Coupler, Device, FreeMass, Interface, RigidWall, Scenario, Train, TrainObstacle
 
 __all__ = [
+    "MultibodyResult",
+    "Vehicle",
     "__version__",
     "laws",
     "presets",

@@ -181,6 +181,11 @@ pub fn run_multibody<'py>(
         }
         d.set_item("wheel_stats", wheels)?;
         d.set_item("wheelset_max_lateral", s.max_lateral.clone())?;
+        let springs = PyDict::new(py);
+        for (b, st) in model.bushings.iter().zip(&s.bushings) {
+            springs.set_item(&b.name, b.deflection(st).as_slice().to_vec())?;
+        }
+        d.set_item("final_spring_deflection", springs)?;
         let n_channels = out.channel_names.len();
         let channels = out
             .channels

@@ -131,6 +131,18 @@ impl Bushing {
         s.work += work;
     }
 
+    /// Displacement of b's point from where the unloaded spring would put it, a's frame, m
+    /// (zero along axes without stiffness): a static load over the stiffness.
+    pub fn deflection(&self, s: &BushingState) -> V3 {
+        V3::from_fn(|i, _| {
+            if self.k[i] > 0.0 {
+                s.d[i] - self.preload[i] / self.k[i]
+            } else {
+                0.0
+            }
+        })
+    }
+
     /// Elastic energy, J: measured from the free length (preload / stiffness).
     pub fn stored_energy(&self, s: &BushingState) -> f64 {
         let mut e = 0.0;

@@ -1,0 +1,197 @@
+"""The multibody model against statics, symmetry, the longitudinal model and itself.
+
+Oracles: the weight each wheel and spring carries (statics of a symmetric car), exact
+mirror symmetry, Newton's first law on straight track, the longitudinal model of the same
+train, the energy balance and convergence in dt.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+import railcrash
+from railcrash import Device, RigidWall, Scenario
+from railcrash.laws import Crush
+from railcrash.vehicle import Imperfection, Push, Sides
+
+G = 9.80665
+
+
+@lru_cache
+def reference() -> Scenario:
+    return railcrash.presets.get("reference-3d")
+
+
+def symmetric(s: Scenario) -> Scenario:
+    """The same train with laterally symmetric car ends."""
+    return s.replace(train=s.train.replace(cars=[c.replace(rear_sides=Sides()) for c in s.train.cars]))
+
+
+@lru_cache
+def run_reference() -> railcrash.MultibodyResult:
+    return railcrash.run(reference())
+
+
+def lateral_channels(r: railcrash.Result) -> dict[str, np.ndarray]:
+    kinds = ("y", "yaw", "roll", "base_y", "base_yaw", "lateral", "yaw_a", "yaw_b")
+    return {k: a for k, a in r.channels.items() if k.split(":")[0] in kinds}
+
+
+def far_wall(s: Scenario) -> Scenario:
+    """No obstacle within reach: a wall 100 m ahead of a crush front."""
+    return s.replace(obstacle=RigidWall(), train=s.train.replace(front=[Device(name="far", law=Crush(plateau_force=1e6, stroke=0.3), gap=100.0)]))
+
+
+def test_at_rest_wheels_and_springs_carry_the_weight():
+    s = far_wall(reference()).replace(speed=0.0, end_time=1.0)
+    r = railcrash.run(s)
+    wheels = r._raw["wheel_stats"]
+    coupler_mass = s.train.interfaces[0].coupler.mass
+    veh = s.vehicle
+    # An intermediate car hangs half of each coupler on its bases and is symmetric, so
+    # each of its 8 wheels carries an eighth of (car + one coupler).
+    for car in s.train.cars[1:-1]:
+        share = (car.mass + coupler_mass) * G / 8
+        loads = [w["final_load"] for w in wheels if w["name"].startswith(car.name + "-")]
+        assert len(loads) == 8
+        for q in loads:
+            assert q == pytest.approx(share, rel=5e-3)
+        # The primary spring of each axle box carries the bogie and its share of the body.
+        bogie, wheelset = veh.bogie.mass, veh.wheelset.mass
+        hung = (car.mass + coupler_mass - 2 * bogie - 4 * wheelset) / 2
+        primary = (hung + bogie) * G / 4
+        air = hung * G / 2
+        springs = r._raw["final_spring_deflection"]
+        assert springs[f"{car.name}-B1-W1.primary.L"][2] == pytest.approx(primary / veh.primary.kz, rel=5e-3)
+        assert springs[f"{car.name}-B2.air_spring.R"][2] == pytest.approx(air / veh.secondary.kz, rel=5e-3)
+    total = sum(w["final_load"] for w in wheels)
+    weight = sum(b["mass"] for b in r._raw["bodies"] if math.isfinite(b["mass"]) and b["name"] not in ("wall", "interface"))
+    assert total == pytest.approx(weight * G, rel=5e-3)
+
+
+def test_running_freely_on_straight_track_stays_on_line():
+    s = far_wall(reference()).replace(end_time=2.0)
+    r = railcrash.run(s)
+    sm = r.summary()
+    assert max(w["max_lateral"] for w in sm["wheelsets"]) < 1e-3
+    assert max(max(w["max_lift"]) for w in sm["wheelsets"]) < 1e-4
+    assert not sm["derailed_wheelsets"]
+    v = r.channels["velocity:M1"]
+    assert v[-1] == pytest.approx(v[0], rel=1e-3), "no obstacle, no brake: the speed holds"
+
+
+def test_symmetric_train_stays_symmetric():
+    r = railcrash.run(symmetric(reference()))
+    worst = max(float(np.abs(a).max()) for a in lateral_channels(r).values())
+    assert worst < 1e-9
+    assert not r.summary()["derailed_wheelsets"]
+
+
+def test_weak_side_turns_the_end_toward_it_and_mirrors_exactly():
+    right_weak = run_reference()
+    s = reference()
+    left = s.replace(
+        train=s.train.replace(cars=[c.replace(rear_sides=Sides(left=c.rear_sides.right, right=1.0)) for c in s.train.cars])
+    )
+    left_weak = railcrash.run(left)
+    for name in ("M1", "M2", "M3", "M4"):
+        crush_r = right_weak.channels[f"crush:{name}.rear.right"].max()
+        crush_l = right_weak.channels[f"crush:{name}.rear.left"].max()
+        assert crush_r > crush_l, name
+        # A positive yaw turns a rear base's outward axis (−x) toward −y: the right side.
+        k = int(np.argmax(np.abs(right_weak.channels[f"base_yaw:{name}.rear"])))
+        assert right_weak.channels[f"base_yaw:{name}.rear"][k] > 0, name
+    for k, a in lateral_channels(right_weak).items():
+        if k.split(":")[0] in ("y", "base_y", "lateral"):
+            np.testing.assert_allclose(left_weak.channels[k], -a, atol=1e-9, err_msg=k)
+
+
+def free_hinges(s: Scenario) -> Scenario:
+    v = s.vehicle
+    free = {"friction_arm": 0.0, "centring_stiffness": 0.0}
+    return s.replace(vehicle=v.replace(pitch_hinge=v.pitch_hinge.replace(**free), yaw_hinge=v.yaw_hinge.replace(**free)))
+
+
+@pytest.mark.parametrize("hinges", ["restrained", "free"])
+def test_no_jackknife_under_a_slow_push(hinges):
+    s = reference() if hinges == "restrained" else free_hinges(reference())
+    s = symmetric(s).replace(
+        speed=0.0,
+        end_time=1.5,
+        push=Push(force=2.0e6, ramp_time=1.0),
+        imperfections=[Imperfection(car="M4", lateral=1e-3)],
+    )
+    r = railcrash.run(s)
+    forces = [r.channels[f"force:{c['name']}"].max() for c in r.couplers]
+    assert max(forces) > 1.8e6, "the push reached the couplers"
+    worst = max(float(np.abs(r.channels[k]).max()) for k in r.channels if k.split(":")[0] in ("y", "base_y", "lateral"))
+    if hinges == "restrained":
+        assert worst < 5e-3
+    else:
+        # The modelling error DESIGN.md warns of: two free hinges are a mechanism.
+        assert worst > 5e-2
+
+
+def test_agrees_with_the_longitudinal_model_when_symmetric():
+    s = symmetric(reference())
+    three = railcrash.run(s).summary()
+    one = railcrash.run(s.replace(model="longitudinal")).summary()
+    for a, b in zip(one["couplers"], three["couplers"], strict=True):
+        assert b["max_force"] == pytest.approx(a["max_force"], rel=0.10), a["name"]
+    assert three["front"]["crush"] == pytest.approx(one["front"]["crush"], rel=0.10)
+    assert three["front"]["max_force"] == pytest.approx(one["front"]["max_force"], rel=0.10)
+
+
+def test_energy_balance_and_dt_convergence():
+    base = run_reference()
+    sm = base.summary()
+    assert abs(sm["energy"]["max_balance_error"]) < 0.01
+    half = railcrash.run(reference().replace(dt=base.dt / 2)).summary()
+    for a, b in zip(sm["couplers"], half["couplers"], strict=True):
+        assert b["max_force"] == pytest.approx(a["max_force"], rel=0.02)
+        assert b["max_stroke"] == pytest.approx(a["max_stroke"], rel=0.02)
+    assert half["front"]["crush"] == pytest.approx(sm["front"]["crush"], rel=0.02)
+    assert half["energy"]["dissipated"] == pytest.approx(sm["energy"]["dissipated"], rel=0.02)
+
+
+def test_summary_has_every_multibody_field():
+    sm = run_reference().summary()
+    assert [c["name"] for c in sm["cars"]] == [f"M{i}" for i in range(1, 9)]
+    assert len(sm["wheelsets"]) == 32 and sm["wheelsets"][4]["name"] == "M2-B1-W1"
+    for w in sm["wheelsets"]:
+        assert len(w["max_lift"]) == 2 and isinstance(w["derailed"], bool)
+    for c in sm["cars"]:
+        assert {"lateral_buckling", "underframe_crush", "yaw_max"} <= set(c)
+        assert set(c["underframe_crush"]) == {
+            "front_left", "front_right", "rear_left", "rear_right", "front_vertical", "rear_vertical"
+        }
+    for c in sm["couplers"]:
+        assert {"buckling_onset", "pitch_max", "yaw_max", "max_force", "max_stroke", "stage_reached"} <= set(c)
+    assert sm["en15227"]["wheel_lift_limit"] == pytest.approx(0.75 * 0.028)
+    assert isinstance(sm["sawtooth"]["detected"], bool)
+    import json
+
+    json.dumps(sm)
+
+
+def test_multibody_scenario_round_trips_through_toml(tmp_path):
+    s = reference().replace(imperfections=[Imperfection(car="M3", lateral=-1e-3)])
+    text = s.to_toml()
+    assert 'model = "multibody"' in text
+    assert Scenario.from_toml(text) == s
+
+
+def test_a_second_train_is_refused_with_a_clear_error():
+    s = railcrash.presets.get("train-to-train").replace(model="multibody")
+    with pytest.raises(railcrash.ScenarioError, match="obstacle.kind"):
+        railcrash.run(s)
+
+
+def test_unknown_imperfection_car_names_the_field():
+    s = reference().replace(imperfections=[Imperfection(car="M9", lateral=1e-3)])
+    with pytest.raises(railcrash.ScenarioError, match=r"imperfections\[0\].car"):
+        railcrash.run(s)
