@@ -185,9 +185,31 @@ def test_multibody_scenario_round_trips_through_toml(tmp_path):
     assert Scenario.from_toml(text) == s
 
 
-def test_a_second_train_is_refused_with_a_clear_error():
-    s = railcrash.presets.get("train-to-train").replace(model="multibody")
-    with pytest.raises(railcrash.ScenarioError, match="obstacle.kind"):
+def test_train_into_an_identical_standing_train_conserves_momentum():
+    """An identical unbraked train at rest: momentum is shared (v_A + v_B = v, equal
+    masses), and the structures take at most ¼·M·v², the perfectly plastic limit (the
+    buffers and elastic ends give some back)."""
+    s = symmetric(reference())
+    s = s.replace(obstacle=railcrash.TrainObstacle(train=s.train, speed=0.0), end_time=1.2)
+    r = railcrash.run(s)
+    v = s.speed
+    v_a = np.mean([r.channels[f"velocity:{c.name}"][-1] for c in s.train.cars])
+    # Velocities are along the track's +x: the standing train is pushed off along +x.
+    v_b = np.mean([r.channels[f"velocity:B.{c.name}"][-1] for c in s.train.cars])
+    assert v_a + v_b == pytest.approx(v, rel=0.01)
+    assert 0 < v_b and v_a < v
+    sm = r.summary()
+    mass = sum(b["mass"] for b in r._raw["bodies"] if math.isfinite(b["mass"]))
+    taken = sm["energy"]["initial"] - sm["energy"]["final_kinetic"]
+    assert 0.5 * 0.25 * mass * v * v < taken <= 1.01 * 0.25 * mass * v * v
+    assert abs(sm["energy"]["max_balance_error"]) < 0.01
+    assert {c["name"] for c in sm["couplers"]} >= {"M1-M2", "B.M1-B.M2"}
+
+
+def test_a_braked_second_train_is_refused_with_a_clear_error():
+    s = reference()
+    s = s.replace(obstacle=railcrash.TrainObstacle(train=s.train, speed=0.0, brake_deceleration=1.0))
+    with pytest.raises(railcrash.ScenarioError, match="obstacle.brake_deceleration"):
         railcrash.run(s)
 
 

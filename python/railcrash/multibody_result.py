@@ -106,8 +106,8 @@ class MultibodyResult(Result):
         crit = self.scenario.criteria
         ch = self.channels
         out = []
-        for i, c in enumerate(self.couplers):
-            a, b = self.car_names[i], self.car_names[i + 1]
+        for c in self.couplers:
+            a, b = c["cars"]
             # Lateral buckling: the yaw of the coupler to either car (a pitching coupler is
             # not a buckled connection; its pitch is reported as pitch_max).
             angle = max(self._peak(f"yaw_{e}:{c['name']}") for e in ("a", "b"))

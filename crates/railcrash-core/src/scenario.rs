@@ -52,6 +52,31 @@ pub struct Train {
     pub front: Vec<Device>,
 }
 
+impl Train {
+    /// At least one car, and one interface per pair of neighbouring cars.
+    pub fn check(&self, path: &str) -> crate::Result<()> {
+        use crate::Error;
+        if self.cars.is_empty() {
+            return Err(Error::invalid(
+                format!("{path}.cars"),
+                "[]",
+                "at least one car",
+            ));
+        }
+        if self.interfaces.len() + 1 != self.cars.len() {
+            return Err(Error::invalid(
+                format!("{path}.interfaces"),
+                format!("{} interfaces", self.interfaces.len()),
+                format!(
+                    "{} (one per pair of neighbouring cars)",
+                    self.cars.len() - 1
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Car {
     pub name: String,

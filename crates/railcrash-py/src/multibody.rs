@@ -151,6 +151,14 @@ pub fn run_multibody<'py>(
         for ((c, st), cs) in model.couplers.iter().zip(&s.coupler_stats).zip(&s.couplers) {
             let cd = PyDict::new(py);
             cd.set_item("max_stage", cs.h.max_stage)?;
+            let car_of = |base: usize| {
+                model
+                    .cars
+                    .iter()
+                    .find(|car| car.bases.contains(&base))
+                    .map(|car| car.name.clone())
+            };
+            cd.set_item("cars", (car_of(c.a), car_of(c.b)))?;
             cd.set_item(
                 "law_kind",
                 match c.law {

@@ -170,20 +170,7 @@ impl Builder {
         v0: f64,
         facing: Facing,
     ) -> Result<usize> {
-        if t.cars.is_empty() {
-            return Err(Error::invalid(
-                format!("{path}.cars"),
-                "[]",
-                "at least one car",
-            ));
-        }
-        if t.interfaces.len() + 1 != t.cars.len() {
-            return Err(Error::invalid(
-                format!("{path}.interfaces"),
-                format!("{} interfaces", t.interfaces.len()),
-                format!("{} (one per pair of neighbouring cars)", t.cars.len() - 1),
-            ));
-        }
+        t.check(path)?;
         let mut car_nodes = Vec::with_capacity(t.cars.len());
         for (i, c) in t.cars.iter().enumerate() {
             positive(&format!("{path}.cars[{i}].mass"), c.mass)?;

@@ -442,6 +442,108 @@ impl Builder<'_> {
         Ok(())
     }
 
+    /// A train's cars, couplers and car-end contacts, laid out facing +x with its leading
+    /// car centred at x = 0; returns the index of its first car in `cars`.
+    fn train(&mut self, t: &spec::Train, path: &str, prefix: &str, speed: f64) -> Result<usize> {
+        let veh = self.veh;
+        let car_length = positive("vehicle.car_length", veh.car_length)?;
+        t.check(path)?;
+        let first = self.cars.len();
+        let n = t.cars.len();
+        let default_len = 2.0;
+        let lengths: Vec<f64> = t
+            .interfaces
+            .iter()
+            .enumerate()
+            .map(|(i, itf)| {
+                positive(
+                    &format!("{path}.interfaces[{i}].coupler.length"),
+                    itf.coupler.length,
+                )
+            })
+            .collect::<Result<_>>()?;
+        for (i, c) in t.cars.iter().enumerate() {
+            let mut named = c.clone();
+            named.name = format!("{prefix}{}", c.name);
+            positive(&format!("{path}.cars[{i}].mass"), c.mass)?;
+            let front_len = if i == 0 { default_len } else { lengths[i - 1] };
+            let rear_len = if i + 1 == n { default_len } else { lengths[i] };
+            if front_len >= car_length || rear_len >= car_length {
+                return Err(Error::invalid(
+                    format!("{path}.interfaces[{}].coupler.length", i.saturating_sub(1)),
+                    front_len.max(rear_len),
+                    format!("less than vehicle.car_length = {car_length} m"),
+                ));
+            }
+            let masses = [
+                if i == 0 {
+                    0.0
+                } else {
+                    t.interfaces[i - 1].coupler.mass
+                },
+                if i + 1 == n {
+                    0.0
+                } else {
+                    t.interfaces[i].coupler.mass
+                },
+            ];
+            self.car(
+                &format!("{path}.cars[{i}]"),
+                &named,
+                -(i as f64) * car_length,
+                speed,
+                [
+                    0.5 * (car_length - front_len),
+                    0.5 * (car_length - rear_len),
+                ],
+                masses,
+            )?;
+        }
+        for (i, itf) in t.interfaces.iter().enumerate() {
+            let (ca, cb) = (&self.cars[first + i], &self.cars[first + i + 1]);
+            self.couplers.push(Coupler {
+                name: format!("{}-{}", ca.name, cb.name),
+                a: ca.bases[1],
+                b: cb.bases[0],
+                law: itf.coupler.law.clone(),
+                length: lengths[i],
+                pitch: itf
+                    .coupler
+                    .pitch_hinge
+                    .as_ref()
+                    .unwrap_or(&veh.pitch_hinge)
+                    .hinge()
+                    .clone(),
+                yaw: itf
+                    .coupler
+                    .yaw_hinge
+                    .as_ref()
+                    .unwrap_or(&veh.yaw_hinge)
+                    .hinge()
+                    .clone(),
+            });
+            if let Some(law) = &itf.end_contact {
+                let gap = non_negative(&format!("{path}.interfaces[{i}].end_gap"), itf.end_gap)?;
+                let (ba, bb) = (ca.body, cb.body);
+                let x_face = -(i as f64 + 0.5) * car_length;
+                let pt = V3::new(x_face, 0.0, veh.coupler_height);
+                self.axial(
+                    format!("{}-{}.ends", ca.name, cb.name),
+                    AxialKind::EndContact,
+                    (ba, pt),
+                    (bb, pt),
+                    0,
+                    1.0,
+                    law.clone(),
+                    gap,
+                    1.0,
+                    veh.face_friction,
+                );
+            }
+        }
+        Ok(first)
+    }
+
     fn wheel(&mut self, name: String, body: usize, side: f64) -> Result<usize> {
         let wr = &self.veh.wheel_rail;
         let p = "vehicle.wheel_rail";
@@ -534,17 +636,6 @@ impl Model {
         }
         let energy_limit = positive("energy_limit", s.energy_limit)?;
         let t = &s.train;
-        if t.cars.is_empty() {
-            return Err(Error::invalid("train.cars", "[]", "at least one car"));
-        }
-        if t.interfaces.len() + 1 != t.cars.len() {
-            return Err(Error::invalid(
-                "train.interfaces",
-                format!("{} interfaces", t.interfaces.len()),
-                format!("{} (one per pair of neighbouring cars)", t.cars.len() - 1),
-            ));
-        }
-        let car_length = positive("vehicle.car_length", veh.car_length)?;
         let mut b = Builder {
             veh,
             bodies: vec![],
@@ -558,96 +649,7 @@ impl Model {
             cars: vec![],
             wheelsets: vec![],
         };
-        let n = t.cars.len();
-        let default_len = 2.0;
-        let lengths: Vec<f64> = t
-            .interfaces
-            .iter()
-            .enumerate()
-            .map(|(i, itf)| {
-                positive(
-                    &format!("train.interfaces[{i}].coupler.length"),
-                    itf.coupler.length,
-                )
-            })
-            .collect::<Result<_>>()?;
-        for (i, c) in t.cars.iter().enumerate() {
-            positive(&format!("train.cars[{i}].mass"), c.mass)?;
-            let front_len = if i == 0 { default_len } else { lengths[i - 1] };
-            let rear_len = if i + 1 == n { default_len } else { lengths[i] };
-            if front_len >= car_length || rear_len >= car_length {
-                return Err(Error::invalid(
-                    format!("train.interfaces[{}].coupler.length", i.saturating_sub(1)),
-                    front_len.max(rear_len),
-                    format!("less than vehicle.car_length = {car_length} m"),
-                ));
-            }
-            let masses = [
-                if i == 0 {
-                    0.0
-                } else {
-                    t.interfaces[i - 1].coupler.mass
-                },
-                if i + 1 == n {
-                    0.0
-                } else {
-                    t.interfaces[i].coupler.mass
-                },
-            ];
-            b.car(
-                &format!("train.cars[{i}]"),
-                c,
-                -(i as f64) * car_length,
-                speed,
-                [
-                    0.5 * (car_length - front_len),
-                    0.5 * (car_length - rear_len),
-                ],
-                masses,
-            )?;
-        }
-        for (i, itf) in t.interfaces.iter().enumerate() {
-            let (ca, cb) = (&b.cars[i], &b.cars[i + 1]);
-            b.couplers.push(Coupler {
-                name: format!("{}-{}", ca.name, cb.name),
-                a: ca.bases[1],
-                b: cb.bases[0],
-                law: itf.coupler.law.clone(),
-                length: lengths[i],
-                pitch: itf
-                    .coupler
-                    .pitch_hinge
-                    .as_ref()
-                    .unwrap_or(&veh.pitch_hinge)
-                    .hinge()
-                    .clone(),
-                yaw: itf
-                    .coupler
-                    .yaw_hinge
-                    .as_ref()
-                    .unwrap_or(&veh.yaw_hinge)
-                    .hinge()
-                    .clone(),
-            });
-            if let Some(law) = &itf.end_contact {
-                let gap = non_negative(&format!("train.interfaces[{i}].end_gap"), itf.end_gap)?;
-                let (ba, bb) = (ca.body, cb.body);
-                let x_face = -(i as f64 + 0.5) * car_length;
-                let pt = V3::new(x_face, 0.0, veh.coupler_height);
-                b.axial(
-                    format!("{}-{}.ends", ca.name, cb.name),
-                    AxialKind::EndContact,
-                    (ba, pt),
-                    (bb, pt),
-                    0,
-                    1.0,
-                    law.clone(),
-                    gap,
-                    1.0,
-                    veh.face_friction,
-                );
-            }
-        }
+        b.train(t, "train", "", speed)?;
         let front_base = b.cars[0].bases[0];
         let face_x = b.x0[front_base].x;
         let plate_mass = positive("interface_mass", s.interface_mass)?;
@@ -655,12 +657,7 @@ impl Model {
         let obstacle_devices: &[spec::Device] = match &s.obstacle {
             Obstacle::RigidWall { devices } => devices,
             Obstacle::FreeMass { devices, .. } => devices,
-            Obstacle::Train { .. } => return Err(Error::invalid(
-                "obstacle.kind",
-                "train",
-                "rigid_wall or free_mass: the multibody model does not build a second train yet \
-                     (run train-to-train impacts with model = \"longitudinal\")",
-            )),
+            Obstacle::Train { train, .. } => &train.front,
         };
         if obstacle_devices.is_empty() && t.front.is_empty() {
             return Err(Error::invalid(
@@ -670,7 +667,29 @@ impl Model {
             ));
         }
         let at = V3::new(face_x, 0.0, veh.coupler_height);
+        // A second train is built like the first, facing +x, and then turned half a turn
+        // about z so that its leading car's front base meets the first train's.
+        let mut second: Option<(usize, usize)> = None;
         let obstacle = match &s.obstacle {
+            Obstacle::Train {
+                train,
+                speed: vb,
+                brake_deceleration,
+                ..
+            } => {
+                if brake_deceleration.is_some() {
+                    return Err(Error::invalid(
+                        "obstacle.brake_deceleration",
+                        "a braked train",
+                        "None in the multibody model (brakes are not modelled at the wheels yet)",
+                    ));
+                }
+                let vb = non_negative("obstacle.speed", *vb)?;
+                let first_body = b.bodies.len();
+                let first_car = b.train(train, "obstacle.train", "B.", vb)?;
+                second = Some((first_body, b.bodies.len()));
+                b.cars[first_car].bases[0]
+            }
             Obstacle::FreeMass {
                 name,
                 mass,
@@ -713,6 +732,7 @@ impl Model {
         };
         let prefix = match &s.obstacle {
             Obstacle::FreeMass { name, .. } => format!("{name}."),
+            Obstacle::Train { .. } => "B.front.".into(),
             _ => "wall.".into(),
         };
         b.devices(
@@ -739,8 +759,32 @@ impl Model {
             face_x,
         )?;
 
+        if let Some((lo, hi)) = second {
+            let shift = 2.0 * face_x;
+            for p in lo..hi {
+                let x = b.x0[p];
+                b.x0[p] = V3::new(shift - x.x, -x.y, x.z);
+                b.v0[p] = -b.v0[p];
+            }
+            // Devices between the second train and the first (or the plate) act along the
+            // second train's own axis, which now points −x, and meet the other body at
+            // their point's new place.
+            for a in b.axials.iter_mut() {
+                if (lo..hi).contains(&a.a) && !(lo..hi).contains(&a.b) {
+                    a.sign = -a.sign;
+                    let at = b.x0[a.a] + V3::new(-a.pa.x, -a.pa.y, a.pa.z);
+                    a.pb = at - b.x0[a.b];
+                }
+            }
+        }
+
         // Imperfections: whole cars moved rigidly off the perfect line.
         let mut q0 = vec![UnitQuaternion::identity(); b.bodies.len()];
+        if let Some((lo, hi)) = second {
+            let half_turn =
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI);
+            q0[lo..hi].fill(half_turn);
+        }
         for (k, imp) in s.imperfections.iter().enumerate() {
             let Some(car) = b.cars.iter().find(|c| c.name == imp.car) else {
                 return Err(Error::invalid(
@@ -774,7 +818,7 @@ impl Model {
 
         let push = match &s.push {
             Some(p) => Some((
-                b.cars[n - 1].body,
+                b.cars[t.cars.len() - 1].body,
                 p.force,
                 positive("push.ramp_time", p.ramp_time)?,
             )),

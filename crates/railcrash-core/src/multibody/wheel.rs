@@ -86,7 +86,10 @@ impl Wheel {
         let p = centre + self.radius * down;
         let vp = k.v[b] + k.w[b].cross(&(p - k.x[b]));
         let lift = p.z;
-        let lateral = self.side * p.y - self.half_spacing;
+        // The side in the track's frame: a train turned half a turn has its left wheels
+        // on the track's right.
+        let side = if axle.y >= 0.0 { self.side } else { -self.side };
+        let lateral = side * p.y - self.half_spacing;
         let on_head = lateral.abs() <= 0.5 * self.rail_head_width;
         let ground = if !s.derailed || on_head {
             0.0
@@ -121,10 +124,10 @@ impl Wheel {
         if !s.derailed {
             fpen = (lateral - self.clearance) * self.sin_flange - lift * self.cos_flange;
             if fpen > 0.0 {
-                let rate = self.side * vp.y * self.sin_flange - vp.z * self.cos_flange;
+                let rate = side * vp.y * self.sin_flange - vp.z * self.cos_flange;
                 flange = (self.stiffness * fpen + self.damping * rate).max(0.0);
                 // Unit normal of the rail corner's push on the wheel: inward and up.
-                let nrm = V3::new(0.0, -self.side * self.sin_flange, self.cos_flange);
+                let nrm = V3::new(0.0, -side * self.sin_flange, self.cos_flange);
                 let slip = vp - vp.dot(&nrm) * nrm;
                 let vs = self
                     .flange_slip_velocity
@@ -140,7 +143,7 @@ impl Wheel {
 
         s.lift = lift;
         s.lateral = lateral;
-        s.y_force = -self.side * force.y;
+        s.y_force = -side * force.y;
         s.q_force = force.z;
         s.pen = pen;
         s.flange_pen = fpen;
@@ -152,7 +155,7 @@ impl Wheel {
             // Flange climb: Y/Q of a flanging wheel above Nadal's limit for long enough,
             // or a lift past the flange height.
             let yq = if flange > 0.0 && force.z > 0.0 {
-                -self.side * force.y / force.z
+                -side * force.y / force.z
             } else {
                 0.0
             };
