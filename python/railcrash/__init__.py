@@ -14,10 +14,12 @@ from .errors import RailcrashError, ScenarioError, SimulationDiverged, StoreMism
 from .multibody_result import MultibodyResult
 from .result import Event, Result
 from .run import model_info, run
+from .sweep import sweep
 from .vehicle import Vehicle
 from .scenario import Car, Coupler, Device, FreeMass, Interface, RigidWall, Scenario, Train, TrainObstacle
 
 __all__ = [
+    "sweep",
     "MultibodyResult",
     "Vehicle",
     "__version__",

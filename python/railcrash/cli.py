@@ -1,6 +1,7 @@
 """The ``railcrash`` command.
 
     railcrash run [SCENARIO.toml | PRESET] [--summary-json FILE] [--out DIR]
+    railcrash sweep SCENARIO --vary PATH=START:STOP:N ... [--store DIR]
     railcrash presets
 
 With no argument ``run`` simulates the reference scenario (``reference-1d``).
@@ -150,6 +151,46 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _vary(items: list[str]) -> dict[str, Any]:
+    """PATH=START:STOP:N (N values from START to STOP) or PATH=V1,V2,..."""
+    import numpy as np
+
+    out: dict[str, Any] = {}
+    for item in items:
+        path, sep, spec = item.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            if ":" in spec:
+                start, stop, n = spec.split(":")
+                out[path] = np.linspace(float(start), float(stop), int(n))
+            else:
+                out[path] = [float(v) for v in spec.split(",")]
+        except ValueError:
+            raise ScenarioError(f"--vary {item!r}: expected PATH=START:STOP:N or PATH=V1,V2,...") from None
+    return out
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import sweep
+
+    scenario = _load(args.scenario)
+    t0 = time.perf_counter()
+    df = sweep(scenario, _vary(args.vary), method="grid", metrics=args.metrics or None, store=args.store,
+               threads=args.threads, progress=True)
+    wall = time.perf_counter() - t0
+    ok = int((df["status"] == "ok").sum()) if len(df) else 0
+    print(f"{len(df)} runs ({ok} ok) in {wall:.2f} s: {60 * len(df) / max(wall, 1e-9):,.0f} runs per minute")
+    if args.store:
+        print(f"results in {args.store}")
+    elif args.out:
+        df.to_parquet(args.out, index=False)
+        print(f"wrote {args.out}")
+    else:
+        print(df.describe().T.to_string())
+    return 0
+
+
 def cmd_presets(args: argparse.Namespace) -> int:
     width = max(map(len, presets.PRESETS))
     for name, (desc, _) in presets.PRESETS.items():
@@ -165,6 +206,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     r.add_argument("--summary-json", metavar="FILE", help="write the summary as JSON")
     r.add_argument("--out", metavar="DIR", help="write summary, channels and scenario into DIR")
     r.set_defaults(func=cmd_run)
+    sw = sub.add_parser("sweep", help="run a grid of variants of a scenario (Rust batches, resumable store)")
+    sw.add_argument("scenario", help="a scenario TOML file or a preset name")
+    sw.add_argument("--vary", action="append", required=True, metavar="PATH=START:STOP:N",
+                    help="a field by its dotted path (e.g. couplers.buckling_force, speed, cars[1].rear_sides.right)")
+    sw.add_argument("--metrics", action="append", metavar="GLOB", help="metric names to keep (default all)")
+    sw.add_argument("--store", metavar="DIR", help="resumable Parquet store (a folder of parts)")
+    sw.add_argument("--out", metavar="FILE", help="write the table as one Parquet file (without --store)")
+    sw.add_argument("--threads", type=int, default=0, help="rayon workers (default: one per core)")
+    sw.set_defaults(func=cmd_sweep)
     pr = sub.add_parser("presets", help="list the presets")
     pr.set_defaults(func=cmd_presets)
     args = p.parse_args(argv)

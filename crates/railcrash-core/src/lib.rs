@@ -4,6 +4,7 @@
 //! serde mirror of the Python schema; `longitudinal` the 1D collision engine and
 //! `multibody` the 3D one, both built on the same laws.
 
+pub mod batch;
 pub mod error;
 pub mod laws;
 pub mod longitudinal;

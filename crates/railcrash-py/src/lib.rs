@@ -2,6 +2,7 @@
 //! into the core's serde types, numpy arrays into slices, results back into numpy arrays
 //! (moved, not copied) and core errors into `railcrash.errors` exceptions. No physics here.
 
+mod batch;
 mod errors;
 mod interrupt;
 mod multibody;
@@ -326,6 +327,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_longitudinal, m)?)?;
     m.add_function(wrap_pyfunction!(multibody::multibody_model, m)?)?;
     m.add_function(wrap_pyfunction!(multibody::run_multibody, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     Ok(())
 }

@@ -1,0 +1,61 @@
+//! Binding of the batch runner: a base scenario, a table of overrides, metrics back.
+
+use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use railcrash_core::batch;
+use serde_json::Value;
+
+use crate::{errors, from_py, guarded, interrupt};
+
+/// Run every row of `values` (n_runs × len(paths), float64) as a variant of `base` on
+/// `threads` rayon workers (0: one per core), without the GIL; Ctrl-C stops between runs.
+#[pyfunction]
+#[pyo3(signature = (base, paths, values, threads = 0))]
+pub fn run_batch<'py>(
+    py: Python<'py>,
+    base: &Bound<'py, PyAny>,
+    paths: Vec<String>,
+    values: PyReadonlyArray2<'py, f64>,
+    threads: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    guarded(py, || {
+        let tree: Value = from_py(base, "")?;
+        let shape = values.shape();
+        let (n_runs, cols) = (shape[0], shape[1]);
+        if cols != paths.len() {
+            return Err(errors::to_py(
+                py,
+                railcrash_core::Error::invalid(
+                    "values",
+                    format!("{cols} columns"),
+                    format!("one per path ({})", paths.len()),
+                ),
+            ));
+        }
+        let flat = values.as_slice().map_err(|_| {
+            pyo3::exceptions::PyValueError::new_err("values: expected a C-contiguous float64 array")
+        })?;
+        let (names, outcomes) = interrupt::run_detached(py, |cancel| {
+            batch::run_batch(&tree, &paths, flat, n_runs, threads, cancel)
+        })?;
+        let width = names.len();
+        let mut metrics = Vec::with_capacity(n_runs * width);
+        let mut status = Vec::with_capacity(n_runs);
+        let mut message = Vec::with_capacity(n_runs);
+        for o in outcomes {
+            metrics.extend(o.metrics);
+            status.push(o.status.as_str());
+            message.push(o.message);
+        }
+        let d = PyDict::new(py);
+        d.set_item("names", names)?;
+        d.set_item(
+            "metrics",
+            metrics.into_pyarray(py).reshape([n_runs, width])?,
+        )?;
+        d.set_item("status", status)?;
+        d.set_item("message", message)?;
+        Ok(d)
+    })
+}

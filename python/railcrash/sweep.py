@@ -1,0 +1,308 @@
+"""Sweeps: many variants of one scenario, run in Rust batches, kept in a resumable
+Parquet store, on this machine or on any ``concurrent.futures``-style executor (a Dask
+``distributed.Client`` included).
+
+    df = railcrash.sweep(scenario, vary={"couplers.buckling_force": [4e6, 4.5e6, 5e6],
+                                         "speed": [5.0, 6.9]}, store="sweep.parquet")
+
+A varied field is named by its dotted path in the scenario (``speed``,
+``train.cars[1].rear_sides.right``) or by a shortcut: ``cars[i].…`` and ``interfaces[i].…``
+for the train's, ``cars.…`` for every car, and ``couplers.…`` for every coupler (its law's
+parameter if the law has it, else the coupler's own: ``couplers.buckling_force``,
+``couplers.length``). Needs the ``sweep`` extra (pandas, pyarrow, tqdm).
+"""
+
+from __future__ import annotations
+
+import difflib
+import fnmatch
+import hashlib
+import itertools
+import json
+import os
+import re
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from . import _core
+from .errors import ScenarioError, StoreMismatch
+from .scenario import Scenario
+
+__all__ = ["sweep", "resolve_path", "design", "run_table"]
+
+_PART = re.compile(r"^part-(\d{6})\.parquet$")
+
+
+# --- paths -------------------------------------------------------------------------------
+def _leaves(tree: Any, prefix: str = "") -> Iterable[str]:
+    if isinstance(tree, dict):
+        for k, v in tree.items():
+            yield from _leaves(v, f"{prefix}.{k}" if prefix else k)
+    elif isinstance(tree, list):
+        for i, v in enumerate(tree):
+            yield from _leaves(v, f"{prefix}[{i}]")
+    else:
+        yield prefix
+
+
+def _get(tree: Any, path: str) -> Any:
+    node = tree
+    for part in re.findall(r"[^.\[\]]+|\[\d+\]", path):
+        if part.startswith("["):
+            i = int(part[1:-1])
+            if not isinstance(node, list) or i >= len(node):
+                raise KeyError(path)
+            node = node[i]
+        else:
+            if not isinstance(node, dict) or part not in node:
+                raise KeyError(path)
+            node = node[part]
+    return node
+
+
+def resolve_path(spec: Mapping[str, Any], path: str) -> list[str]:
+    """The concrete field paths a user path sets (a shortcut may stand for several)."""
+    if path.startswith(("cars[", "interfaces[", "front[")):
+        path = "train." + path
+    if path.startswith("couplers."):
+        rest = path.removeprefix("couplers.")
+        out = []
+        for i, itf in enumerate(spec["train"]["interfaces"]):
+            law = itf["coupler"]["law"]
+            where = "coupler.law" if rest.split(".")[0] in law else "coupler"
+            out.append(f"train.interfaces[{i}].{where}.{rest}")
+    elif path.startswith("cars.") and not path.startswith("cars["):
+        rest = path.removeprefix("cars.")
+        out = [f"train.cars[{i}].{rest}" for i in range(len(spec["train"]["cars"]))]
+    else:
+        out = [path]
+    for p in out:
+        try:
+            value = _get(spec, p)
+        except KeyError:
+            close = difflib.get_close_matches(p, list(_leaves(spec)), n=1, cutoff=0.6)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ScenarioError(f"vary = {path!r}: expected a field path of the scenario{hint}") from None
+        if isinstance(value, (dict, list)) or isinstance(value, (str, bool)):
+            raise ScenarioError(f"vary = {path!r}: expected a path to a number, not to {type(value).__name__}")
+    return out
+
+
+# --- designs -----------------------------------------------------------------------------
+def design(
+    vary: Mapping[str, Any], method: str = "grid", samples: int | None = None, seed: int = 0
+) -> tuple[list[str], np.ndarray]:
+    """The table of inputs (one row per run) for ``vary``: ``grid`` (every combination of
+    the given values), ``list`` (the given sequences zipped), ``random`` or ``lhs``
+    (``samples`` uniform or Latin-hypercube draws within each (low, high), reproducible
+    by ``seed``)."""
+    names = list(vary)
+    if not names:
+        raise ScenarioError("vary = {}: expected at least one field to vary")
+    if method == "grid":
+        axes = [np.atleast_1d(np.asarray(vary[n], dtype=float)) for n in names]
+        table = np.array(list(itertools.product(*axes)), dtype=float).reshape(-1, len(names))
+    elif method == "list":
+        cols = [np.atleast_1d(np.asarray(vary[n], dtype=float)) for n in names]
+        if len({len(c) for c in cols}) != 1:
+            raise ScenarioError(f"vary = lists of lengths {[len(c) for c in cols]}: expected equal lengths (method='list')")
+        table = np.column_stack(cols)
+    elif method in ("random", "lhs"):
+        if not samples or samples < 1:
+            raise ScenarioError(f"samples = {samples!r}: expected a positive number of runs (method={method!r})")
+        bounds = []
+        for n in names:
+            b = vary[n]
+            if not (isinstance(b, (tuple, list)) and len(b) == 2):
+                raise ScenarioError(f"vary[{n!r}] = {b!r}: expected (low, high) for method={method!r}")
+            bounds.append((float(b[0]), float(b[1])))
+        rng = np.random.default_rng(seed)
+        if method == "random":
+            u = rng.random((samples, len(names)))
+        else:
+            # One draw in each of `samples` equal strata per input, strata shuffled per input.
+            u = (np.column_stack([rng.permutation(samples) for _ in names]) + rng.random((samples, len(names)))) / samples
+        lo = np.array([b[0] for b in bounds])
+        hi = np.array([b[1] for b in bounds])
+        table = lo + u * (hi - lo)
+    else:
+        raise ScenarioError(f"method = {method!r}: expected one of 'grid', 'list', 'random', 'lhs'")
+    return names, np.ascontiguousarray(table, dtype=float)
+
+
+# --- running -----------------------------------------------------------------------------
+def run_table(spec: dict[str, Any], paths: list[str], values: np.ndarray, threads: int = 0) -> dict[str, Any]:
+    """One Rust batch call: every row of ``values`` (columns = ``paths``) as a variant of
+    ``spec``. Module-level and plain-data in and out, so executors can ship it."""
+    return _core.run_batch(spec, paths, np.ascontiguousarray(values, dtype=float), threads)
+
+
+def _expand(spec: dict[str, Any], names: list[str], table: np.ndarray) -> tuple[list[str], np.ndarray]:
+    paths: list[str] = []
+    cols: list[int] = []
+    for j, n in enumerate(names):
+        for p in resolve_path(spec, n):
+            paths.append(p)
+            cols.append(j)
+    return paths, np.ascontiguousarray(table[:, cols])
+
+
+def _frame(run0: int, names: list[str], inputs: np.ndarray, out: dict[str, Any], keep: list[int]) -> Any:
+    import pandas as pd
+
+    data: dict[str, Any] = {"run": np.arange(run0, run0 + len(inputs), dtype=np.int64)}
+    for j, n in enumerate(names):
+        data[n] = inputs[:, j]
+    metrics = np.asarray(out["metrics"])
+    for k in keep:
+        data[out["names"][k]] = metrics[:, k]
+    data["status"] = list(out["status"])
+    data["message"] = list(out["message"])
+    return pd.DataFrame(data)
+
+
+class _Store:
+    """A folder of Parquet parts, one per chunk, written atomically, with the sweep's
+    definition beside them so that a different sweep is refused."""
+
+    def __init__(self, path: str | os.PathLike[str], definition: dict[str, Any]) -> None:
+        self.dir = Path(path)
+        self.key = hashlib.sha256(json.dumps(definition, sort_keys=True).encode()).hexdigest()
+        meta = self.dir / "sweep.json"
+        if meta.exists():
+            old = json.loads(meta.read_text(encoding="utf-8"))
+            if old.get("key") != self.key:
+                raise StoreMismatch(
+                    f"store = {str(self.dir)!r}: it holds a different sweep (another scenario, inputs, metrics or "
+                    "chunking); use a new store or delete this one"
+                )
+        else:
+            if self.dir.exists() and any(self.dir.iterdir()):
+                raise StoreMismatch(f"store = {str(self.dir)!r}: expected a new folder or one made by railcrash.sweep")
+            self.dir.mkdir(parents=True, exist_ok=True)
+            from ._io import write_text_atomic
+
+            write_text_atomic(meta, json.dumps({"key": self.key, "definition": definition}, indent=1))
+
+    def done(self) -> set[int]:
+        return {int(m[1]) for p in self.dir.iterdir() if (m := _PART.match(p.name))}
+
+    def write(self, chunk: int, frame: Any) -> None:
+        final = self.dir / f"part-{chunk:06d}.parquet"
+        tmp = self.dir / f".part-{chunk:06d}.{os.getpid()}.tmp"
+        frame.to_parquet(tmp, index=False)
+        os.replace(tmp, final)
+
+    def read(self) -> Any:
+        import pandas as pd
+
+        parts = sorted(p for p in self.dir.iterdir() if _PART.match(p.name))
+        if not parts:
+            return pd.DataFrame()
+        return pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True).sort_values("run", ignore_index=True)
+
+
+def _is_dask(executor: Any) -> bool:
+    return type(executor).__module__.split(".")[0] == "distributed"
+
+
+def sweep(
+    scenario: Scenario,
+    vary: Mapping[str, Any],
+    *,
+    method: str = "grid",
+    samples: int | None = None,
+    seed: int = 0,
+    metrics: Sequence[str] | None = None,
+    store: str | os.PathLike[str] | None = None,
+    chunk_size: int | None = None,
+    threads: int = 0,
+    executor: Any = None,
+    progress: bool | None = None,
+) -> Any:
+    """Run ``scenario`` varied by ``vary`` (see :func:`design`); return a pandas DataFrame
+    with one row per run: ``run``, the varied inputs, the kept metrics (SI; names like
+    ``couplers.M1-M2.max_force``, ``wheelsets.M2-B1-W1.max_lift``) and ``status`` /
+    ``message`` (a failed run records why; the others complete).
+
+    ``metrics``: glob patterns of the metric names to keep (default all). ``store``: a
+    folder of Parquet parts written as chunks finish; rerunning the same sweep computes
+    only the missing chunks. ``threads``: rayon workers per batch (0: one per core).
+    ``executor``: anything with ``submit`` (``concurrent.futures`` executors, a Dask
+    ``distributed.Client``) to run the chunks elsewhere.
+    """
+    if not isinstance(scenario, Scenario):
+        raise ScenarioError(f"scenario = {type(scenario).__name__}: expected a railcrash.Scenario")
+    spec = scenario.to_spec()
+    names, table = design(vary, method, samples, seed)
+    paths, values = _expand(spec, names, table)
+    all_names: list[str] = list(_core.run_batch(spec, [], np.zeros((0, 0)), 1)["names"])
+    patterns = list(metrics) if metrics else ["*"]
+    keep = [k for k, n in enumerate(all_names) if any(fnmatch.fnmatchcase(n, p) for p in patterns)]
+    if not keep:
+        raise ScenarioError(f"metrics = {patterns!r}: no metric matches; there are e.g. {all_names[:4]}")
+    n = len(values)
+    size = chunk_size or (50 if scenario.model == "multibody" else 2000)
+    chunks = [(c, c * size, min(n, (c + 1) * size)) for c in range((n + size - 1) // size)]
+    db = None
+    if store is not None:
+        definition = {"scenario": spec, "inputs": names, "paths": paths, "table": table.tolist(),
+                      "metrics": [all_names[k] for k in keep], "chunk_size": size}
+        db = _Store(store, definition)
+        done = db.done()
+        chunks = [c for c in chunks if c[0] not in done]
+    frames: list[Any] = []
+    bar = _progress(len(chunks), n, progress)
+
+    def finish(chunk: tuple[int, int, int], out: dict[str, Any]) -> None:
+        c, a, b = chunk
+        frame = _frame(a, names, table[a:b], out, keep)
+        if db is not None:
+            db.write(c, frame)
+        else:
+            frames.append(frame)
+        bar(b - a)
+
+    try:
+        if executor is None:
+            for chunk in chunks:
+                _, a, b = chunk
+                finish(chunk, run_table(spec, paths, values[a:b], threads))
+        else:
+            futures = {executor.submit(run_table, spec, paths, values[a:b], threads): (c, a, b) for c, a, b in chunks}
+            if _is_dask(executor):
+                from distributed import as_completed
+            else:
+                from concurrent.futures import as_completed
+            for fut in as_completed(list(futures)):
+                finish(futures[fut], fut.result())
+    finally:
+        bar(None)
+    if db is not None:
+        return db.read()
+    import pandas as pd
+
+    if not frames:
+        return pd.DataFrame()
+    return pd.concat(frames, ignore_index=True).sort_values("run", ignore_index=True)
+
+
+def _progress(n_chunks: int, n_runs: int, show: bool | None) -> Callable[[int | None], None]:
+    """A tqdm bar over runs (shown for long sweeps unless ``show`` is False)."""
+    if show is False or (show is None and n_chunks < 2):
+        return lambda k: None
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:  # pragma: no cover - tqdm comes with the sweep extra
+        return lambda k: None
+    bar = tqdm(total=n_runs, unit="run", desc="railcrash sweep")
+
+    def update(k: int | None) -> None:
+        if k is None:
+            bar.close()
+        else:
+            bar.update(k)
+
+    return update

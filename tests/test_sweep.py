@@ -1,0 +1,164 @@
+"""Sweeps: batch results identical to single runs for any thread count and chunking,
+failed variants that do not lose the others, a store that resumes without loss or
+duplicates (after a SIGKILL too), and the same rows through executors and Dask."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import railcrash
+from railcrash.errors import ScenarioError, StoreMismatch
+from railcrash.sweep import design, resolve_path, run_table
+
+VARY = {"couplers.buckling_force": [4.0e6, 4.5e6, 5.0e6], "speed": [4.0, 6.9444]}
+
+
+def base() -> railcrash.Scenario:
+    return railcrash.presets.get("reference-1d")
+
+
+def metrics_of(df: pd.DataFrame) -> np.ndarray:
+    cols = [c for c in df.columns if c not in ("run", "status", "message")]
+    return df[cols].to_numpy()
+
+
+def same(a: pd.DataFrame, b: pd.DataFrame) -> None:
+    assert list(a.columns) == list(b.columns)
+    np.testing.assert_array_equal(metrics_of(a), metrics_of(b))  # exact, NaN == NaN
+    assert list(a["status"]) == list(b["status"])
+
+
+def test_batch_is_bit_identical_for_any_threads_and_chunking():
+    s = base()
+    ref = railcrash.sweep(s, VARY, threads=1, chunk_size=1000, progress=False)
+    for threads, chunk in [(2, 1000), (4, 2), (1, 1)]:
+        same(railcrash.sweep(s, VARY, threads=threads, chunk_size=chunk, progress=False), ref)
+    # ... and equal to a plain loop of single runs through railcrash.run.
+    for _, row in ref.iterrows():
+        single = s.replace(speed=row["speed"], train=s.train.replace(interfaces=[
+            itf.replace(coupler=itf.coupler.replace(law=itf.coupler.law.replace(buckling_force=row["couplers.buckling_force"])))
+            for itf in s.train.interfaces
+        ]))
+        sm = railcrash.run(single).summary()
+        for c in sm["couplers"]:
+            assert row[f"couplers.{c['name']}.max_force"] == c["max_force"]
+            assert row[f"couplers.{c['name']}.max_stroke"] == c["max_stroke"]
+        assert row["front.crush"] == sm["front"]["crush"]
+        assert row["energy.balance_error"] == sm["energy"]["balance_error"]
+
+
+def test_multibody_batch_is_bit_identical_across_threads():
+    s = railcrash.presets.get("reference-3d").replace(end_time=0.15)
+    vary = {"cars[1].rear_sides.right": [0.8, 0.9, 1.0], "speed": [6.9444]}
+    a = railcrash.sweep(s, vary, threads=1, progress=False)
+    b = railcrash.sweep(s, vary, threads=2, chunk_size=1, progress=False)
+    same(a, b)
+    assert (a["status"] == "ok").all()
+
+
+def test_a_failed_variant_records_why_and_the_others_complete():
+    df = railcrash.sweep(base(), {"cars[2].mass": [52e3, -1.0, 60e3]}, progress=False)
+    assert list(df["status"]) == ["ok", "invalid", "ok"]
+    assert "mass" in df["message"][1]
+    assert np.isnan(df["front.crush"][1]) and not np.isnan(df["front.crush"][2])
+    unstable = railcrash.sweep(base(), {"dt": [1e-5, 1.0]}, progress=False)
+    assert list(unstable["status"]) == ["ok", "invalid"]
+    assert "time step" in unstable["message"][1]
+
+
+def test_paths_resolve_and_bad_ones_are_named():
+    spec = base().to_spec()
+    assert resolve_path(spec, "couplers.buckling_force")[0] == "train.interfaces[0].coupler.law.buckling_force"
+    assert len(resolve_path(spec, "couplers.mass")) == 7 and resolve_path(spec, "couplers.mass")[0].endswith("coupler.mass")
+    assert resolve_path(spec, "cars[1].rear_sides.right") == ["train.cars[1].rear_sides.right"]
+    with pytest.raises(ScenarioError, match="did you mean"):
+        resolve_path(spec, "sped")
+    with pytest.raises(ScenarioError, match="number"):
+        resolve_path(spec, "train.cars")
+
+
+def test_designs():
+    names, t = design({"a": [1, 2, 3], "b": [10, 20]})
+    assert names == ["a", "b"] and t.shape == (6, 2)
+    _, z = design({"a": [1, 2], "b": [3, 4]}, method="list")
+    assert z.tolist() == [[1, 3], [2, 4]]
+    _, r1 = design({"a": (0, 1), "b": (5, 6)}, method="random", samples=50, seed=3)
+    _, r2 = design({"a": (0, 1), "b": (5, 6)}, method="random", samples=50, seed=3)
+    assert np.array_equal(r1, r2) and r1[:, 0].min() >= 0 and r1[:, 1].max() <= 6
+    _, lhs = design({"a": (0, 1), "b": (0, 10)}, method="lhs", samples=20, seed=1)
+    # Latin hypercube: every one of the 20 strata of each input holds exactly one run.
+    assert sorted(np.floor(lhs[:, 0] * 20).astype(int)) == list(range(20))
+    assert sorted(np.floor(lhs[:, 1] * 2).astype(int)) == list(range(20))
+
+
+def test_store_resumes_without_loss_or_duplicates(tmp_path):
+    store = tmp_path / "sweep.parquet"
+    first = railcrash.sweep(base(), VARY, store=store, chunk_size=2, progress=False)
+    assert len(first) == 6 and list(first["run"]) == list(range(6))
+    parts = sorted(store.glob("part-*.parquet"))
+    assert len(parts) == 3
+    stamps = {p.name: p.stat().st_mtime_ns for p in parts}
+    parts[1].unlink()  # as if the sweep had been interrupted before this chunk
+    again = railcrash.sweep(base(), VARY, store=store, chunk_size=2, progress=False)
+    same(again, first)
+    for p in store.glob("part-*.parquet"):
+        if p.name != parts[1].name:
+            assert p.stat().st_mtime_ns == stamps[p.name], "finished chunks are not recomputed"
+    with pytest.raises(StoreMismatch):
+        railcrash.sweep(base(), {"speed": [5.0]}, store=store, progress=False)
+
+
+def test_store_survives_a_killed_process(tmp_path):
+    store = tmp_path / "killed.parquet"
+    script = textwrap.dedent(f"""
+        import numpy as np, railcrash
+        railcrash.sweep(railcrash.presets.get("reference-1d"), {{"speed": np.linspace(3, 9, 400)}},
+                        store={str(store)!r}, chunk_size=20, threads=1, progress=False)
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", script])
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(store.glob("part-*.parquet"))) < 2:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    done_before = len(list(store.glob("part-*.parquet")))
+    assert 2 <= done_before
+    df = railcrash.sweep(base(), {"speed": np.linspace(3, 9, 400)}, store=store, chunk_size=20, progress=False)
+    assert list(df["run"]) == list(range(400))
+    assert (df["status"] == "ok").all()
+    # A part half-written when the process died stays a hidden temporary: never read.
+    assert all(p.name.startswith(".part-") for p in store.iterdir() if p.suffix == ".tmp")
+
+
+def test_any_executor_gives_the_same_rows():
+    ref = railcrash.sweep(base(), VARY, chunk_size=2, progress=False)
+    with ThreadPoolExecutor(2) as ex:
+        same(railcrash.sweep(base(), VARY, chunk_size=2, executor=ex, progress=False), ref)
+
+
+def test_dask_local_cluster_gives_the_same_rows():
+    distributed = pytest.importorskip("distributed")
+    ref = railcrash.sweep(base(), VARY, chunk_size=2, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            got = railcrash.sweep(base(), VARY, chunk_size=2, executor=client, threads=1, progress=False)
+    same(got, ref)
+
+
+def test_run_table_pickles_its_inputs_and_outputs():
+    import pickle
+
+    spec = base().to_spec()
+    out = run_table(spec, ["speed"], np.array([[5.0]]))
+    back = pickle.loads(pickle.dumps(out))
+    assert back["status"] == ["ok"] and np.array_equal(back["metrics"], out["metrics"])
+    assert pickle.loads(pickle.dumps(spec)) == spec
