@@ -366,7 +366,8 @@ pub fn run_one(
     };
     if is_multibody(base) {
         match multibody::Model::build(&s) {
-            Ok(m) => {
+            Ok(mut m) => {
+                m.stored_every_sample = false;
                 let out = multibody::run(&m, cancel);
                 outcome(&m, out, width)
             }
@@ -374,7 +375,8 @@ pub fn run_one(
         }
     } else {
         match longitudinal::Model::build(&s) {
-            Ok(m) => {
+            Ok(mut m) => {
+                m.stored_every_sample = false;
                 let out = longitudinal::run(&m, cancel);
                 outcome(&m, out, width)
             }

@@ -16,6 +16,8 @@ use crate::error::{Error, Result};
 pub struct Curve {
     xs: Vec<f64>,
     ys: Vec<f64>,
+    /// Slope of each segment, precomputed: the step evaluates curves millions of times.
+    ks: Vec<f64>,
 }
 
 /// The serialised form of a curve: `points = [[x, y], ...]`.
@@ -66,7 +68,12 @@ impl Curve {
                 ));
             }
         }
-        Ok(Curve { xs, ys })
+        let ks = xs
+            .windows(2)
+            .zip(ys.windows(2))
+            .map(|(x, y)| (y[1] - y[0]) / (x[1] - x[0]))
+            .collect();
+        Ok(Curve { xs, ys, ks })
     }
 
     pub fn xs(&self) -> &[f64] {
@@ -91,23 +98,17 @@ impl Curve {
     #[inline]
     pub fn eval(&self, x: f64) -> f64 {
         let i = self.segment(x);
-        let (x0, x1, y0, y1) = (self.xs[i], self.xs[i + 1], self.ys[i], self.ys[i + 1]);
-        y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+        self.ys[i] + self.ks[i] * (x - self.xs[i])
     }
 
     /// Slope of the segment used at x.
     pub fn slope(&self, x: f64) -> f64 {
-        let i = self.segment(x);
-        (self.ys[i + 1] - self.ys[i]) / (self.xs[i + 1] - self.xs[i])
+        self.ks[self.segment(x)]
     }
 
     /// Largest |slope| of any segment (the stiffest tangent the curve can present).
     pub fn max_abs_slope(&self) -> f64 {
-        self.xs
-            .windows(2)
-            .zip(self.ys.windows(2))
-            .map(|(x, y)| ((y[1] - y[0]) / (x[1] - x[0])).abs())
-            .fold(0.0, f64::max)
+        self.ks.iter().fold(0.0, |m, k| m.max(k.abs()))
     }
 
     /// Smallest breakpoint strictly above x, or +inf.

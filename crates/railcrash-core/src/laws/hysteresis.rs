@@ -20,19 +20,19 @@ pub(crate) struct Bounds<'a> {
 impl Bounds<'_> {
     #[inline]
     pub fn upper_at(&self, x: f64) -> f64 {
-        self.upper
-            .iter()
-            .flatten()
-            .map(|f| f.eval(x))
-            .fold(f64::INFINITY, f64::min)
+        let mut u = f64::INFINITY;
+        for f in self.upper.iter().flatten() {
+            u = u.min(f.eval(x));
+        }
+        u
     }
     #[inline]
     pub fn lower_at(&self, x: f64) -> f64 {
-        self.lower
-            .iter()
-            .flatten()
-            .map(|f| f.eval(x))
-            .fold(f64::NEG_INFINITY, f64::max)
+        let mut l = f64::NEG_INFINITY;
+        for f in self.lower.iter().flatten() {
+            l = l.max(f.eval(x));
+        }
+        l
     }
 
     /// Force after moving from (d0, f0) to d1.

@@ -116,6 +116,21 @@ impl AxialLaw {
         }
     }
 
+    /// Whether, from its virgin state, the law gives exactly zero force at every deflection
+    /// ≤ 0 whatever the rate (a crush zone, a one-sided contact). Laws are linear beyond
+    /// their last breakpoint, so probing a few deflections out to far beyond any of them
+    /// decides it.
+    pub fn idle_when_open(&self) -> bool {
+        [-1e-9, -1e-6, -1e-3, -0.1, -1.0, -10.0, -1e3, -1e6, 0.0]
+            .iter()
+            .all(|&d| {
+                [-10.0, 0.0, 10.0].iter().all(|&v| {
+                    let mut h = AxialHistory::default();
+                    self.update(&mut h, d, v) == 0.0 && h.max_stage == 0
+                })
+            })
+    }
+
     /// Viscous damping coefficient, N·s/m.
     pub fn damping(&self) -> f64 {
         match self {

@@ -56,6 +56,9 @@ pub struct Element {
     pub gap: f64,
     /// Factor on the law's force (the mean strength of a car end's two sides).
     pub scale: f64,
+    /// From its virgin state the law carries nothing at zero or negative deflection (a
+    /// crush zone, a contact): the step skips it until it first closes.
+    pub idle_when_open: bool,
 }
 
 /// Friction between a node and the track (a braked car), F = μ·m·g·tanh(v / v_slip).
@@ -91,6 +94,9 @@ pub struct Model {
     pub sample_every: u64,
     pub end_time: f64,
     pub energy_limit: f64,
+    /// Record the stored (and so the dissipated) energy at every sample; without it only
+    /// the last sample has them (a batch keeps no channels: this saves a fifth of a run).
+    pub stored_every_sample: bool,
 }
 
 struct Builder {
@@ -98,7 +104,13 @@ struct Builder {
     elements: Vec<Element>,
     brakes: Vec<Brake>,
     cars: Vec<CarInfo>,
+    /// Mass of a coupler mounting base, kg: part of the car's mass, it moves to the node
+    /// between an end structure and its coupler (as in the multibody model).
+    base_mass: f64,
 }
+
+/// Mounting-base mass when the scenario has no vehicle data, kg (the schema's default).
+const DEFAULT_BASE_MASS: f64 = 200.0;
 
 /// Which way a train faces: the moving train runs towards +x with its leading car first;
 /// the obstacle train faces it, its leading car nearest.
@@ -143,6 +155,7 @@ impl Builder {
             kind,
             front,
             rear,
+            idle_when_open: law.idle_when_open(),
             law,
             gap,
             scale: 1.0,
@@ -188,18 +201,13 @@ impl Builder {
             let (a, b) = (&t.cars[i], &t.cars[i + 1]);
             let name = format!("{prefix}{}-{}", a.name, b.name);
             let m = non_negative(&format!("{p}.coupler.mass"), itf.coupler.mass)?;
-            if m == 0.0 && (a.rear_structure.is_some() || b.front_structure.is_some()) {
-                return Err(Error::invalid(
-                    format!("{p}.coupler.mass"),
-                    m,
-                    "a mass > 0 kg: it is the node between the coupler and the end structure",
-                ));
-            }
-            // A structure in series needs a node between it and the coupler; without one the
-            // coupler's half mass is lumped into the car.
+            // A structure in series needs a node between it and the coupler: the mounting
+            // base with half the coupler. Without one the coupler's half is lumped into the car.
+            let base = self.base_mass;
             let mut ahead = car_nodes[i];
             if let Some(law) = &a.rear_structure {
-                let n = self.node(format!("{name}.coupler.a"), 0.5 * m, v0, None);
+                let n = self.node(format!("{name}.coupler.a"), base + 0.5 * m, v0, None);
+                self.nodes[car_nodes[i]].mass -= base;
                 self.element(
                     facing,
                     format!("{prefix}{}.rear", a.name),
@@ -216,7 +224,8 @@ impl Builder {
             }
             let mut behind = car_nodes[i + 1];
             if let Some(law) = &b.front_structure {
-                let n = self.node(format!("{name}.coupler.b"), 0.5 * m, v0, None);
+                let n = self.node(format!("{name}.coupler.b"), base + 0.5 * m, v0, None);
+                self.nodes[car_nodes[i + 1]].mass -= base;
                 self.element(
                     facing,
                     format!("{prefix}{}.front", b.name),
@@ -256,14 +265,31 @@ impl Builder {
                 );
             }
         }
-        for n in &car_nodes {
+        for (i, n) in car_nodes.iter().enumerate() {
             let node = &mut self.nodes[*n];
+            if t.cars[i].mass <= 2.0 * self.base_mass {
+                return Err(Error::invalid(
+                    format!("{path}.cars[{i}].mass"),
+                    t.cars[i].mass,
+                    format!(
+                        "more than its two mounting bases ({} kg)",
+                        2.0 * self.base_mass
+                    ),
+                ));
+            }
             node.inv_mass = 1.0 / node.mass;
         }
         let lead = &t.cars[0];
         Ok(match &lead.front_structure {
             Some(law) => {
-                let n = self.node(format!("{prefix}{}.front_base", lead.name), 100.0, v0, None);
+                let n = self.node(
+                    format!("{prefix}{}.front_base", lead.name),
+                    self.base_mass,
+                    v0,
+                    None,
+                );
+                self.nodes[car_nodes[0]].mass -= self.base_mass;
+                self.nodes[car_nodes[0]].inv_mass = 1.0 / self.nodes[car_nodes[0]].mass;
                 self.element(
                     facing,
                     format!("{prefix}{}.front", lead.name),
@@ -372,7 +398,12 @@ impl Model {
             elements: vec![],
             brakes: vec![],
             cars: vec![],
+            base_mass: s
+                .vehicle
+                .as_ref()
+                .map_or(DEFAULT_BASE_MASS, |v| v.car_end.base_mass),
         };
+        positive("vehicle.car_end.base_mass", b.base_mass)?;
         let train_front = b.train(&s.train, "train", "", 0, speed, Facing::Forward)?;
         let has_front = !s.train.front.is_empty();
         let fixed =
@@ -489,6 +520,7 @@ impl Model {
             sample_every,
             end_time,
             energy_limit,
+            stored_every_sample: true,
         })
     }
 

@@ -133,7 +133,13 @@ fn forces(model: &Model, s: &mut State, events: &mut Events) {
         let rate = s.v[e.rear] - s.v[e.front];
         let h = &mut s.history[i];
         let stage_before = h.max_stage;
-        let f = e.scale * e.law.update(h, d, rate);
+        let f = if e.idle_when_open && d <= 0.0 && h.max_deflection <= 0.0 && h.force == 0.0 {
+            // Still open and virgin: exactly what the law would answer, without asking it.
+            h.deflection = d;
+            0.0
+        } else {
+            e.scale * e.law.update(h, d, rate)
+        };
         if h.max_stage > stage_before {
             for st in stage_before + 1..=h.max_stage {
                 if let Some(kind) = stage_event(&e.law, st) {
@@ -294,7 +300,11 @@ fn record(model: &Model, s: &State, e0: f64, buf: &mut [f64], n_samples: usize, 
         }
     }
     let ke = s.kinetic_energy(model);
-    let stored = s.stored_energy(model);
+    let stored = if model.stored_every_sample || k + 1 == n_samples {
+        s.stored_energy(model)
+    } else {
+        f64::NAN
+    };
     let work = s.work();
     let err = if e0 > 0.0 { (ke + work - e0) / e0 } else { 0.0 };
     put(ke);

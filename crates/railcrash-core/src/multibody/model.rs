@@ -66,6 +66,9 @@ pub struct Model {
     pub sample_every: u64,
     pub end_time: f64,
     pub energy_limit: f64,
+    /// Record the stored (and so the dissipated) energy at every sample; without it only
+    /// the last sample has them (a batch keeps no channels: this saves a fifth of a run).
+    pub stored_every_sample: bool,
 }
 
 impl Model {
@@ -849,6 +852,7 @@ impl Model {
             sample_every,
             end_time,
             energy_limit,
+            stored_every_sample: true,
         })
     }
 }

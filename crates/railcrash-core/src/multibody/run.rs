@@ -441,7 +441,11 @@ fn record(m: &Model, s: &State, r0: &Reference, buf: &mut [f64], ns: usize, k: u
     }
     let ke = s.kinetic_energy(m);
     let pe = s.potential_energy(m) - r0.potential;
-    let stored = s.stored_energy(m);
+    let stored = if m.stored_every_sample || k + 1 == ns {
+        s.stored_energy(m)
+    } else {
+        f64::NAN
+    };
     let work = s.work();
     let err = r0.error(m, s);
     put(ke);
