@@ -206,11 +206,37 @@ def test_train_into_an_identical_standing_train_conserves_momentum():
     assert {c["name"] for c in sm["couplers"]} >= {"M1-M2", "B.M1-B.M2"}
 
 
-def test_a_braked_second_train_is_refused_with_a_clear_error():
-    s = reference()
-    s = s.replace(obstacle=railcrash.TrainObstacle(train=s.train, speed=0.0, brake_deceleration=1.0))
-    with pytest.raises(railcrash.ScenarioError, match="obstacle.brake_deceleration"):
-        railcrash.run(s)
+def test_a_braked_second_train_takes_the_brakes_impulse():
+    """The standing train brakes every wheelset (a quarter of its car's mass at the
+    deceleration, as a torque against its spin that the wheel–rail friction turns into
+    force). The rails' only impulse is the brakes': the trains' momentum together with the
+    wheelsets' rolling momentum Σ I·ω/r drops by Σ m·a·∫tanh(v/v_s)dt, and the balance
+    closes."""
+    s = symmetric(reference())
+    decel = 1.0
+    s = s.replace(obstacle=railcrash.TrainObstacle(train=s.train, speed=0.0, brake_deceleration=decel), end_time=1.0)
+    r = railcrash.run(s)
+    ch = r.channels
+    m_car = s.train.cars[0].mass + s.train.interfaces[0].coupler.mass
+    ws = s.vehicle.wheelset
+    radius = s.vehicle.wheel_rail.wheel_radius
+    spins = [k for k in ch if k.startswith("spin:")]
+    assert len(spins) == 64
+
+    def momentum(k: int) -> float:
+        linear = sum(m_car * ch[f"velocity:{p}{c.name}"][k] for p in ("", "B.") for c in s.train.cars)
+        return linear + sum(ws.iyy * ch[n][k] / radius for n in spins)
+
+    vs = s.obstacle.brake_slip_velocity
+    braked = [n for n in spins if n.startswith("spin:B.")]
+    assert len(braked) == 32
+    # The brake law on the recorded spins: a quarter of a car's m·a per wheelset.
+    impulse = sum(s.train.cars[0].mass * decel / 4 * np.trapezoid(np.tanh(ch[n] * radius / vs), r.time) for n in braked)
+    assert impulse > 0.3 * m_car * len(s.train.cars) * decel
+    assert momentum(0) - momentum(-1) == pytest.approx(impulse, rel=0.02)
+    sm = r.summary()
+    assert sm["energy"]["work_by_kind"]["brakes"] > 0
+    assert abs(sm["energy"]["max_balance_error"]) < 0.01
 
 
 def test_unknown_imperfection_car_names_the_field():

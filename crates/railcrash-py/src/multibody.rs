@@ -136,6 +136,7 @@ pub fn run_multibody<'py>(
         by_kind.set_item("couplers", s.couplers.iter().map(|c| c.work).sum::<f64>())?;
         by_kind.set_item("suspension", s.bushings.iter().map(|b| b.work).sum::<f64>())?;
         by_kind.set_item("wheel_rail", s.wheels.iter().map(|w| w.work).sum::<f64>())?;
+        by_kind.set_item("brakes", s.brake_work)?;
         for (a, st) in model.axials.iter().zip(&s.axials) {
             let k = axial_kind(a.kind);
             let prev: f64 = by_kind

@@ -157,6 +157,37 @@ impl Bushing {
     }
 }
 
+/// A brake on a wheelset: a regularised friction torque against the wheelset's spin
+/// relative to its bogie frame (where the calipers sit), of `torque` once slipping; the
+/// wheel–rail contact turns it into the braking force.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Brake {
+    pub wheelset: usize,
+    pub bogie: usize,
+    /// N·m
+    pub torque: f64,
+    /// Rim speed (m/s) at which the torque reaches tanh(1) of its value.
+    pub slip_velocity: f64,
+    pub radius: f64,
+}
+
+impl Brake {
+    /// Applies the torque; returns the work it dissipates over the step, J.
+    #[inline]
+    pub fn apply(&self, k: &Kinematics, dt: f64, spin_inertia: f64, out: &mut Loads) -> f64 {
+        let axle = k.r[self.wheelset].column(1).into_owned();
+        let spin = (k.w[self.wheelset] - k.w[self.bogie]).dot(&axle);
+        // Kept below I/dt of damping, as for the wheel–rail friction.
+        let vs = self
+            .slip_velocity
+            .max(self.torque * self.radius * dt / spin_inertia);
+        let t = self.torque * (spin * self.radius / vs).tanh();
+        out.t[self.wheelset] -= t * axle;
+        out.t[self.bogie] += t * axle;
+        t * spin * dt
+    }
+}
+
 /// What an axial element is, for events and summaries.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AxialKind {

@@ -10,7 +10,7 @@ use crate::error::{non_negative, positive, Error, Result};
 use crate::laws::{AxialLaw, SpringDamper};
 use crate::scenario::{self as spec, Obstacle, Scenario, Vehicle};
 
-use super::elements::{Axial, AxialKind, Body, Bushing, Coupler, Motion, V3};
+use super::elements::{Axial, AxialKind, Body, Brake, Bushing, Coupler, Motion, V3};
 use super::wheel::Wheel;
 
 pub const GRAVITY: f64 = 9.80665;
@@ -58,6 +58,7 @@ pub struct Model {
     pub wheelsets: Vec<WheelsetInfo>,
     /// The pushed body, the force (N) and its ramp time (s).
     pub push: Option<(usize, f64, f64)>,
+    pub brakes: Vec<Brake>,
     pub criteria: spec::Criteria,
     pub dt: f64,
     pub dt_critical: f64,
@@ -673,24 +674,34 @@ impl Model {
         // A second train is built like the first, facing +x, and then turned half a turn
         // about z so that its leading car's front base meets the first train's.
         let mut second: Option<(usize, usize)> = None;
+        let mut brakes = vec![];
         let obstacle = match &s.obstacle {
             Obstacle::Train {
                 train,
                 speed: vb,
                 brake_deceleration,
-                ..
+                brake_slip_velocity,
             } => {
-                if brake_deceleration.is_some() {
-                    return Err(Error::invalid(
-                        "obstacle.brake_deceleration",
-                        "a braked train",
-                        "None in the multibody model (brakes are not modelled at the wheels yet)",
-                    ));
-                }
                 let vb = non_negative("obstacle.speed", *vb)?;
                 let first_body = b.bodies.len();
                 let first_car = b.train(train, "obstacle.train", "B.", vb)?;
                 second = Some((first_body, b.bodies.len()));
+                if let Some(decel) = brake_deceleration {
+                    let decel = non_negative("obstacle.brake_deceleration", *decel)?;
+                    let vs = positive("obstacle.brake_slip_velocity", *brake_slip_velocity)?;
+                    // Each wheelset brakes a quarter of its car's mass at the deceleration.
+                    for (c, spec_car) in b.cars[first_car..].to_vec().iter().zip(&train.cars) {
+                        for (j, &ws) in c.wheelsets.iter().enumerate() {
+                            brakes.push(Brake {
+                                wheelset: ws,
+                                bogie: c.bogies[j / 2],
+                                torque: spec_car.mass * decel / 4.0 * veh.wheel_rail.wheel_radius,
+                                slip_velocity: vs,
+                                radius: veh.wheel_rail.wheel_radius,
+                            });
+                        }
+                    }
+                }
                 b.cars[first_car].bases[0]
             }
             Obstacle::FreeMass {
@@ -844,6 +855,7 @@ impl Model {
             cars: b.cars,
             wheelsets: b.wheelsets,
             push,
+            brakes,
             criteria: s.criteria.clone(),
             dt,
             dt_critical: dt_crit,

@@ -51,6 +51,8 @@ pub struct State {
     pub wheels: Vec<WheelState>,
     pub push_force: f64,
     pub external_work: f64,
+    /// Work dissipated by the brakes, J.
+    pub brake_work: f64,
     pub coupler_stats: Vec<CouplerStats>,
     /// Largest lateral displacement of each wheelset, m (absolute).
     pub max_lateral: Vec<f64>,
@@ -79,6 +81,7 @@ impl State {
             wheels: vec![WheelState::default(); m.wheels.len()],
             push_force: 0.0,
             external_work: 0.0,
+            brake_work: 0.0,
             coupler_stats: vec![CouplerStats::default(); m.couplers.len()],
             max_lateral: vec![0.0; m.wheelsets.len()],
         };
@@ -139,6 +142,7 @@ impl State {
             + self.axials.iter().map(|s| s.work).sum::<f64>()
             + self.couplers.iter().map(|s| s.work).sum::<f64>()
             + self.wheels.iter().map(|s| s.work).sum::<f64>()
+            + self.brake_work
     }
 }
 
@@ -243,6 +247,9 @@ fn forces(m: &Model, s: &mut State, ev: &mut Events) {
             ev.push(s.time, "derailed", nw0 + i);
         }
     }
+    for b in &m.brakes {
+        s.brake_work += b.apply(&k, dt, m.bodies[b.wheelset].inertia.y, &mut out);
+    }
     for (j, ws) in m.wheelsets.iter().enumerate() {
         s.max_lateral[j] = s.max_lateral[j].max(s.x[ws.body].y.abs());
     }
@@ -306,7 +313,7 @@ pub fn step(m: &Model, s: &mut State, ev: &mut Events) {
 /// stage and the bar's pitch and yaw to car a and car b; per car the body's position,
 /// attitude and speed, its mounting bases' lateral position and yaw on the body, the
 /// underframe's vertical deflection and the crush of each end side; per wheel its lift;
-/// per wheelset its lateral position; per device and car-end contact force and
+/// per wheelset its lateral position and its spin about the track's y axis (rad/s); per device and car-end contact force and
 /// deflection; the energy terms.
 pub fn channel_names(m: &Model) -> Vec<String> {
     let mut n = vec!["time".to_string()];
@@ -341,6 +348,9 @@ pub fn channel_names(m: &Model) -> Vec<String> {
     }
     for w in &m.wheelsets {
         n.push(format!("lateral:{}", w.name));
+    }
+    for w in &m.wheelsets {
+        n.push(format!("spin:{}", w.name));
     }
     for a in m.axials.iter().filter(|a| is_face(a.kind)) {
         n.push(format!("force:{}", a.name));
@@ -432,6 +442,9 @@ fn record(m: &Model, s: &State, r0: &Reference, buf: &mut [f64], ns: usize, k: u
     }
     for w in &m.wheelsets {
         put(s.x[w.body].y);
+    }
+    for w in &m.wheelsets {
+        put(s.w_world[w.body].y);
     }
     for (a, st) in m.axials.iter().zip(&s.axials) {
         if is_face(a.kind) {
