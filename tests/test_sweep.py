@@ -162,3 +162,14 @@ def test_run_table_pickles_its_inputs_and_outputs():
     back = pickle.loads(pickle.dumps(out))
     assert back["status"] == ["ok"] and np.array_equal(back["metrics"], out["metrics"])
     assert pickle.loads(pickle.dumps(spec)) == spec
+
+
+def test_channels_are_kept_downsampled_and_stored(tmp_path):
+    s = base()
+    df = railcrash.sweep(s, {"speed": [5.0, 6.0]}, channels=["time", "force:M1-M2"], channel_every=10,
+                         store=tmp_path / "ch.parquet", progress=False)
+    single = railcrash.run(s.replace(speed=6.0))
+    np.testing.assert_array_equal(np.asarray(df["channel:force:M1-M2"][1]), single.force("M1-M2")[::10])
+    np.testing.assert_array_equal(np.asarray(df["channel:time"][1]), single.time[::10])
+    bad = railcrash.sweep(s, {"speed": [5.0]}, channels=["force:nowhere"], progress=False)
+    assert bad["status"][0] == "invalid" and "channels" in bad["message"][0]

@@ -133,10 +133,18 @@ def design(
 
 
 # --- running -----------------------------------------------------------------------------
-def run_table(spec: dict[str, Any], paths: list[str], values: np.ndarray, threads: int = 0) -> dict[str, Any]:
+def run_table(
+    spec: dict[str, Any],
+    paths: list[str],
+    values: np.ndarray,
+    threads: int = 0,
+    channels: Sequence[str] = (),
+    every: int = 1,
+) -> dict[str, Any]:
     """One Rust batch call: every row of ``values`` (columns = ``paths``) as a variant of
-    ``spec``. Module-level and plain-data in and out, so executors can ship it."""
-    return _core.run_batch(spec, paths, np.ascontiguousarray(values, dtype=float), threads)
+    ``spec``, keeping ``channels`` every ``every``-th sample. Module-level and plain data
+    in and out, so executors can ship it."""
+    return _core.run_batch(spec, paths, np.ascontiguousarray(values, dtype=float), threads, list(channels), every)
 
 
 def _expand(spec: dict[str, Any], names: list[str], table: np.ndarray) -> tuple[list[str], np.ndarray]:
@@ -158,6 +166,8 @@ def _frame(run0: int, names: list[str], inputs: np.ndarray, out: dict[str, Any],
     metrics = np.asarray(out["metrics"])
     for k in keep:
         data[out["names"][k]] = metrics[:, k]
+    for i, name in enumerate(out.get("kept_names", [])):
+        data[f"channel:{name}"] = [run[i] if run else np.array([]) for run in out["channels"]]
     data["status"] = list(out["status"])
     data["message"] = list(out["message"])
     return pd.DataFrame(data)
@@ -221,6 +231,8 @@ def sweep(
     threads: int = 0,
     executor: Any = None,
     progress: bool | None = None,
+    channels: Sequence[str] | None = None,
+    channel_every: int = 10,
 ) -> Any:
     """Run ``scenario`` varied by ``vary`` (see :func:`design`); return a pandas DataFrame
     with one row per run: ``run``, the varied inputs, the kept metrics (SI; names like
@@ -231,7 +243,9 @@ def sweep(
     folder of Parquet parts written as chunks finish; rerunning the same sweep computes
     only the missing chunks. ``threads``: rayon workers per batch (0: one per core).
     ``executor``: anything with ``submit`` (``concurrent.futures`` executors, a Dask
-    ``distributed.Client``) to run the chunks elsewhere.
+    ``distributed.Client``) to run the chunks elsewhere. ``channels``: time channels to
+    keep per run (names as in ``Result.channels``, e.g. ``force:M1-M2``, ``time``), every
+    ``channel_every``-th sample, in columns ``channel:<name>`` holding arrays.
     """
     if not isinstance(scenario, Scenario):
         raise ScenarioError(f"scenario = {type(scenario).__name__}: expected a railcrash.Scenario")
@@ -243,13 +257,17 @@ def sweep(
     keep = [k for k, n in enumerate(all_names) if any(fnmatch.fnmatchcase(n, p) for p in patterns)]
     if not keep:
         raise ScenarioError(f"metrics = {patterns!r}: no metric matches; there are e.g. {all_names[:4]}")
+    kept_channels = list(channels or [])
+    if channel_every < 1:
+        raise ScenarioError(f"channel_every = {channel_every}: expected a positive number of samples")
     n = len(values)
     size = chunk_size or (50 if scenario.model == "multibody" else 2000)
     chunks = [(c, c * size, min(n, (c + 1) * size)) for c in range((n + size - 1) // size)]
     db = None
     if store is not None:
         definition = {"scenario": spec, "inputs": names, "paths": paths, "table": table.tolist(),
-                      "metrics": [all_names[k] for k in keep], "chunk_size": size}
+                      "metrics": [all_names[k] for k in keep], "chunk_size": size,
+                      "channels": kept_channels, "channel_every": channel_every}
         db = _Store(store, definition)
         done = db.done()
         chunks = [c for c in chunks if c[0] not in done]
@@ -258,6 +276,7 @@ def sweep(
 
     def finish(chunk: tuple[int, int, int], out: dict[str, Any]) -> None:
         c, a, b = chunk
+        out = {**out, "kept_names": kept_channels}
         frame = _frame(a, names, table[a:b], out, keep)
         if db is not None:
             db.write(c, frame)
@@ -269,9 +288,12 @@ def sweep(
         if executor is None:
             for chunk in chunks:
                 _, a, b = chunk
-                finish(chunk, run_table(spec, paths, values[a:b], threads))
+                finish(chunk, run_table(spec, paths, values[a:b], threads, kept_channels, channel_every))
         else:
-            futures = {executor.submit(run_table, spec, paths, values[a:b], threads): (c, a, b) for c, a, b in chunks}
+            futures = {
+                executor.submit(run_table, spec, paths, values[a:b], threads, kept_channels, channel_every): (c, a, b)
+                for c, a, b in chunks
+            }
             if _is_dask(executor):
                 from distributed import as_completed
             else:

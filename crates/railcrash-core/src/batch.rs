@@ -48,6 +48,42 @@ pub struct Outcome {
     pub message: String,
     /// One value per metric name (NaN when the run did not complete).
     pub metrics: Vec<f64>,
+    /// The kept channels, each downsampled (empty when the run did not complete).
+    pub channels: Vec<Vec<f64>>,
+}
+
+/// What a batch keeps of each run beyond its metrics: channels by name, every `every`-th
+/// sample (the first and the last always).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Keep {
+    pub channels: Vec<String>,
+    pub every: usize,
+}
+
+/// Channel lookup shared by both engines' outputs.
+pub trait Channels {
+    fn channel(&self, name: &str) -> Option<&[f64]>;
+}
+
+impl Channels for longitudinal::Output {
+    fn channel(&self, name: &str) -> Option<&[f64]> {
+        longitudinal::Output::channel(self, name)
+    }
+}
+
+impl Channels for multibody::Output {
+    fn channel(&self, name: &str) -> Option<&[f64]> {
+        multibody::Output::channel(self, name)
+    }
+}
+
+fn downsample(x: &[f64], every: usize) -> Vec<f64> {
+    let every = every.max(1);
+    let mut out: Vec<f64> = x.iter().step_by(every).copied().collect();
+    if (x.len() - 1) % every != 0 {
+        out.push(x[x.len() - 1]);
+    }
+    out
 }
 
 /// Set `path` (dots and `[i]` indices) in `tree` to `value`.
@@ -97,7 +133,7 @@ fn max_deceleration(time: &[f64], v: &[f64]) -> f64 {
 trait Metrics {
     fn names(&self) -> Vec<String>;
     fn values(&self, out: &Self::Output) -> Vec<f64>;
-    type Output;
+    type Output: Channels;
 }
 
 impl Metrics for longitudinal::Model {
@@ -300,13 +336,28 @@ impl Metrics for multibody::Model {
     }
 }
 
-fn outcome<M: Metrics>(model: &M, out: Result<M::Output>, width: usize) -> Outcome {
+fn outcome<M: Metrics>(model: &M, out: Result<M::Output>, width: usize, keep: &Keep) -> Outcome {
     match out {
-        Ok(o) => Outcome {
-            status: Status::Ok,
-            message: String::new(),
-            metrics: model.values(&o),
-        },
+        Ok(o) => {
+            let mut channels = Vec::with_capacity(keep.channels.len());
+            for name in &keep.channels {
+                match o.channel(name) {
+                    Some(c) => channels.push(downsample(c, keep.every)),
+                    None => {
+                        return failed(
+                            Error::invalid("channels", name, "a channel name of this model's runs"),
+                            width,
+                        )
+                    }
+                }
+            }
+            Outcome {
+                status: Status::Ok,
+                message: String::new(),
+                metrics: model.values(&o),
+                channels,
+            }
+        }
         Err(e) => failed(e, width),
     }
 }
@@ -321,6 +372,7 @@ fn failed(e: Error, width: usize) -> Outcome {
         status,
         message: e.to_string(),
         metrics: vec![f64::NAN; width],
+        channels: vec![],
     }
 }
 
@@ -349,6 +401,7 @@ pub fn run_one(
     paths: &[String],
     row: &[f64],
     width: usize,
+    keep: &Keep,
     cancel: &AtomicBool,
 ) -> Outcome {
     if cancel.load(Ordering::Relaxed) {
@@ -369,7 +422,7 @@ pub fn run_one(
             Ok(mut m) => {
                 m.stored_every_sample = false;
                 let out = multibody::run(&m, cancel);
-                outcome(&m, out, width)
+                outcome(&m, out, width, keep)
             }
             Err(e) => failed(e, width),
         }
@@ -378,7 +431,7 @@ pub fn run_one(
             Ok(mut m) => {
                 m.stored_every_sample = false;
                 let out = longitudinal::run(&m, cancel);
-                outcome(&m, out, width)
+                outcome(&m, out, width, keep)
             }
             Err(e) => failed(e, width),
         }
@@ -392,6 +445,7 @@ pub fn run_batch(
     paths: &[String],
     values: &[f64],
     n_runs: usize,
+    keep: &Keep,
     threads: usize,
     cancel: &AtomicBool,
 ) -> Result<(Vec<String>, Vec<Outcome>)> {
@@ -416,12 +470,13 @@ pub fn run_batch(
         rows.par_iter()
             .map(|row| {
                 std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    run_one(base, paths, row, width, cancel)
+                    run_one(base, paths, row, width, keep, cancel)
                 }))
                 .unwrap_or_else(|payload| Outcome {
                     status: Status::Failed,
                     message: panic_message(payload.as_ref()),
                     metrics: vec![f64::NAN; width],
+                    channels: vec![],
                 })
             })
             .collect()

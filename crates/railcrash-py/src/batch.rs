@@ -11,13 +11,15 @@ use crate::{errors, from_py, guarded, interrupt};
 /// Run every row of `values` (n_runs × len(paths), float64) as a variant of `base` on
 /// `threads` rayon workers (0: one per core), without the GIL; Ctrl-C stops between runs.
 #[pyfunction]
-#[pyo3(signature = (base, paths, values, threads = 0))]
+#[pyo3(signature = (base, paths, values, threads = 0, channels = vec![], every = 1))]
 pub fn run_batch<'py>(
     py: Python<'py>,
     base: &Bound<'py, PyAny>,
     paths: Vec<String>,
     values: PyReadonlyArray2<'py, f64>,
     threads: usize,
+    channels: Vec<String>,
+    every: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(py, || {
         let tree: Value = from_py(base, "")?;
@@ -37,16 +39,23 @@ pub fn run_batch<'py>(
             pyo3::exceptions::PyValueError::new_err("values: expected a C-contiguous float64 array")
         })?;
         let (names, outcomes) = interrupt::run_detached(py, |cancel| {
-            batch::run_batch(&tree, &paths, flat, n_runs, threads, cancel)
+            let keep = batch::Keep { channels, every };
+            batch::run_batch(&tree, &paths, flat, n_runs, &keep, threads, cancel)
         })?;
         let width = names.len();
         let mut metrics = Vec::with_capacity(n_runs * width);
         let mut status = Vec::with_capacity(n_runs);
         let mut message = Vec::with_capacity(n_runs);
+        let kept = pyo3::types::PyList::empty(py);
         for o in outcomes {
             metrics.extend(o.metrics);
             status.push(o.status.as_str());
             message.push(o.message);
+            let run = pyo3::types::PyList::empty(py);
+            for c in o.channels {
+                run.append(c.into_pyarray(py))?;
+            }
+            kept.append(run)?;
         }
         let d = PyDict::new(py);
         d.set_item("names", names)?;
@@ -56,6 +65,7 @@ pub fn run_batch<'py>(
         )?;
         d.set_item("status", status)?;
         d.set_item("message", message)?;
+        d.set_item("channels", kept)?;
         Ok(d)
     })
 }
