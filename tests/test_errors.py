@@ -57,3 +57,27 @@ def test_bad_law_parameters_name_the_field_value_and_expectation(make, fragments
     for f in fragments:
         assert f in str(e.value), str(e.value)
     assert e.value.errors and "field" in e.value.errors[0]
+
+
+def test_nested_errors_keep_their_path_and_are_not_wrapped_twice():
+    s = railcrash.presets.get("reference-1d")
+    data = s.model_dump()
+    data["train"]["cars"][3]["mass"] = -5
+    with pytest.raises(railcrash.ScenarioError) as e:
+        railcrash.Scenario.parse(data)
+    assert str(e.value) == "train.cars[3].mass = -5: Input should be greater than 0"
+    with pytest.raises(railcrash.ScenarioError) as e:
+        s.replace(speed=-1.0)
+    assert str(e.value) == "speed = -1.0: Input should be greater than or equal to 0"
+    with pytest.raises(railcrash.ScenarioError) as e:
+        s.train.cars[0].replace(front_structure={"kind": "crush", "plateau_force": -1, "stroke": 1})
+    assert str(e.value) == "front_structure.plateau_force = -1: Input should be greater than 0"
+
+
+def test_per_point_arrays_of_the_wrong_length_name_the_argument():
+    from railcrash import laws
+
+    with pytest.raises(railcrash.ScenarioError, match=r"axial_force = 3 values: expected one per angle point \(2\)"):
+        laws.Hinge().response([0.0, 0.1], [1.0, 2.0, 3.0])
+    with pytest.raises(railcrash.ScenarioError, match="rates"):
+        laws.Crush(plateau_force=1e6, stroke=0.3).response([0.0, 0.1], rates=[1.0])

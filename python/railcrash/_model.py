@@ -65,7 +65,20 @@ def scenario_error(err: ValidationError, prefix: str = "") -> ScenarioError:
     return ScenarioError(text, problems)
 
 
-class Frozen(BaseModel):
+class _ConvertErrors(type(BaseModel)):  # type: ignore[misc]
+    """Constructing a model directly (``Car(...)``) turns pydantic's ValidationError into a
+    ScenarioError. It wraps the class call rather than ``__init__``: pydantic calls an
+    overridden ``__init__`` for every nested model while validating, which would convert
+    (and garble) the inner errors before the outer paths are known."""
+
+    def __call__(cls, *args: Any, **kwargs: Any) -> Any:
+        try:
+            return super().__call__(*args, **kwargs)
+        except ValidationError as e:
+            raise scenario_error(e) from None
+
+
+class Frozen(BaseModel, metaclass=_ConvertErrors):
     """Immutable, strictly checked input. Construction errors are ScenarioErrors."""
 
     model_config = ConfigDict(
@@ -75,12 +88,6 @@ class Frozen(BaseModel):
         validate_default=True,
         revalidate_instances="never",
     )
-
-    def __init__(self, /, **data: Any) -> None:
-        try:
-            super().__init__(**data)
-        except ValidationError as e:
-            raise scenario_error(e) from None
 
     @classmethod
     def parse(cls, data: Any) -> Any:

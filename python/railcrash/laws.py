@@ -22,6 +22,7 @@ from pydantic import Field, PrivateAttr, model_validator
 
 from . import _core
 from ._model import Frozen, register_tag
+from .errors import ScenarioError
 
 __all__ = [
     "PiecewiseLinear",
@@ -85,7 +86,10 @@ class _AxialLaw(Frozen):
     def response(self, path: ArrayLike, rates: ArrayLike | None = None) -> LawResponse:
         """Force and energies along a deflection history ``path`` (m) from the virgin
         state; ``rates`` (m/s, one per point) feed viscous terms."""
-        r = _core.axial_response(self.model_dump(), _f64(path), None if rates is None else _f64(rates))
+        p = _f64(path)
+        if rates is not None:
+            _same_length(_f64(rates), p, "rates", "path")
+        r = _core.axial_response(self.model_dump(), p, None if rates is None else _f64(rates))
         return LawResponse(**r)
 
 
@@ -258,7 +262,7 @@ class Hinge(Frozen):
         """Moment and energies along an angle history (rad) under axial compression (N,
         a constant or one value per point)."""
         a = _f64(angle)
-        n = np.broadcast_to(np.asarray(axial_force, dtype=np.float64), a.shape)
+        n = _per_point(axial_force, a, "axial_force", "angle")
         return LawResponse(**_core.hinge_response(self._params(), a, np.ascontiguousarray(n)))
 
 
@@ -283,8 +287,24 @@ class Friction(Frozen):
     def response(self, position: ArrayLike, time: ArrayLike, normal_force: ArrayLike | float) -> LawResponse:
         """Friction force and dissipated energy along a sliding path (m) at times (s)."""
         x = _f64(position)
-        n = np.ascontiguousarray(np.broadcast_to(np.asarray(normal_force, dtype=np.float64), x.shape))
+        n = _per_point(normal_force, x, "normal_force", "position")
+        _same_length(_f64(time), x, "time", "position")
         return LawResponse(**_core.friction_response(self._params(), x, _f64(time), n))
+
+
+def _same_length(a: np.ndarray, ref: np.ndarray, name: str, ref_name: str) -> None:
+    if a.shape != ref.shape:
+        raise ScenarioError(f"{name} = {a.size} values: expected one per {ref_name} point ({ref.size})")
+
+
+def _per_point(value: ArrayLike | float, ref: np.ndarray, name: str, ref_name: str) -> np.ndarray:
+    """A constant or one value per point of ``ref``, as a contiguous float64 array."""
+    v = np.asarray(value, dtype=np.float64)
+    if v.ndim == 0:
+        return np.full(ref.shape, float(v))
+    v = np.ascontiguousarray(v.ravel())
+    _same_length(v, ref, name, ref_name)
+    return v
 
 
 def fit_staged(
