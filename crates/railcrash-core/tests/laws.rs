@@ -333,3 +333,24 @@ fn fit_recovers_a_synthetic_curve() {
     );
     assert!((p.buckling_force.unwrap() / 4994e3 - 1.0).abs() < 1e-3);
 }
+
+#[test]
+fn tension_failure_takes_only_the_energy_up_to_the_break() {
+    use railcrash_core::laws::{axial_response, AxialLaw, StagedCoupler, StagedCouplerParams};
+    let p: StagedCouplerParams = serde_json::from_value(serde_json::json!({
+        "buffer_stroke": 0.07, "buffer_force": 1e6, "buffer_hysteresis": 0.5, "tube_force": 1.5e6,
+        "tube_stroke": 0.4, "rigid_stiffness": 41.614e6, "buckling_force": null,
+        "unloading_stiffness": 1e8, "tension_stiffness": 2e7, "tension_failure_force": 1e5
+    }))
+    .unwrap();
+    let law = AxialLaw::StagedCoupler(StagedCoupler::try_from(p).unwrap());
+    // One increment far past the break: the work is ½·F²/k, all of it dissipated.
+    let r = axial_response(&law, &[0.0, -0.1], None);
+    let want = 0.5 * 1e5 * 1e5 / 2e7;
+    assert!(
+        (r.work[1] - want).abs() < 1e-9 * want,
+        "{} vs {want}",
+        r.work[1]
+    );
+    assert!(r.force[1] == 0.0 && r.stored[1] == 0.0);
+}

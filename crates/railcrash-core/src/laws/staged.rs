@@ -278,7 +278,11 @@ impl StagedCoupler {
         let s = h.set;
         let kt = self.p.tension_stiffness;
         let d0 = h.deflection;
-        let tension = |a: f64, b: f64| 0.5 * kt * ((b - s).powi(2) - (a - s).powi(2));
+        // The draft gear carries load only down to its failure deflection: past it the
+        // force is zero, and so is the work.
+        let fail_at = self.p.tension_failure_force.map(|ff| s - ff / kt);
+        let clamp = |x: f64| fail_at.map_or(x, |xf| x.max(xf));
+        let tension = |a: f64, b: f64| 0.5 * kt * ((clamp(b) - s).powi(2) - (clamp(a) - s).powi(2));
         let compression = |a: f64, fa: f64, b: f64| self.bounds(s).work(a, fa, b);
         match (d0 < s, d1 < s) {
             (true, true) => tension(d0, d1),
