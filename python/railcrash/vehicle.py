@@ -104,6 +104,12 @@ class CarEnd(Frozen):
     )
     base_inertia: float = Field(40.0, gt=0, description="rotational inertia of the base about each axis, kg·m² (estimate)")
     lateral_stiffness: float = Field(1.0e8, ge=0, description="underframe lateral stiffness at the base, N/m (estimate)")
+    lateral_pivot: float = Field(
+        0.5,
+        ge=0,
+        description="distance inward from the base at which the underframe holds it laterally, m: the end "
+        "bends about it when its sides crush unequally (estimate: half of a ~1 m crush zone)",
+    )
     vertical_stiffness: float = Field(1.0e8, gt=0, description="underframe vertical stiffness at the base, N/m (estimate)")
     rotational_stiffness: float = Field(
         1.0e8, gt=0, description="roll and pitch stiffness of the base on the car body, N·m/rad (estimate)"

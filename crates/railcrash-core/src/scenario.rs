@@ -310,6 +310,8 @@ pub struct CarEnd {
     pub base_inertia: f64,
     /// Underframe stiffness at the base, lateral and vertical, N/m.
     pub lateral_stiffness: f64,
+    /// Distance inward from the base at which the underframe holds it laterally, m.
+    pub lateral_pivot: f64,
     pub vertical_stiffness: f64,
     /// Roll and pitch stiffness of the base on the car body, N·m/rad.
     pub rotational_stiffness: f64,

@@ -397,9 +397,22 @@ impl Builder<'_> {
                 body,
                 base,
                 at,
-                V3::new(0.0, end.lateral_stiffness, end.vertical_stiffness),
-                V3::new(0.0, end.damping, end.damping),
+                V3::new(0.0, 0.0, end.vertical_stiffness),
+                V3::new(0.0, 0.0, end.damping),
                 V3::new(0.0, 0.0, base_mass[je] * g),
+            );
+            // The underframe holds the base laterally where its end stops bending, a
+            // distance inward: when one side crushes more, the base turns about that
+            // point and its hinge swings toward the weaker side.
+            let pivot = non_negative("vehicle.car_end.lateral_pivot", end.lateral_pivot)?;
+            self.bushing(
+                format!("{}.{what}.underframe_lateral", c.name),
+                body,
+                base,
+                at - V3::new(sigma * pivot, 0.0, 0.0),
+                V3::new(0.0, end.lateral_stiffness, 0.0),
+                V3::new(0.0, end.damping, 0.0),
+                V3::zeros(),
             );
             self.bushings[ties[je]].kr = V3::new(kr, kr, 0.0);
             self.bushings[ties[je]].cr = V3::new(cr, cr, 0.0);
