@@ -135,6 +135,8 @@ def test_store_survives_a_killed_process(tmp_path):
     df = railcrash.sweep(base(), {"speed": np.linspace(3, 9, 400)}, store=store, chunk_size=20, progress=False)
     assert list(df["run"]) == list(range(400))
     assert (df["status"] == "ok").all()
+    # Every row equals the same sweep run without interruption.
+    same(df, railcrash.sweep(base(), {"speed": np.linspace(3, 9, 400)}, chunk_size=20, progress=False))
     # A part half-written when the process died stays a hidden temporary: never read.
     assert all(p.name.startswith(".part-") for p in store.iterdir() if p.suffix == ".tmp")
 

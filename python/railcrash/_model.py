@@ -3,6 +3,7 @@ pydantic's validation errors into :class:`~railcrash.errors.ScenarioError`."""
 
 from __future__ import annotations
 
+import difflib
 import re
 from typing import Any
 
@@ -36,6 +37,17 @@ def register_tag(tag: str) -> None:
     _TAGS.add(tag)
 
 
+def _field_names() -> list[str]:
+    """Every field name of every railcrash input model (for "did you mean" hints)."""
+    names: set[str] = set()
+    todo: list[type] = [Frozen]
+    while todo:
+        cls = todo.pop()
+        names.update(getattr(cls, "model_fields", {}))
+        todo.extend(cls.__subclasses__())
+    return sorted(names)
+
+
 def scenario_error(err: ValidationError, prefix: str = "") -> ScenarioError:
     """One ScenarioError listing every problem as `path = value: expected ...`."""
     problems: list[dict[str, Any]] = []
@@ -58,6 +70,9 @@ def scenario_error(err: ValidationError, prefix: str = "") -> ScenarioError:
         if len(shown) > 80:
             shown = shown[:77] + "..."
         msg = msg.removeprefix("Value error, ")
+        if e["type"] == "extra_forbidden" and e["loc"]:
+            close = difflib.get_close_matches(str(e["loc"][-1]), _field_names(), n=1, cutoff=0.7)
+            msg = "unknown field" + (f" (did you mean {close[0]!r}?)" if close else "")
         lines.append(f"{path or '(top level)'} = {shown}: {msg}")
         problems.append({"field": path, "value": value, "expected": msg})
     head = "invalid input" if len(lines) != 1 else "invalid input:"
