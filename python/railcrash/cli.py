@@ -2,6 +2,8 @@
 
     railcrash run [SCENARIO.toml | PRESET] [--summary-json FILE] [--out DIR]
     railcrash sweep SCENARIO --vary PATH=START:STOP:N ... [--store DIR]
+    railcrash export dyna LAW_OR_SCENARIO --out FILE.k [--units SI|mm-ms-kg-kN]
+    railcrash fit FILE --max-stroke X2 [--out LAW.toml]
     railcrash presets
 
 With no argument ``run`` simulates the reference scenario (``reference-1d``).
@@ -191,6 +193,63 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _law_or_scenario(what: str) -> list[tuple[str, Any]]:
+    """The laws named by WHAT: a law TOML file (a table with ``kind``), or a scenario
+    (TOML file or preset) whose every distinct law is taken."""
+    from pydantic import TypeAdapter, ValidationError
+
+    from ._model import scenario_error
+    from .dyna import scenario_laws
+    from .laws import AxialLaw
+
+    path = Path(what)
+    if path.is_file():
+        import tomllib
+
+        try:
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
+        except tomllib.TOMLDecodeError as e:
+            raise ScenarioError(f"{path}: malformed TOML: {e}") from None
+        if "kind" in data:
+            try:
+                return [(path.stem, TypeAdapter(AxialLaw).validate_python(data))]
+            except ValidationError as e:
+                raise scenario_error(e) from None
+    return scenario_laws(_load(what))
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from .dyna import laws_to_dyna
+
+    laws = _law_or_scenario(args.source)
+    deck = laws_to_dyna(laws, units=args.units)
+    write_text_atomic(Path(args.out), deck)
+    print(f"wrote {args.out}: {len(laws)} *MAT_119 laws with their curves ({args.units})")
+    return 0
+
+
+def cmd_fit(args: argparse.Namespace) -> int:
+    import numpy as np
+    import tomli_w
+
+    from .dyna import curve_from_csv, curve_from_dyna
+    from .laws import fit_staged
+
+    if args.curve is not None:
+        law = curve_from_dyna(Path(args.file), args.curve, units=args.units)
+        x, f = np.array([p[0] for p in law.points]), np.array([p[1] for p in law.points])
+    else:
+        x, f = curve_from_csv(Path(args.file), args.x, args.y, units=args.units)
+    fitted = fit_staged(x, f, args.max_stroke)
+    print(f"fitted four-stage coupler law (SI) from {len(x)} points of {args.file}:")
+    for k, v in fitted.model_dump().items():
+        print(f"  {k} = {v}")
+    if args.out:
+        write_text_atomic(Path(args.out), tomli_w.dumps({k: v for k, v in fitted.model_dump().items() if v is not None}))
+        print(f"wrote {args.out}")
+    return 0
+
+
 def cmd_presets(args: argparse.Namespace) -> int:
     width = max(map(len, presets.PRESETS))
     for name, (desc, _) in presets.PRESETS.items():
@@ -215,6 +274,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     sw.add_argument("--out", metavar="FILE", help="write the table as one Parquet file (without --store)")
     sw.add_argument("--threads", type=int, default=0, help="rayon workers (default: one per core)")
     sw.set_defaults(func=cmd_sweep)
+    ex = sub.add_parser("export", help="write laws in another code's format")
+    ex.add_argument("format", choices=["dyna"], help="dyna: LS-DYNA *DEFINE_CURVE and *MAT_119 cards")
+    ex.add_argument("source", help="a law TOML file, a scenario TOML file or a preset")
+    ex.add_argument("--out", required=True, metavar="FILE.k")
+    ex.add_argument("--units", default="SI", choices=["SI", "mm-ms-kg-kN"])
+    ex.set_defaults(func=cmd_export)
+    ft = sub.add_parser("fit", help="fit a four-stage coupler law to a measured or FE curve (the study's method)")
+    ft.add_argument("file", help="a CSV table or an LS-DYNA keyword file (with --curve)")
+    ft.add_argument("--max-stroke", type=float, required=True, metavar="X2", help="the maximum stroke x2, m")
+    ft.add_argument("--x", default="0", help="CSV column of the displacement (name or index)")
+    ft.add_argument("--y", default="1", help="CSV column of the force (name or index)")
+    ft.add_argument("--curve", type=int, default=None, metavar="LCID", help="read *DEFINE_CURVE LCID from a .k file")
+    ft.add_argument("--units", default="SI", choices=["SI", "mm-ms-kg-kN"], help="units of the file")
+    ft.add_argument("--out", metavar="LAW.toml", help="write the fitted law as TOML")
+    ft.set_defaults(func=cmd_fit)
     pr = sub.add_parser("presets", help="list the presets")
     pr.set_defaults(func=cmd_presets)
     args = p.parse_args(argv)
