@@ -87,6 +87,7 @@ def format_summary(s: dict[str, Any], wall_time: float | None = None) -> str:
     ]
     if s["model"] == "multibody":
         out += _multibody_sections(s)
+    out += _acceptance_table(s["en15227"])
     key = [ev for ev in s["events"] if ev["kind"] not in ("contact_closed", "contact_opened")]
     if key:
         out += ["", "Events"]
@@ -94,6 +95,22 @@ def format_summary(s: dict[str, Any], wall_time: float | None = None) -> str:
         if len(key) > 30:
             out.append(f"  ... {len(key) - 30} more (see --summary-json)")
     return "\n".join(out)
+
+
+def _acceptance_table(en: dict[str, Any]) -> list[str]:
+    ok = lambda p: "pass" if p else "FAIL"  # noqa: E731
+    rows = [[f"{d['name']} mean deceleration", f"{d['mean_deceleration'] / 9.80665:.2f} g",
+             f"<= {d['limit'] / 9.80665:.2f} g", ok(d["passed"])] for d in en["decelerations"]]
+    worst = max(en["survival_space"], key=lambda i: i["crush"], default=None)
+    if worst is not None:
+        bad = [i for i in en["survival_space"] if not i["passed"]]
+        rows.append(["car-end crush (largest: " + worst["name"] + ")", f"{worst['crush'] * 1e3:.1f} mm",
+                     f"<= {worst['crush_zone'] * 1e3:.0f} mm", ok(not bad)])
+    if "wheel_lift_limit" in en:
+        rows.append(["wheel lift (largest)", f"{en['max_wheel_lift'] * 1e3:.1f} mm",
+                     f"<= {en['wheel_lift_limit'] * 1e3:.1f} mm", ok(en["within_limit"])])
+    return ["", f"EN 15227-style acceptance: {'PASS' if en['passed'] else 'FAIL'}",
+            _table(["check", "value", "limit", "result"], rows)]
 
 
 def _multibody_sections(s: dict[str, Any]) -> list[str]:

@@ -133,7 +133,8 @@ class MultibodyResult(Result):
             "crush": max((float(ch[f"deflection:{d['name']}"].max()) for d in front_devices), default=0.0),
         }
         wheelsets = self._wheelsets()
-        limit = 0.75 * self.scenario.vehicle.wheel_rail.flange_height
+        limit = self.scenario.acceptance.wheel_lift_fraction * self.scenario.vehicle.wheel_rail.flange_height
+        cars = [self._car(n) for n in self.car_names]
         connections = self._connections()
         runs: list[list[dict[str, Any]]] = []
         for c in connections:
@@ -159,13 +160,21 @@ class MultibodyResult(Result):
             **self._run_info(),
             "couplers": [self._coupler(c) for c in self.couplers],
             "front": front,
-            "cars": [self._car(n) for n in self.car_names],
+            "cars": cars,
             "wheelsets": wheelsets,
-            "en15227": {
-                "wheel_lift_limit": limit,
-                "max_wheel_lift": max(max(w["max_lift"]) for w in wheelsets),
-                "within_limit": all(max(w["max_lift"]) <= limit for w in wheelsets),
-            },
+            "en15227": self._acceptance(
+                cars,
+                [
+                    (f"{c['name']}.{end}", max(c["underframe_crush"][f"{end}_left"], c["underframe_crush"][f"{end}_right"]))
+                    for c in cars
+                    for end in ("front", "rear")
+                ],
+                {
+                    "wheel_lift_limit": limit,
+                    "max_wheel_lift": max(max(w["max_lift"]) for w in wheelsets),
+                    "within_limit": all(max(w["max_lift"]) <= limit for w in wheelsets),
+                },
+            ),
             "derailed_wheelsets": [w["name"] for w in wheelsets if w["derailed"]],
             "connections": connections,
             "buckled_connections": [c["name"] for c in connections if c["buckled"]],

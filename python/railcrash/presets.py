@@ -225,6 +225,69 @@ def wagon_with_buffers(speed: float = 25 * KMH) -> Scenario:
     )
 
 
+# --- inspired by EN 15227 ------------------------------------------------------------------
+EN_SPEED_1_2 = 36 * KMH
+"""Impact speed of EN 15227 scenarios 1 and 2, m/s."""
+EN_SPEED_3 = 110 * KMH
+"""Impact speed of EN 15227 scenario 3 (level crossing), m/s."""
+EN_OFFSET = 0.04
+"""Vertical offset between the colliding units' interfaces in scenario 1, m."""
+SIDE_BUFFER_Y, SIDE_BUFFER_Z = 0.875, 1.06
+"""Half-spacing and height of a wagon's side buffers, m (UIC: 1.75 m apart, 1.06 m high)."""
+
+
+def en15227_1(model: str = "longitudinal") -> Scenario:
+    """Inspired by EN 15227 scenario 1: the reference train at 36 km/h into an identical,
+    standing, unbraked unit whose interfaces sit 40 mm higher (the offset acts in the
+    multibody model). Acceptance: mean deceleration ≤ 5 g per car, wheel lift ≤ 75 % of the
+    flange height, no crush beyond the car ends' crush zone."""
+    train = reference_train(4.994e6)
+    return Scenario(
+        name=f"en15227-1{'-3d' if model == 'multibody' else ''}",
+        model=model,
+        speed=EN_SPEED_1_2,
+        train=train,
+        obstacle=TrainObstacle(train=train, speed=0.0, vertical_offset=EN_OFFSET),
+        end_time=0.6,
+    )
+
+
+def en15227_2(model: str = "longitudinal") -> Scenario:
+    """Inspired by EN 15227 scenario 2: the reference train at 36 km/h into an 80 t freight
+    wagon with two side buffers (each 1 MN over 105 mm, then stiff: estimate of a category
+    A buffer with its wagon's end)."""
+    buffers = [
+        Device(name=f"buffer_{s}", law=Crush(plateau_force=1.0e6, stroke=0.105), y=y, z=SIDE_BUFFER_Z)
+        for s, y in (("L", SIDE_BUFFER_Y), ("R", -SIDE_BUFFER_Y))
+    ]
+    return Scenario(
+        name=f"en15227-2{'-3d' if model == 'multibody' else ''}",
+        model=model,
+        speed=EN_SPEED_1_2,
+        train=reference_train(4.994e6),
+        obstacle=FreeMass(name="wagon", mass=80_000.0, devices=buffers),
+        end_time=0.6,
+    )
+
+
+def en15227_3(model: str = "longitudinal") -> Scenario:
+    """Inspired by EN 15227 scenario 3: the reference train at 110 km/h into a 15 t
+    deformable obstacle at a level crossing (crushing at 0.5 MN over 1.5 m, then stiff: an
+    estimate of a lorry's load), with the 7.5 g deceleration limit of that scenario."""
+    from .vehicle import Acceptance
+
+    return Scenario(
+        name=f"en15227-3{'-3d' if model == 'multibody' else ''}",
+        model=model,
+        speed=EN_SPEED_3,
+        train=reference_train(4.994e6),
+        obstacle=FreeMass(name="obstacle", mass=15_000.0,
+                          devices=[Device(name="body", law=Crush(plateau_force=0.5e6, stroke=1.5), z=1.2)]),
+        end_time=0.4,
+        acceptance=Acceptance(max_mean_deceleration=7.5 * 9.80665),
+    )
+
+
 PRESETS: dict[str, tuple[str, Callable[[], Scenario]]] = {
     "reference-1d": ("the reference study's 8-car EMU at 25 km/h into a rigid wall, four-stage couplers at 4994 kN", reference_1d),
     "reference-3d": ("the same train in the multibody model: bogies, wheel–rail contact, 3D couplers, weak rear ends", reference_3d),
@@ -235,6 +298,12 @@ PRESETS: dict[str, tuple[str, Callable[[], Scenario]]] = {
     "stroke-limited": ("8 × 50 t, front and couplers 1500 kN over 0.5 m then a stop (oracle: sequential locking)", stroke_limited),
     "train-to-train": ("8-car train at 25 km/h into an identical standing unbraked train (oracle: v/2, ¼·M·v²)", train_to_train),
     "wagon": ("the reference train at 25 km/h into a free 80 t wagon with buffers", wagon_with_buffers),
+    "en15227-1": ("inspired by EN 15227 scenario 1: identical standing unit at 36 km/h (1D)", en15227_1),
+    "en15227-2": ("inspired by EN 15227 scenario 2: 80 t wagon with side buffers at 36 km/h (1D)", en15227_2),
+    "en15227-3": ("inspired by EN 15227 scenario 3: 15 t deformable obstacle at 110 km/h (1D)", en15227_3),
+    "en15227-1-3d": ("EN 15227 scenario 1 in the multibody model, 40 mm interface offset", lambda: en15227_1("multibody")),
+    "en15227-2-3d": ("EN 15227 scenario 2 in the multibody model", lambda: en15227_2("multibody")),
+    "en15227-3-3d": ("EN 15227 scenario 3 in the multibody model", lambda: en15227_3("multibody")),
 }
 
 

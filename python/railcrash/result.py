@@ -90,6 +90,23 @@ class Result:
         return [e for e in self.elements if e["kind"] == kind]
 
     # --- summary -----------------------------------------------------------------------
+    def _acceptance(self, cars: list[dict[str, Any]], ends: list[tuple[str, float]], extra: dict[str, Any]) -> dict[str, Any]:
+        """The ``en15227`` section: each car's mean deceleration and each car end's crush
+        against the scenario's acceptance limits (plus ``extra``, e.g. wheel lift)."""
+        a = self.scenario.acceptance
+        decel = [
+            {"name": c["name"], "mean_deceleration": c["mean_deceleration"], "limit": a.max_mean_deceleration,
+             "passed": c["mean_deceleration"] <= a.max_mean_deceleration}
+            for c in cars
+        ]
+        intrusion = [
+            {"name": n, "crush": crush, "crush_zone": a.crush_zone, "intrusion": max(crush - a.crush_zone, 0.0),
+             "passed": crush <= a.crush_zone}
+            for n, crush in ends
+        ]
+        passed = all(d["passed"] for d in decel) and all(i["passed"] for i in intrusion) and extra.get("within_limit", True)
+        return {"decelerations": decel, "survival_space": intrusion, **extra, "passed": bool(passed)}
+
     def _run_info(self) -> dict[str, Any]:
         return {
             "scenario": self.scenario.name,
@@ -186,6 +203,7 @@ class Result:
             "structures": structures,
             "end_contacts": end_contacts,
             "energy": energy,
+            "en15227": self._acceptance(cars, [(e["name"], e["crush"]) for e in structures], {}),
             "events": [e.as_dict() for e in self.events],
             "events_dropped": int(self._raw["events_dropped"]),
         }

@@ -18,7 +18,7 @@ from pydantic import Field, model_validator
 from ._model import Frozen, register_tag
 from .errors import ScenarioError
 from .laws import AxialLaw, Hinge, StagedCoupler
-from .vehicle import Criteria, Imperfection, Push, Sides, Vehicle
+from .vehicle import Acceptance, Criteria, Imperfection, Push, Sides, Vehicle
 
 __all__ = ["Car", "Coupler", "Interface", "Device", "Train", "RigidWall", "TrainObstacle", "FreeMass", "Scenario"]
 
@@ -118,6 +118,9 @@ class TrainObstacle(Frozen):
         None, ge=0, description="braking deceleration of every car, m/s² (friction μ·g); None: unbraked"
     )
     brake_slip_velocity: float = Field(0.01, gt=0, description="regularisation speed of the brake friction, m/s")
+    vertical_offset: float = Field(
+        0.0, description="height of its front devices above the first train's, m (multibody model; EN 15227: 0.04 m)"
+    )
 
 
 class FreeMass(Frozen):
@@ -161,6 +164,7 @@ class Scenario(Frozen):
     )
     push: Push | None = Field(None, description="a slowly rising force on the last car (multibody model)")
     criteria: Criteria = Field(default_factory=Criteria, description="thresholds of the multibody summary")
+    acceptance: Acceptance = Field(default_factory=Acceptance, description="EN 15227-style acceptance limits")
 
     @model_validator(mode="after")
     def _output_within_run(self) -> "Scenario":

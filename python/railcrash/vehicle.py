@@ -16,7 +16,7 @@ from pydantic import Field
 from ._model import Frozen
 from .laws import BumpStop, Hinge
 
-__all__ = ["Inertia", "Primary", "Secondary", "WheelRail", "CarEnd", "Vehicle", "Sides", "Imperfection", "Push", "Criteria"]
+__all__ = ["Acceptance", "Inertia", "Primary", "Secondary", "WheelRail", "CarEnd", "Vehicle", "Sides", "Imperfection", "Push", "Criteria"]
 
 
 class Inertia(Frozen):
@@ -213,4 +213,21 @@ class Criteria(Frozen):
     )
     onset_angle: float = Field(
         math.radians(1.0), gt=0, description="a compressed coupler's buckling onset: its angle to either car passes this, rad"
+    )
+
+
+class Acceptance(Frozen):
+    """Acceptance limits in the manner of EN 15227 (the summary's ``en15227`` section)."""
+
+    max_mean_deceleration: float = Field(
+        5 * 9.80665, gt=0, description="limit on each car's mean longitudinal deceleration, m/s² (EN 15227: 5 g; 7.5 g in scenario 3)"
+    )
+    wheel_lift_fraction: float = Field(
+        0.75, gt=0, le=1, description="limit on wheel lift as a fraction of the flange height, - (EN 15227: 75 %)"
+    )
+    crush_zone: float = Field(
+        0.11,
+        gt=0,
+        description="crushable length of each car-body end, m: crush beyond it intrudes into the survival space "
+        "(estimate: the preset car ends' elastic and hardening travel, 0.01 + 0.1 m)",
     )

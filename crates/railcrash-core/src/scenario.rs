@@ -188,6 +188,9 @@ pub enum Obstacle {
         speed: f64,
         brake_deceleration: Option<f64>,
         brake_slip_velocity: f64,
+        /// Height of its front devices above the first train's, m (multibody model).
+        #[serde(default)]
+        vertical_offset: f64,
     },
     /// A free mass with buffers (e.g. a wagon), moving at `speed` towards the train.
     FreeMass {

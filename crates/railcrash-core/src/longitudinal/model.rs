@@ -426,6 +426,8 @@ impl Model {
                 speed: v_b,
                 brake_deceleration,
                 brake_slip_velocity,
+                // The longitudinal model has no heights.
+                vertical_offset: _,
             } => {
                 let v_b = non_negative("obstacle.speed", *v_b)?;
                 let first_car = b.cars.len();

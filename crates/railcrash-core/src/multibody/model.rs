@@ -616,11 +616,12 @@ impl Builder<'_> {
         a: usize,
         b: usize,
         face_x: f64,
+        raise: f64,
     ) -> Result<()> {
         let zc = self.veh.coupler_height;
         for (i, d) in devices.iter().enumerate() {
             let gap = non_negative(&format!("{path}[{i}].gap"), d.gap)?;
-            let z = d.z.unwrap_or(zc);
+            let z = d.z.unwrap_or(zc) + raise;
             let pt = V3::new(face_x, d.y, z);
             self.axial(
                 format!("{prefix}{}", d.name),
@@ -687,6 +688,12 @@ impl Model {
         // A second train is built like the first, facing +x, and then turned half a turn
         // about z so that its leading car's front base meets the first train's.
         let mut second: Option<(usize, usize)> = None;
+        let raise = match &s.obstacle {
+            Obstacle::Train {
+                vertical_offset, ..
+            } => *vertical_offset,
+            _ => 0.0,
+        };
         let mut brakes = vec![];
         let obstacle = match &s.obstacle {
             Obstacle::Train {
@@ -694,6 +701,7 @@ impl Model {
                 speed: vb,
                 brake_deceleration,
                 brake_slip_velocity,
+                ..
             } => {
                 let vb = non_negative("obstacle.speed", *vb)?;
                 let first_body = b.bodies.len();
@@ -770,6 +778,7 @@ impl Model {
             obstacle,
             behind_obstacle,
             face_x,
+            raise,
         )?;
         let front_a = if t.front.is_empty() {
             obstacle
@@ -784,6 +793,7 @@ impl Model {
             front_a,
             front_base,
             face_x,
+            0.0,
         )?;
 
         if let Some((lo, hi)) = second {
