@@ -81,3 +81,12 @@ def test_per_point_arrays_of_the_wrong_length_name_the_argument():
         laws.Hinge().response([0.0, 0.1], [1.0, 2.0, 3.0])
     with pytest.raises(railcrash.ScenarioError, match="rates"):
         laws.Crush(plateau_force=1e6, stroke=0.3).response([0.0, 0.1], rates=[1.0])
+
+
+def test_saving_never_leaves_the_chosen_folder(tmp_path):
+    # A scenario is data: even a name made of path parts only ever lands in the folder given.
+    s = railcrash.presets.get("single-absorber").replace(name="../../outside/evil")
+    out = tmp_path / "results"
+    railcrash.run(s).save(out)
+    assert sorted(p.name for p in out.iterdir()) == ["channels.npz", "scenario.toml", "summary.json"]
+    assert not (tmp_path / "outside").exists() and not (tmp_path.parent / "outside").exists()
