@@ -16,6 +16,7 @@ use crate::error::{Error, Result};
 use crate::longitudinal::{self, ElementKind};
 use crate::multibody::{self, elements::AxialKind};
 use crate::scenario::Scenario;
+use crate::timestep::Recording;
 
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -60,20 +61,20 @@ pub struct Keep {
     pub every: usize,
 }
 
-/// Channel lookup shared by both engines' outputs.
-pub trait Channels {
-    fn channel(&self, name: &str) -> Option<&[f64]>;
+/// Both engines' outputs carry their channels as a `Recording`.
+pub trait Recorded {
+    fn recording(&self) -> &Recording;
 }
 
-impl Channels for longitudinal::Output {
-    fn channel(&self, name: &str) -> Option<&[f64]> {
-        longitudinal::Output::channel(self, name)
+impl Recorded for longitudinal::Output {
+    fn recording(&self) -> &Recording {
+        &self.recording
     }
 }
 
-impl Channels for multibody::Output {
-    fn channel(&self, name: &str) -> Option<&[f64]> {
-        multibody::Output::channel(self, name)
+impl Recorded for multibody::Output {
+    fn recording(&self) -> &Recording {
+        &self.recording
     }
 }
 
@@ -133,7 +134,7 @@ fn max_deceleration(time: &[f64], v: &[f64]) -> f64 {
 trait Metrics {
     fn names(&self) -> Vec<String>;
     fn values(&self, out: &Self::Output) -> Vec<f64>;
-    type Output: Channels;
+    type Output: Recorded;
 }
 
 impl Metrics for longitudinal::Model {
@@ -171,9 +172,10 @@ impl Metrics for longitudinal::Model {
             .filter(|&i| self.elements[i].kind == ElementKind::FrontDevice)
             .collect();
         m.push(front_force(
-            out.n_samples,
+            out.recording.n_samples,
             front.iter().map(|&i| {
-                out.channel(&format!("force:{}", self.elements[i].name))
+                out.recording
+                    .channel(&format!("force:{}", self.elements[i].name))
                     .expect("front device force channel")
             }),
         ));
@@ -183,15 +185,17 @@ impl Metrics for longitudinal::Model {
                 .map(|&i| s.stats[i].max_deflection)
                 .fold(0.0, f64::max),
         );
-        let time = out.channel("time").expect("time channel");
+        let time = out.recording.channel("time").expect("time channel");
         for c in &self.cars {
             let v = out
+                .recording
                 .channel(&format!("velocity:{}", self.nodes[c.node].name))
                 .expect("car velocity channel");
             m.push(max_deceleration(time, v));
         }
         let ch = |n: &str| {
-            *out.channel(n)
+            *out.recording
+                .channel(n)
                 .expect("energy channel")
                 .last()
                 .expect("a sample")
@@ -267,7 +271,7 @@ impl Metrics for multibody::Model {
     }
     fn values(&self, out: &multibody::Output) -> Vec<f64> {
         let s = &out.state;
-        let ch = |n: &str| out.channel(n).expect("channel");
+        let ch = |n: &str| out.recording.channel(n).expect("channel");
         let mut m = vec![];
         for (i, cs) in s.coupler_stats.iter().enumerate() {
             m.push(cs.max_force);
@@ -285,7 +289,7 @@ impl Metrics for multibody::Model {
             .map(|a| a.name.as_str())
             .collect();
         m.push(front_force(
-            out.n_samples,
+            out.recording.n_samples,
             front.iter().map(|n| ch(&format!("force:{n}"))),
         ));
         m.push(
@@ -341,7 +345,7 @@ fn outcome<M: Metrics>(model: &M, out: Result<M::Output>, width: usize, keep: &K
         Ok(o) => {
             let mut channels = Vec::with_capacity(keep.channels.len());
             for name in &keep.channels {
-                match o.channel(name) {
+                match o.recording().channel(name) {
                     Some(c) => channels.push(downsample(c, keep.every)),
                     None => {
                         return failed(

@@ -58,3 +58,27 @@ pub fn check_sample(
     }
     Ok(())
 }
+
+/// The channels of a run, channel-major (each channel contiguous), with their names.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Recording {
+    pub names: Vec<String>,
+    pub n_samples: usize,
+    pub data: Vec<f64>,
+}
+
+impl Recording {
+    pub fn new(names: Vec<String>, n_samples: usize) -> Self {
+        let data = vec![0.0; names.len() * n_samples];
+        Recording {
+            names,
+            n_samples,
+            data,
+        }
+    }
+
+    pub fn channel(&self, name: &str) -> Option<&[f64]> {
+        let i = self.names.iter().position(|n| n == name)?;
+        Some(&self.data[i * self.n_samples..(i + 1) * self.n_samples])
+    }
+}

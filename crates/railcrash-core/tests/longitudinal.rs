@@ -64,13 +64,19 @@ fn mass_on_constant_force_absorber() {
     let model = Model::build(&one_mass(m, v, f)).unwrap();
     let out = run(&model, &AtomicBool::new(false)).unwrap();
     let crush = out
+        .recording
         .channel("deflection:front.absorber")
         .unwrap()
         .iter()
         .fold(0.0f64, |a, b| a.max(*b));
     let want = m * v * v / (2.0 * f);
     assert!((crush / want - 1.0).abs() < 5e-3, "crush {crush} vs {want}");
-    let err = *out.channel("energy:balance_error").unwrap().last().unwrap();
+    let err = *out
+        .recording
+        .channel("energy:balance_error")
+        .unwrap()
+        .last()
+        .unwrap();
     assert!(err.abs() < 1e-6, "balance error {err}");
 }
 
@@ -79,7 +85,7 @@ fn runs_are_deterministic() {
     let model = Model::build(&one_mass(40e3, 5.0, 1e6)).unwrap();
     let a = run(&model, &AtomicBool::new(false)).unwrap();
     let b = run(&model, &AtomicBool::new(false)).unwrap();
-    assert_eq!(a.channels, b.channels);
+    assert_eq!(a.recording, b.recording);
 }
 
 #[test]

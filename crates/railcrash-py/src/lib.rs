@@ -14,6 +14,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use railcrash_core::laws::{self, AxialLaw, Friction, Hinge, StagedCouplerParams};
 use railcrash_core::longitudinal;
+use railcrash_core::timestep::Recording;
 use serde::de::DeserializeOwned;
 
 /// Deserialise a Python object (a dict from pydantic's `model_dump`) into a core type;
@@ -21,6 +22,26 @@ use serde::de::DeserializeOwned;
 fn from_py<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
     let mut de = pythonize::Depythonizer::from_object(obj);
     serde_path_to_error::deserialize(&mut de).map_err(|e| errors::input_error(obj.py(), what, e))
+}
+
+/// A run's channels into `d`: `channel_names` and `channels`, a (channels × samples)
+/// array that takes the buffer over without copying.
+pub(crate) fn put_recording(py: Python<'_>, d: &Bound<'_, PyDict>, rec: Recording) -> PyResult<()> {
+    let shape = [rec.names.len(), rec.n_samples];
+    d.set_item("channel_names", rec.names)?;
+    d.set_item("channels", rec.data.into_pyarray(py).reshape(shape)?)?;
+    Ok(())
+}
+
+/// A law evaluated pointwise over a float64 array called `name`.
+fn map_array<'py>(
+    py: Python<'py>,
+    x: &PyReadonlyArray1<'py, f64>,
+    name: &str,
+    f: impl Fn(f64) -> f64,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let out: Vec<f64> = slice(x, name)?.iter().map(|&v| f(v)).collect();
+    Ok(out.into_pyarray(py))
 }
 
 /// Run `f`, turning a panic into a `RailcrashError`.
@@ -84,11 +105,7 @@ fn axial_envelope<'py>(
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     guarded(py, || {
         let law: AxialLaw = from_py(law, "")?;
-        let out: Vec<f64> = slice(&deflection, "deflection")?
-            .iter()
-            .map(|&d| law.envelope(d))
-            .collect();
-        Ok(out.into_pyarray(py))
+        map_array(py, &deflection, "deflection", |d| law.envelope(d))
     })
 }
 
@@ -124,11 +141,7 @@ fn hinge_envelope<'py>(
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     guarded(py, || {
         let h: Hinge = from_py(params, "")?;
-        let out: Vec<f64> = slice(&angle, "angle")?
-            .iter()
-            .map(|&a| h.envelope(a, axial_force))
-            .collect();
-        Ok(out.into_pyarray(py))
+        map_array(py, &angle, "angle", |a| h.envelope(a, axial_force))
     })
 }
 
@@ -156,11 +169,7 @@ fn friction_force<'py>(
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     guarded(py, || {
         let f: Friction = from_py(params, "")?;
-        let out: Vec<f64> = slice(&velocity, "velocity")?
-            .iter()
-            .map(|&v| f.force(v, normal_force))
-            .collect();
-        Ok(out.into_pyarray(py))
+        map_array(py, &velocity, "velocity", |v| f.force(v, normal_force))
     })
 }
 
@@ -271,13 +280,6 @@ fn run_longitudinal<'py>(
         let model = longitudinal::Model::build(&spec).map_err(|e| errors::to_py(py, e))?;
         let out = interrupt::run_detached(py, |cancel| longitudinal::run(&model, cancel))?;
         let d = model_dict(py, &model)?;
-        d.set_item("channel_names", &out.channel_names)?;
-        let n_channels = out.channel_names.len();
-        let channels = out
-            .channels
-            .into_pyarray(py)
-            .reshape([n_channels, out.n_samples])?;
-        d.set_item("channels", channels)?;
         d.set_item("initial_energy", out.initial_energy)?;
         let events = PyList::empty(py);
         for e in &out.events.list {
@@ -301,6 +303,7 @@ fn run_longitudinal<'py>(
         }
         d.set_item("element_stats", stats)?;
         d.set_item("brake_work", out.state.brake_work.iter().sum::<f64>())?;
+        put_recording(py, &d, out.recording)?;
         Ok(d)
     })
 }

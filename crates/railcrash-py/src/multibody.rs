@@ -1,6 +1,5 @@
 //! Binding of the multibody engine: scenario in, model description or run results out.
 
-use numpy::{IntoPyArray, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use railcrash_core::multibody::{self, elements::AxialKind, Model};
@@ -114,7 +113,6 @@ pub fn run_multibody<'py>(
         let model = build(py, scenario)?;
         let out = interrupt::run_detached(py, |cancel| multibody::run(&model, cancel))?;
         let d = model_dict(py, &model)?;
-        d.set_item("channel_names", &out.channel_names)?;
         let events = PyList::empty(py);
         for (e, name) in out.named_events(&model) {
             events.append((e.time, e.kind, name))?;
@@ -195,12 +193,7 @@ pub fn run_multibody<'py>(
             springs.set_item(&b.name, b.deflection(st).as_slice().to_vec())?;
         }
         d.set_item("final_spring_deflection", springs)?;
-        let n_channels = out.channel_names.len();
-        let channels = out
-            .channels
-            .into_pyarray(py)
-            .reshape([n_channels, out.n_samples])?;
-        d.set_item("channels", channels)?;
+        crate::put_recording(py, &d, out.recording)?;
         Ok(d)
     })
 }

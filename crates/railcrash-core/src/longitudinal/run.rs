@@ -8,6 +8,7 @@ use std::sync::atomic::AtomicBool;
 
 use crate::error::{Error, Result};
 use crate::laws::{crush, staged, AxialHistory, AxialLaw};
+use crate::timestep::Recording;
 
 use super::model::{ElementKind, Model};
 
@@ -257,23 +258,14 @@ pub fn channel_names(model: &Model) -> Vec<String> {
     names
 }
 
-/// The outcome of a run: channels stored channel-major (each channel contiguous).
+/// The outcome of a run.
 #[derive(Clone, Debug)]
 pub struct Output {
-    pub channel_names: Vec<String>,
-    pub n_samples: usize,
-    pub channels: Vec<f64>,
+    pub recording: Recording,
     pub state: State,
     pub events: Events,
     pub initial_energy: f64,
     pub dt: f64,
-}
-
-impl Output {
-    pub fn channel(&self, name: &str) -> Option<&[f64]> {
-        let i = self.channel_names.iter().position(|n| n == name)?;
-        Some(&self.channels[i * self.n_samples..(i + 1) * self.n_samples])
-    }
 }
 
 fn record(model: &Model, s: &State, e0: f64, buf: &mut [f64], n_samples: usize, k: usize) -> f64 {
@@ -336,26 +328,24 @@ fn check_finite(model: &Model, s: &State) -> Result<()> {
 
 /// Run the model to its end time. `cancel` is polled between samples.
 pub fn run(model: &Model, cancel: &AtomicBool) -> Result<Output> {
-    let names = channel_names(model);
     let n_samples = model.n_samples();
-    let mut buf = vec![0.0; names.len() * n_samples];
+    let mut rec = Recording::new(channel_names(model), n_samples);
+    let buf = &mut rec.data;
     let mut s = State::new(model);
     let mut events = Events::new();
     forces(model, &mut s, &mut events);
     let e0 = s.kinetic_energy(model) + s.stored_energy(model);
-    record(model, &s, e0, &mut buf, n_samples, 0);
+    record(model, &s, e0, buf, n_samples, 0);
     for k in 1..n_samples {
         for _ in 0..model.sample_every {
             step(model, &mut s, &mut events);
         }
         check_finite(model, &s)?;
-        let err = record(model, &s, e0, &mut buf, n_samples, k);
+        let err = record(model, &s, e0, buf, n_samples, k);
         crate::timestep::check_sample(err, model.energy_limit, s.time, s.step, model.dt, cancel)?;
     }
     Ok(Output {
-        channel_names: names,
-        n_samples,
-        channels: buf,
+        recording: rec,
         state: s,
         events,
         initial_energy: e0,

@@ -11,6 +11,7 @@ use nalgebra::UnitQuaternion;
 use crate::error::{Error, Result};
 use crate::laws::staged;
 use crate::longitudinal::run::{stage_event, Event, Events};
+use crate::timestep::Recording;
 
 use super::elements::{
     AxialKind, AxialState, BushingState, CouplerState, Kinematics, Loads, Motion, M3, V3,
@@ -134,6 +135,15 @@ impl State {
             e += 0.5 * w.stiffness * (s.pen.max(0.0).powi(2) + s.flange_pen.max(0.0).powi(2));
         }
         e
+    }
+
+    fn reset_work(&mut self) {
+        self.bushings.iter_mut().for_each(|e| e.work = 0.0);
+        self.axials.iter_mut().for_each(|e| e.work = 0.0);
+        self.couplers.iter_mut().for_each(|e| e.work = 0.0);
+        self.wheels.iter_mut().for_each(|e| e.work = 0.0);
+        self.brake_work = 0.0;
+        self.external_work = 0.0;
     }
 
     /// Work done on all elements since the start, J.
@@ -495,9 +505,7 @@ fn check_finite(m: &Model, s: &State) -> Result<()> {
 
 #[derive(Clone, Debug)]
 pub struct Output {
-    pub channel_names: Vec<String>,
-    pub n_samples: usize,
-    pub channels: Vec<f64>,
+    pub recording: Recording,
     pub state: State,
     pub events: Events,
     pub reference: Reference,
@@ -505,11 +513,6 @@ pub struct Output {
 }
 
 impl Output {
-    pub fn channel(&self, name: &str) -> Option<&[f64]> {
-        let i = self.channel_names.iter().position(|n| n == name)?;
-        Some(&self.channels[i * self.n_samples..(i + 1) * self.n_samples])
-    }
-
     /// Events with element names.
     pub fn named_events<'a>(&'a self, m: &'a Model) -> impl Iterator<Item = (&'a Event, &'a str)> {
         self.events
@@ -521,44 +524,31 @@ impl Output {
 
 /// Run the model to its end time. `cancel` is polled between samples.
 pub fn run(m: &Model, cancel: &AtomicBool) -> Result<Output> {
-    let names = channel_names(m);
     let ns = m.n_samples();
-    let mut buf = vec![0.0; names.len() * ns];
+    let mut rec = Recording::new(channel_names(m), ns);
+    let buf = &mut rec.data;
     let mut s = State::new(m);
     let mut ev = Events::new();
     forces(m, &mut s, &mut ev);
     // The first force evaluation sets the elements' histories at the initial pose; work
     // counts from there.
-    for st in s.bushings.iter_mut() {
-        st.work = 0.0;
-    }
-    for st in s.axials.iter_mut() {
-        st.work = 0.0;
-    }
-    for st in s.couplers.iter_mut() {
-        st.work = 0.0;
-    }
-    for st in s.wheels.iter_mut() {
-        st.work = 0.0;
-    }
+    s.reset_work();
     let r0 = Reference {
         kinetic: s.kinetic_energy(m),
         potential: s.potential_energy(m),
         stored: s.stored_energy(m),
     };
-    record(m, &s, &r0, &mut buf, ns, 0);
+    record(m, &s, &r0, buf, ns, 0);
     for k in 1..ns {
         for _ in 0..m.sample_every {
             step(m, &mut s, &mut ev);
         }
         check_finite(m, &s)?;
-        let err = record(m, &s, &r0, &mut buf, ns, k);
+        let err = record(m, &s, &r0, buf, ns, k);
         crate::timestep::check_sample(err, m.energy_limit, s.time, s.step, m.dt, cancel)?;
     }
     Ok(Output {
-        channel_names: names,
-        n_samples: ns,
-        channels: buf,
+        recording: rec,
         state: s,
         events: ev,
         reference: r0,
