@@ -181,14 +181,20 @@ impl PiecewiseLinear {
                     ));
                 }
                 // The parabola's slope at its top is 2 F / (dmax - set); with the set at
-                // offset × dmax, bound it by the steepest secant of the curve.
+                // offset × dmax, bound it by the steepest secant of the curve. On each
+                // segment F/d is monotone, so the breakpoints bound it, and past the last
+                // one it tends to the extrapolated slope.
+                let last = *curve.xs().last().expect("a curve has points");
                 let secant = curve
                     .xs()
                     .iter()
                     .zip(curve.ys())
                     .filter(|(x, _)| **x > 0.0)
                     .map(|(x, y)| y.abs() / x)
-                    .fold(curve.slope(0.0).abs(), f64::max);
+                    .fold(
+                        curve.slope(0.0).abs().max(curve.slope(last + 1.0).abs()),
+                        f64::max,
+                    );
                 // On a non-decreasing curve of steepest slope k the energy held is at least
                 // F²/(2k), so a set widened to hold it lies at least 3F/(2k) below the top
                 // and the parabola's slope there is at most 4k/3.
