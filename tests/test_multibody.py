@@ -245,3 +245,11 @@ def test_unknown_imperfection_car_names_the_field():
     s = reference().replace(imperfections=[Imperfection(car="M9", lateral=1e-3)])
     with pytest.raises(railcrash.ScenarioError, match=r"imperfections\[0\].car"):
         railcrash.run(s)
+
+
+def test_an_imperfection_beyond_the_flangeway_clearance_is_refused():
+    # Whole cars move with their wheelsets: 20 mm would start them inside the rails.
+    s = reference().replace(imperfections=[Imperfection(car="M2", lateral=0.02)])
+    with pytest.raises(railcrash.ScenarioError, match=r"imperfections\[0\].lateral"):
+        railcrash.run(s)
+    railcrash.model_info(reference().replace(imperfections=[Imperfection(car="M2", lateral=0.008)]))

@@ -838,6 +838,24 @@ impl Model {
                 ));
             };
             let xc = b.x0[car.body].x;
+            // The car moves with its wheelsets: past the flangeway clearance they would
+            // start inside the rails and be thrown off by the flange at once.
+            let clearance = veh.wheel_rail.flange_clearance;
+            let worst = car
+                .wheelsets
+                .iter()
+                .map(|&w| (imp.lateral + (b.x0[w].x - xc) * imp.yaw.sin()).abs())
+                .fold(0.0, f64::max);
+            if !(worst < clearance) {
+                return Err(Error::invalid(
+                    format!("imperfections[{k}].lateral"),
+                    imp.lateral,
+                    format!(
+                        "an offset that keeps every wheelset within the flangeway clearance \
+                         ({clearance} m; its wheelsets would be {worst:.4} m off)"
+                    ),
+                ));
+            }
             let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), imp.yaw);
             let parts: Vec<usize> = [car.body]
                 .into_iter()
