@@ -253,3 +253,11 @@ def test_an_imperfection_beyond_the_flangeway_clearance_is_refused():
     with pytest.raises(railcrash.ScenarioError, match=r"imperfections\[0\].lateral"):
         railcrash.run(s)
     railcrash.model_info(reference().replace(imperfections=[Imperfection(car="M2", lateral=0.008)]))
+
+
+def test_a_body_only_imperfection_leaves_the_running_gear_on_the_track():
+    s = reference().replace(end_time=0.01, imperfections=[Imperfection(car="M2", lateral=0.02, body_only=True)])
+    r = railcrash.run(s)
+    assert r.channels["y:M2"][0] == pytest.approx(0.02)
+    assert r.channels["base_y:M2.front"][0] == pytest.approx(0.02)
+    assert all(r.channels[f"lateral:M2-B{b}-W{w}"][0] == 0.0 for b in (1, 2) for w in (1, 2))

@@ -190,6 +190,9 @@ class Imperfection(Frozen):
     car: str = Field(description="car name")
     lateral: float = Field(description="lateral offset, m (+y: left)")
     yaw: float = Field(0.0, description="yaw about the car centre, rad")
+    body_only: bool = Field(
+        False, description="move the car body and its mounting bases only (the secondary suspension starts deflected)"
+    )
 
 
 class Push(Frozen):

@@ -323,7 +323,7 @@ pub struct CarEnd {
     pub rotational_damping: f64,
 }
 
-/// A whole car (body, bogies, wheelsets) set off laterally and yawed at the start.
+/// A car set off laterally and yawed at the start: the whole car, or its body only.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Imperfection {
     pub car: String,
@@ -332,6 +332,9 @@ pub struct Imperfection {
     /// rad, about +z.
     #[serde(default)]
     pub yaw: f64,
+    /// Move the car body (and its mounting bases) only, not the bogies and wheelsets.
+    #[serde(default)]
+    pub body_only: bool,
 }
 
 /// A longitudinal force on the last car's body, rising linearly to `force` over

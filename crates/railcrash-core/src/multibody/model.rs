@@ -846,7 +846,7 @@ impl Model {
                 .iter()
                 .map(|&w| (imp.lateral + (b.x0[w].x - xc) * imp.yaw.sin()).abs())
                 .fold(0.0, f64::max);
-            if !(worst < clearance) {
+            if !imp.body_only && !(worst < clearance) {
                 return Err(Error::invalid(
                     format!("imperfections[{k}].lateral"),
                     imp.lateral,
@@ -857,11 +857,17 @@ impl Model {
                 ));
             }
             let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), imp.yaw);
+            // A body-only imperfection leaves the bogies on the track and starts the
+            // secondary suspension deflected.
+            let running_gear: Vec<usize> = if imp.body_only {
+                vec![]
+            } else {
+                car.bogies.into_iter().chain(car.wheelsets).collect()
+            };
             let parts: Vec<usize> = [car.body]
                 .into_iter()
-                .chain(car.bogies)
-                .chain(car.wheelsets)
                 .chain(car.bases)
+                .chain(running_gear)
                 .collect();
             for p in parts {
                 let rel = b.x0[p] - V3::new(xc, 0.0, 0.0);
