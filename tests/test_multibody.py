@@ -261,3 +261,12 @@ def test_a_body_only_imperfection_leaves_the_running_gear_on_the_track():
     assert r.channels["y:M2"][0] == pytest.approx(0.02)
     assert r.channels["base_y:M2.front"][0] == pytest.approx(0.02)
     assert all(r.channels[f"lateral:M2-B{b}-W{w}"][0] == 0.0 for b in (1, 2) for w in (1, 2))
+
+
+def test_lateral_stops_report_contact_on_either_side():
+    # Bodies pushed 35 mm to the left and to the right both meet their bogies' lateral stops
+    # (30 mm free gap): the event does not depend on the side.
+    for side in (1, -1):
+        s = reference().replace(speed=0.0, end_time=0.02, imperfections=[Imperfection(car="M4", lateral=side * 0.035, body_only=True)])
+        hits = {e.where for e in railcrash.run(s).events if e.kind == "lateral_stop_hit"}
+        assert hits == {"M4-B1.lateral_stop", "M4-B2.lateral_stop"}, side

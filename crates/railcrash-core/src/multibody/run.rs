@@ -194,7 +194,16 @@ fn forces(m: &Model, s: &mut State, ev: &mut Events) {
     let nc = m.couplers.len();
     for (i, (e, st)) in m.axials.iter().zip(s.axials.iter_mut()).enumerate() {
         let before = st.h.max_stage;
-        let was_loaded = st.f > 0.0;
+        // A contact carries compression only; a stop acts on either side (its force is
+        // signed), so it is loaded whenever its force is not zero.
+        let loaded = |f: f64| {
+            if e.kind == AxialKind::LateralStop {
+                f != 0.0
+            } else {
+                f > 0.0
+            }
+        };
+        let was_loaded = loaded(st.f);
         e.apply(&k, dt, st, &mut out);
         for stage in before + 1..=st.h.max_stage {
             if let Some(kind) = stage_event(&e.law, stage) {
@@ -208,8 +217,9 @@ fn forces(m: &Model, s: &mut State, ev: &mut Events) {
                 | AxialKind::EndContact
                 | AxialKind::LateralStop
         );
-        if contact && was_loaded != (st.f > 0.0) {
-            let kind = match (e.kind, st.f > 0.0) {
+        let now = loaded(st.f);
+        if contact && was_loaded != now {
+            let kind = match (e.kind, now) {
                 (AxialKind::LateralStop, true) => "lateral_stop_hit",
                 (AxialKind::LateralStop, false) => "lateral_stop_released",
                 (_, true) => "contact_closed",
