@@ -26,3 +26,28 @@ def test_the_deflection_follows_the_weak_side_not_a_sign_convention():
     assert car_body_test(left_weak)["rear"].deflects_toward == "left"
     sym = s.replace(train=s.train.replace(cars=[c.replace(rear_sides=Sides()) for c in s.train.cars]))
     assert car_body_test(sym)["rear"].deflects_toward == "none"
+
+
+def test_buckling_coupler_calibration():
+    """Model 1's drawbar: 4994 kN straight (the refined model's design value) and a load
+    that falls as the coupler turns, through the study's four onset points as well as a
+    one-parameter eccentricity growth can (each within 12 %; they scatter: 3791 kN at 1.80°
+    but 3366 kN at 1.84°)."""
+    from railcrash.presets import STUDY_BUCKLING_POINTS, buckling_coupler
+
+    b = buckling_coupler()
+    assert float(b.load([0.0])[0]) == pytest.approx(4.994e6, rel=1e-6)
+    angles = np.radians([0.0, 0.5, 1.0, 2.0, 4.0])
+    assert np.all(np.diff(b.load(angles)) < 0)
+    for angle, load in STUDY_BUCKLING_POINTS:
+        assert float(b.load([angle])[0]) == pytest.approx(load, rel=0.12)
+
+
+def test_model_1_buckles_below_the_design_load_and_lower_the_more_it_pitches():
+    sm = railcrash.run(railcrash.presets.get("reference-model-1")).summary()
+    onsets = [c["buckling_onset"] for c in sm["couplers"] if c["buckling_onset"] is not None]
+    assert len(onsets) >= 3
+    assert all(o["force"] < 4.994e6 for o in onsets)
+    by_pitch = sorted(onsets, key=lambda o: abs(o["pitch_deg"]))
+    loads = [o["force"] for o in by_pitch]
+    assert all(a >= b for a, b in zip(loads, loads[1:])), by_pitch

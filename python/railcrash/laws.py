@@ -14,7 +14,7 @@ moment N·m, energy J. Axial deflection and force are positive in compression.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -290,6 +290,46 @@ class Friction(Frozen):
         n = _per_point(normal_force, x, "normal_force", "position")
         _same_length(_f64(time), x, "time", "position")
         return LawResponse(**_core.friction_response(self._params(), x, _f64(time), n))
+
+
+class BucklingModel(Frozen):
+    """A drawbar with a plastic hinge at mid-length, loaded through an eccentricity that
+    grows with the coupler's angle to the cars: the hinge yields when N·e = Mp·(1 −
+    (N/Np)²), e = e0 + a·|angle|. Straight it carries its largest load; the more it turns,
+    the less. In the multibody model it caps the coupler law's force."""
+
+    plastic_moment: float = Field(gt=0, description="plastic moment of the drawbar section, N·m")
+    squash_load: float = Field(gt=0, description="squash load of the section, N")
+    eccentricity: float = Field(gt=0, description="eccentricity of the straight coupler (its imperfection), m")
+    eccentricity_per_radian: float = Field(ge=0, description="growth of the eccentricity with the angle, m/rad")
+
+    def load(self, angle: ArrayLike) -> np.ndarray:
+        """Buckling load (N) at each angle of the coupler to the cars (rad)."""
+        return _core.buckling_load(self.model_dump(), _f64(angle))
+
+
+def fit_buckling(
+    straight_load: float,
+    points: Sequence[tuple[float, float]],
+    plastic_moment: float,
+    squash_load: float,
+) -> BucklingModel:
+    """Calibrate a BucklingModel of the given section: the eccentricity that makes the
+    straight coupler carry ``straight_load`` (N), and the growth with angle that fits the
+    (angle in rad, buckling load in N) ``points`` by least squares on the eccentricities
+    the yield condition asks for."""
+
+    def needed(n: float) -> float:
+        if not 0 < n < squash_load:
+            raise ScenarioError(f"load = {n}: expected between 0 and the squash load {squash_load} N")
+        return plastic_moment * (1 - (n / squash_load) ** 2) / n
+
+    e0 = needed(straight_load)
+    a = np.array([abs(p[0]) for p in points], dtype=float)
+    de = np.array([needed(p[1]) - e0 for p in points], dtype=float)
+    slope = float(a @ de / (a @ a)) if a.any() else 0.0
+    return BucklingModel(plastic_moment=plastic_moment, squash_load=squash_load, eccentricity=e0,
+                         eccentricity_per_radian=max(slope, 0.0))
 
 
 def _same_length(a: np.ndarray, ref: np.ndarray, name: str, ref_name: str) -> None:

@@ -6,6 +6,7 @@ REFERENCE_STUDY.md) or a documented estimate; each says which.
 
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 from .errors import ScenarioError
@@ -288,9 +289,53 @@ def en15227_3(model: str = "longitudinal") -> Scenario:
     )
 
 
+# --- the study's four coupler models ------------------------------------------------------
+STUDY_BUCKLING_POINTS = [
+    (math.radians(0.79), 3947.8e3),
+    (math.hypot(math.radians(1.71), math.radians(1.4)), 3802.9e3),
+    (math.radians(1.80), 3791.1e3),
+    (math.radians(1.84), 3365.7e3),
+]
+"""The refined coupler's actual buckling loads against its angle at onset (pitch, and yaw
+where given: M1–M2's 1.71° and 1.4° combine), N (reference study)."""
+DRAWBAR_PLASTIC_MOMENT = 3.5e5
+"""Plastic moment of the drawbar, N·m (estimate: a solid 141 mm square steel section, 0.02 m²,
+at 500 MPa: Z = b³/4)."""
+DRAWBAR_SQUASH_LOAD = 10.0e6
+"""Squash load of that section, N (0.02 m² at 500 MPa)."""
+
+
+def buckling_coupler():
+    """Model 1's coupler: a drawbar whose buckling load comes out of its plastic hinge and
+    eccentricity, calibrated to carry the design 4994 kN straight and to follow the study's
+    buckling loads against angle."""
+    from .laws import fit_buckling
+
+    return fit_buckling(4.994e6, STUDY_BUCKLING_POINTS, DRAWBAR_PLASTIC_MOMENT, DRAWBAR_SQUASH_LOAD)
+
+
+def reference_model(n: int) -> Scenario:
+    """The study's Model n in the multibody model: 1, a coupler that buckles by its own
+    geometry (three-stage law capped by a calibrated drawbar hinge); 2, the three-stage
+    law; 3, four-stage at 4994 kN; 4, four-stage at 4000 kN."""
+    base = reference_3d()
+    fmax = {1: None, 2: None, 3: 4.994e6, 4: 4.0e6}[n]
+    itfs = []
+    for itf in base.train.interfaces:
+        c = itf.coupler.replace(law=itf.coupler.law.replace(buckling_force=fmax))
+        if n == 1:
+            c = c.replace(buckling=buckling_coupler())
+        itfs.append(itf.replace(coupler=c))
+    return base.replace(name=f"reference-model-{n}", train=base.train.replace(interfaces=itfs))
+
+
 PRESETS: dict[str, tuple[str, Callable[[], Scenario]]] = {
     "reference-1d": ("the reference study's 8-car EMU at 25 km/h into a rigid wall, four-stage couplers at 4994 kN", reference_1d),
     "reference-3d": ("the same train in the multibody model: bogies, wheel–rail contact, 3D couplers, weak rear ends", reference_3d),
+    "reference-model-1": ("study Model 1: a coupler whose buckling load falls as it turns (3D)", lambda: reference_model(1)),
+    "reference-model-2": ("study Model 2: three-stage coupler law (3D)", lambda: reference_model(2)),
+    "reference-model-3": ("study Model 3: four-stage law at the design buckling load 4994 kN (3D)", lambda: reference_model(3)),
+    "reference-model-4": ("study Model 4: four-stage law at the car body's plastic onset, 4000 kN (3D)", lambda: reference_model(4)),
     "single-absorber": ("one 50 t mass on a 1500 kN constant-force absorber (oracle: m·v²/2F)", single_absorber),
     "spring-wall": ("one 50 t mass on a linear spring against a wall (oracle: v·√(km), π·√(m/k))", spring_wall),
     "equal-strength": ("8 × 50 t, every interface 1500 kN rigid–plastic (oracle: only the front crushes)", uniform_chain),

@@ -17,7 +17,7 @@ from pydantic import Field, model_validator
 
 from ._model import Frozen, register_tag
 from .errors import ScenarioError
-from .laws import AxialLaw, Hinge, StagedCoupler
+from .laws import AxialLaw, BucklingModel, Hinge, StagedCoupler
 from .vehicle import Acceptance, Criteria, Imperfection, Push, Sides, Vehicle
 
 __all__ = ["Car", "Coupler", "Interface", "Device", "Train", "RigidWall", "TrainObstacle", "FreeMass", "Scenario"]
@@ -63,6 +63,9 @@ class Coupler(Frozen):
     )
     pitch_hinge: Hinge | None = Field(None, description="pitch joint at each end; None: vehicle.pitch_hinge")
     yaw_hinge: Hinge | None = Field(None, description="yaw joint at each end; None: vehicle.yaw_hinge")
+    buckling: BucklingModel | None = Field(
+        None, description="a buckling load that falls as the coupler turns, capping its law (multibody model)"
+    )
 
 
 class Interface(Frozen):

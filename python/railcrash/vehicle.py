@@ -215,7 +215,10 @@ class Criteria(Frozen):
         0.05, gt=0, description="… or when the lateral offset between the two mounting bases exceeds this, m"
     )
     onset_angle: float = Field(
-        math.radians(1.0), gt=0, description="a compressed coupler's buckling onset: its angle to either car passes this, rad"
+        math.radians(1.0),
+        gt=0,
+        description="buckling onset of a compressed coupler whose law never buckles: its yaw to either car passes "
+        "this, rad (otherwise the onset is the law's buckling stage)",
     )
 
 

@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::laws::{AxialLaw, Hinge};
+use crate::laws::{AxialLaw, BucklingModel, Hinge};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Scenario {
@@ -142,6 +142,10 @@ pub struct Coupler {
     /// Yaw joint at each end (None: the vehicle's default).
     #[serde(default)]
     pub yaw_hinge: Option<HingeLaw>,
+    /// A buckling load that follows the coupler's angle to the cars (multibody model):
+    /// the law's force is capped by it.
+    #[serde(default)]
+    pub buckling: Option<BucklingModel>,
 }
 
 /// A hinge as the schema writes it, tagged `kind = "hinge"` like the axial laws.
@@ -351,7 +355,8 @@ pub struct Criteria {
     pub buckled_angle: f64,
     /// … or when the lateral offset between the two car ends exceeds this, m.
     pub buckled_offset: f64,
-    /// A compressed coupler's buckling onset: its angle to either car first exceeds this, rad.
+    /// A compressed coupler's buckling onset when its law has no buckling stage: its yaw to
+    /// either car first exceeds this, rad.
     pub onset_angle: f64,
 }
 

@@ -354,3 +354,29 @@ fn tension_failure_takes_only_the_energy_up_to_the_break() {
     );
     assert!(r.force[1] == 0.0 && r.stored[1] == 0.0);
 }
+
+#[test]
+fn buckling_load_satisfies_the_hinge_yield_condition_and_falls_with_angle() {
+    use railcrash_core::laws::{BucklingModel, BucklingParams};
+    let p = BucklingParams {
+        plastic_moment: 3.5e5,
+        squash_load: 1e7,
+        eccentricity: 0.05,
+        eccentricity_per_radian: 2.0,
+    };
+    let b = BucklingModel::try_from(p.clone()).unwrap();
+    let mut last = f64::INFINITY;
+    for deg in [0.0f64, 0.5, 1.0, 2.0, 5.0] {
+        let a = deg.to_radians();
+        let n = b.load(a);
+        let e = p.eccentricity + p.eccentricity_per_radian * a;
+        // N·e = Mp·(1 − (N/Np)²)
+        let residual = n * e - p.plastic_moment * (1.0 - (n / p.squash_load).powi(2));
+        assert!(
+            residual.abs() < 1e-6 * p.plastic_moment,
+            "{deg}°: {residual}"
+        );
+        assert!(n < last && n > 0.0 && n < p.squash_load);
+        last = n;
+    }
+}

@@ -31,6 +31,7 @@ fn loads(pitch: f64, limit: f64, stop: f64) -> (f64, [V3; 2], [V3; 2]) {
         length: len,
         pitch: hinge(limit, stop),
         yaw: hinge(limit, stop),
+        buckling: None,
     };
     let l = len - squeeze;
     let x = [

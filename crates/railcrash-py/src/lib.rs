@@ -160,6 +160,19 @@ fn hinge_response<'py>(
     })
 }
 
+/// The buckling load (N) of a drawbar with a plastic hinge at each angle (rad).
+#[pyfunction]
+fn buckling_load<'py>(
+    py: Python<'py>,
+    params: &Bound<'py, PyAny>,
+    angle: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    guarded(py, || {
+        let b: laws::BucklingModel = from_py(params, "")?;
+        map_array(py, &angle, "angle", |a| b.load(a))
+    })
+}
+
 #[pyfunction]
 fn friction_force<'py>(
     py: Python<'py>,
@@ -324,6 +337,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(hinge_envelope, m)?)?;
     m.add_function(wrap_pyfunction!(hinge_response, m)?)?;
     m.add_function(wrap_pyfunction!(friction_force, m)?)?;
+    m.add_function(wrap_pyfunction!(buckling_load, m)?)?;
     m.add_function(wrap_pyfunction!(friction_response, m)?)?;
     m.add_function(wrap_pyfunction!(fit_staged, m)?)?;
     m.add_function(wrap_pyfunction!(longitudinal_model, m)?)?;

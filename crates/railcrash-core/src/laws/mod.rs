@@ -4,6 +4,7 @@
 //!
 //! Sign convention: axial deflection and force are positive in compression (m, N).
 
+pub mod buckling;
 pub mod crush;
 pub mod curve;
 pub mod fit;
@@ -16,6 +17,7 @@ pub mod staged;
 
 use serde::{Deserialize, Serialize};
 
+pub use buckling::{BucklingModel, BucklingParams};
 pub use crush::{Crush, CrushParams};
 pub use curve::Curve;
 pub use friction::{Friction, FrictionParams};

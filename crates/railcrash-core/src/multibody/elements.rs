@@ -4,7 +4,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::laws::{AxialHistory, AxialLaw, Hinge, HingeHistory};
+use crate::laws::{staged, AxialHistory, AxialLaw, BucklingModel, Hinge, HingeHistory};
 
 pub type V3 = Vector3<f64>;
 pub type M3 = Matrix3<f64>;
@@ -301,6 +301,8 @@ pub struct Coupler {
     pub length: f64,
     pub pitch: Hinge,
     pub yaw: Hinge,
+    /// A buckling load that falls as the bar turns (None: the law's own stages only).
+    pub buckling: Option<BucklingModel>,
 }
 
 /// Angles of the bar to one base and the hinge histories there.
@@ -342,7 +344,24 @@ impl Coupler {
         let n = r / l;
         let d = self.length - l;
         let rate = -n.dot(&(k.v[self.b] - k.v[self.a]));
-        let f = self.law.update(&mut s.h, d, rate);
+        let mut f = self.law.update(&mut s.h, d, rate);
+        if let Some(b) = &self.buckling {
+            // The drawbar's hinge yields at the load its current angle allows (the angles
+            // of the last step): past it the coupler carries that load and deforms
+            // plastically, and unloads from it with the law's unloading stiffness.
+            let angle = s
+                .ends
+                .iter()
+                .map(|e| e.pitch.angle.hypot(e.yaw.angle))
+                .fold(0.0, f64::max);
+            let cap = b.load(angle);
+            if f > cap {
+                f = cap;
+                s.h.force = cap;
+                s.h.stage = staged::stage::BUCKLING;
+                s.h.max_stage = s.h.max_stage.max(staged::stage::BUCKLING);
+            }
+        }
         // Compression pushes the bases apart.
         let mut fb = f * n;
         let mut work = 0.5 * (s.f + f) * (d - s.d);

@@ -538,6 +538,7 @@ impl Builder<'_> {
                     .unwrap_or(&veh.yaw_hinge)
                     .hinge()
                     .clone(),
+                buckling: itf.coupler.buckling.clone(),
             });
             if let Some(law) = &itf.end_contact {
                 let gap = non_negative(&format!("{path}.interfaces[{i}].end_gap"), itf.end_gap)?;

@@ -244,17 +244,22 @@ fn forces(m: &Model, s: &mut State, ev: &mut Events) {
         }
         cs.max_deflection = cs.max_deflection.max(st.d);
         let mut turned = (0.0f64, 0.0, 0.0);
+        let mut yawed = 0.0f64;
         for end in &st.ends {
             let (p, y) = (end.pitch.angle, end.yaw.angle);
             cs.max_pitch = cs.max_pitch.max(p.abs());
             cs.max_yaw = cs.max_yaw.max(y.abs());
+            yawed = yawed.max(y.abs());
             let a = p.hypot(y);
             if a > turned.0 {
                 turned = (a, p, y);
             }
         }
+        // Onset: the law's buckling stage (a plateau, or the drawbar's hinge yielding), or
+        // for a law that never buckles, the coupler yawing past the onset angle under
+        // compression. Pitch alone is not buckling: the cars dive as they decelerate.
         let buckling = st.h.stage == staged::stage::BUCKLING;
-        if cs.onset.is_none() && st.f > 0.0 && (turned.0 > onset_angle || buckling) {
+        if cs.onset.is_none() && st.f > 0.0 && (buckling || yawed > onset_angle) {
             cs.onset = Some([s.time, st.f, turned.1, turned.2]);
             ev.push(s.time, "buckling_onset", i);
         }
