@@ -4,6 +4,7 @@
     railcrash sweep SCENARIO --vary PATH=START:STOP:N ... [--store DIR]
     railcrash export dyna LAW_OR_SCENARIO --out FILE.k [--units SI|mm-ms-kg-kN]
     railcrash fit FILE --max-stroke X2 [--out LAW.toml]
+    railcrash study reference [--out DIR]
     railcrash presets
 
 With no argument ``run`` simulates the reference scenario (``reference-1d``).
@@ -267,6 +268,16 @@ def cmd_fit(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_study(args: argparse.Namespace) -> int:
+    from .report import reference_study
+
+    doc = reference_study(args.out)
+    print(f"reference study: 4 models and the car-body test in {doc['wall_time']:.2f} s; wrote {args.out}/report.html")
+    for f in doc["findings"]:
+        print(f"  - {f}")
+    return 0
+
+
 def cmd_presets(args: argparse.Namespace) -> int:
     width = max(map(len, presets.PRESETS))
     for name, (desc, _) in presets.PRESETS.items():
@@ -306,6 +317,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     ft.add_argument("--units", default="SI", choices=["SI", "mm-ms-kg-kN"], help="units of the file")
     ft.add_argument("--out", metavar="LAW.toml", help="write the fitted law as TOML")
     ft.set_defaults(func=cmd_fit)
+    st = sub.add_parser("study", help="run and report a published study")
+    st.add_argument("which", choices=["reference"], help="reference: the 8-car EMU's four coupler models")
+    st.add_argument("--out", default="report", metavar="DIR", help="folder for report.html, figures and study.json")
+    st.set_defaults(func=cmd_study)
     pr = sub.add_parser("presets", help="list the presets")
     pr.set_defaults(func=cmd_presets)
     args = p.parse_args(argv)

@@ -1,0 +1,255 @@
+"""The reference study, run and reported: ``railcrash study reference --out DIR``.
+
+Runs the study's four coupler models (presets ``reference-model-1`` … ``-4``) and the
+quasi-static car-body test, and writes ``DIR/report.html`` (self-contained: the figures are
+embedded), the figures as PNG and the numbers as ``DIR/study.json``. The findings are
+generated from the numbers; nothing is keyed to a model's name.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import presets
+from ._io import write_bytes_atomic, write_text_atomic
+from .design import check_coupler_matching
+from .run import run
+from .study import car_body_test
+
+__all__ = ["reference_study"]
+
+MODELS = {1: "buckling coupler (emergent)", 2: "three-stage", 3: "four-stage, 4994 kN", 4: "four-stage, 4000 kN"}
+LATERAL_SCALE = 20.0
+"""Exaggeration of lateral displacements in the plan views."""
+
+
+def _figure_png(fig: Any) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _plots(results: dict[int, Any], test: dict[str, Any]) -> dict[str, bytes]:
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError as e:  # pragma: no cover - matplotlib comes with the plot extra
+        raise ImportError("the study report needs matplotlib: pip install 'railcrash[plot]'") from e
+    figs: dict[str, bytes] = {}
+    # Coupler force against time, per model.
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True, sharey=True)
+    for ax, (n, r) in zip(axes.flat, results.items()):
+        for c in r.couplers:
+            ax.plot(r.time, r.channels[f"force:{c['name']}"] / 1e3, label=c["name"])
+        ax.set_title(f"Model {n}: {MODELS[n]}")
+        ax.set_ylabel("coupler force, kN")
+    axes[0, 0].legend(fontsize=7)
+    for ax in axes[1]:
+        ax.set_xlabel("time, s")
+    fig.tight_layout()
+    figs["coupler_forces.png"] = _figure_png(fig)
+    # Wheel lift against time with the EN 15227 limit.
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True, sharey=True)
+    for ax, (n, r) in zip(axes.flat, results.items()):
+        limit = r.summary()["en15227"]["wheel_lift_limit"]
+        for k, a in r.channels.items():
+            if k.startswith("lift:"):
+                ax.plot(r.time, a * 1e3, lw=0.6, color="0.4")
+        ax.axhline(limit * 1e3, color="r", ls="--", label=f"limit {limit * 1e3:.0f} mm")
+        ax.set_title(f"Model {n}: wheel lift")
+        ax.set_ylabel("lift, mm")
+        ax.legend(fontsize=7)
+    for ax in axes[1]:
+        ax.set_xlabel("time, s")
+    fig.tight_layout()
+    figs["wheel_lift.png"] = _figure_png(fig)
+    # The train from above at 0.3 s and 0.6 s.
+    fig, axes = plt.subplots(4, 1, figsize=(12, 9), sharex=True)
+    for ax, (n, r) in zip(axes, results.items()):
+        s = r.scenario
+        length = s.vehicle.car_length
+        for t_view, color in ((0.3, "tab:blue"), (0.6, "tab:red")):
+            k = int(np.argmin(np.abs(r.time - t_view)))
+            for i, c in enumerate(s.train.cars):
+                x = -i * length + r.channels[f"x:{c.name}"][k]
+                y = r.channels[f"y:{c.name}"][k] * LATERAL_SCALE
+                yaw = r.channels[f"yaw:{c.name}"][k] * LATERAL_SCALE
+                dx, dy = 0.5 * (length - 1.0) * math.cos(yaw), 0.5 * (length - 1.0) * math.sin(yaw)
+                ax.plot([x - dx, x + dx], [y - dy, y + dy], color=color, lw=4, alpha=0.7,
+                        label=f"{t_view} s" if i == 0 else None)
+        ax.set_title(f"Model {n} from above (lateral ×{LATERAL_SCALE:g})")
+        ax.set_ylabel("y ×20, m")
+        ax.legend(fontsize=7, loc="upper left")
+    axes[-1].set_xlabel("x, m")
+    fig.tight_layout()
+    figs["plan_view.png"] = _figure_png(fig)
+    # Energy split over time.
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True, sharey=True)
+    for ax, (n, r) in zip(axes.flat, results.items()):
+        ch = r.channels
+        for term in ("kinetic", "stored", "dissipated"):
+            ax.plot(r.time, ch[f"energy:{term}"] / 1e6, label=term)
+        ax.set_title(f"Model {n}: energy")
+        ax.set_ylabel("MJ")
+        ax.legend(fontsize=7)
+    for ax in axes[1]:
+        ax.set_xlabel("time, s")
+    fig.tight_layout()
+    figs["energy.png"] = _figure_png(fig)
+    # The car-body test.
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for end, t in test.items():
+        ax.plot(t.displacement * 1e3, t.force / 1e3, label=f"{end} end: max {t.max_load / 1e3:,.0f} kN, deflects {t.deflects_toward}")
+    ax.set_xlabel("crush of the end, mm")
+    ax.set_ylabel("load, kN")
+    ax.set_title("quasi-static car-body test (intermediate car)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    figs["car_body_test.png"] = _figure_png(fig)
+    return figs
+
+
+def _model_numbers(r: Any) -> dict[str, Any]:
+    sm = r.summary()
+    bogies: dict[str, float] = {}
+    for w in sm["wheelsets"]:
+        b = w["name"].rsplit("-", 1)[0]
+        bogies[b] = max(bogies.get(b, -1.0), max(w["max_lift"]))
+    return {
+        "couplers": [
+            {"name": c["name"], "max_force": c["max_force"], "onset": c["buckling_onset"],
+             "pitch_max_deg": math.degrees(c["pitch_max"]), "yaw_max_deg": math.degrees(c["yaw_max"])}
+            for c in sm["couplers"]
+        ],
+        "cars": [{"name": c["name"], "lateral_buckling": c["lateral_buckling"], "underframe_crush": c["underframe_crush"]}
+                 for c in sm["cars"]],
+        "bogie_lift": bogies,
+        "wheelset_lateral": {w["name"]: w["max_lateral"] for w in sm["wheelsets"]},
+        "derailed": sm["derailed_wheelsets"],
+        "sawtooth": sm["sawtooth"],
+        "wheel_lift_limit": sm["en15227"]["wheel_lift_limit"],
+        "energy_balance_error": sm["energy"]["balance_error"],
+    }
+
+
+def _findings(numbers: dict[int, Any], matching: Any) -> list[str]:
+    out = []
+    derailing = [n for n, m in numbers.items() if m["derailed"]]
+    out.append(
+        "Models that derail: " + (", ".join(f"Model {n} ({len(numbers[n]['derailed'])} wheelsets)" for n in derailing) or "none")
+        + "."
+    )
+    saw = [n for n, m in numbers.items() if m["sawtooth"]["detected"]]
+    out.append("Sawtooth buckling: " + (", ".join(f"Model {n} (cars {', '.join(numbers[n]['sawtooth']['cars'])})" for n in saw) or "none") + ".")
+    worst = {n: max(c["lateral_buckling"] for c in m["cars"]) for n, m in numbers.items()}
+    out.append("Largest lateral buckling of a car: " + ", ".join(f"Model {n} {v * 1e3:.1f} mm" for n, v in worst.items()) + ".")
+    if worst.get(3, 0) > 0 and 2 in worst:
+        out.append(f"Model 2 against Model 3: {worst[2] / worst[3]:.2f}× the lateral buckling (the study found Model 2 worse).")
+    onsets = [e.plastic_onset for c in matching.couplers for e in c.ends if e.plastic_onset]
+    if onsets:
+        lo = min(onsets)
+        out.append(
+            f"The four-stage load of Model 3 (4994 kN) is {'above' if 4.994e6 > lo else 'below'} the car body's plastic onset "
+            f"({lo / 1e3:,.0f} kN at the weakest end); Model 4's 4000 kN is {'above' if 4.0e6 > lo else 'below'} it."
+        )
+    m1 = [c["onset"]["force"] for c in numbers[1]["couplers"] if c["onset"]]
+    if m1:
+        out.append(f"Model 1's couplers buckle at {min(m1) / 1e3:,.0f}–{max(m1) / 1e3:,.0f} kN, below the 4994 kN design value.")
+    out.append(
+        "Design recommendation (the study's rules, checked on these inputs): keep each coupler's actual buckling load "
+        "below the load at which the car body starts to deform plastically, and make both sides of every car-body end "
+        "equally strong." + ("" if matching.ok else " This train breaks them: " + "; ".join(matching.couplers[0].advice) + ".")
+    )
+    return out
+
+
+def _table(headers: list[str], rows: list[list[Any]]) -> str:
+    head = "".join(f"<th>{html.escape(str(h))}</th>" for h in headers)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>" for r in rows)
+    return f"<table><tr>{head}</tr>{body}</table>"
+
+
+def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], figs: dict[str, bytes], matching: Any,
+          wall: float) -> str:
+    parts = [
+        "<!doctype html><html><head><meta charset='utf-8'><title>railcrash: reference study</title>",
+        "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse;margin:8px 0}"
+        "td,th{border:1px solid #bbb;padding:2px 6px;font-size:12px;text-align:right}th{background:#eee}</style></head><body>",
+        "<h1>Reference study: coupler models of an 8-car EMU into a rigid wall at 25 km/h</h1>",
+        f"<p>Multibody model, 0.6 s per model; all four models and the car-body test took {wall:.2f} s.</p>",
+        "<h2>Findings</h2><ul>" + "".join(f"<li>{html.escape(f)}</li>" for f in findings) + "</ul>",
+    ]
+    for n, m in numbers.items():
+        parts.append(f"<h2>Model {n}: {MODELS[n]}</h2>")
+        parts.append(_table(
+            ["coupler", "peak force kN", "onset force kN", "pitch at onset °", "yaw at onset °"],
+            [[c["name"], f"{c['max_force'] / 1e3:,.0f}",
+              "-" if not c["onset"] else f"{c['onset']['force'] / 1e3:,.0f}",
+              "-" if not c["onset"] else f"{c['onset']['pitch_deg']:.2f}",
+              "-" if not c["onset"] else f"{c['onset']['yaw_deg']:.2f}"] for c in m["couplers"]],
+        ))
+        parts.append(_table(
+            ["car", "lateral buckling mm", "front crush L/R mm", "rear crush L/R mm", "vertical F/R mm"],
+            [[c["name"], f"{c['lateral_buckling'] * 1e3:.1f}",
+              f"{c['underframe_crush']['front_left'] * 1e3:.1f} / {c['underframe_crush']['front_right'] * 1e3:.1f}",
+              f"{c['underframe_crush']['rear_left'] * 1e3:.1f} / {c['underframe_crush']['rear_right'] * 1e3:.1f}",
+              f"{c['underframe_crush']['front_vertical'] * 1e3:.1f} / {c['underframe_crush']['rear_vertical'] * 1e3:.1f}"]
+             for c in m["cars"]],
+        ))
+        limit = m["wheel_lift_limit"]
+        parts.append(_table(
+            ["bogie", "largest wheel lift mm", f"limit {limit * 1e3:.0f} mm"],
+            [[b, f"{v * 1e3:.2f}", "exceeded" if v > limit else "within"] for b, v in m["bogie_lift"].items()],
+        ))
+        lat = m["wheelset_lateral"]
+        parts.append(_table(["wheelset", "largest lateral mm"], [[w, f"{v * 1e3:.2f}"] for w, v in lat.items()]))
+        parts.append(f"<p>Derailed wheelsets: {html.escape(', '.join(m['derailed']) or 'none')}. "
+                     f"Sawtooth: {'yes' if m['sawtooth']['detected'] else 'no'}. "
+                     f"Energy balance error {m['energy_balance_error'] * 100:.4f} %.</p>")
+    parts.append("<h2>Car-body test</h2>")
+    parts.append(_table(["end", "maximum load kN", "deflects toward"],
+                        [[e, f"{t.max_load / 1e3:,.0f}", t.deflects_toward] for e, t in test.items()]))
+    parts.append("<h2>Coupler matching</h2><pre>" + html.escape(str(matching)) + "</pre>")
+    parts.append("<h2>Figures</h2>")
+    for name, png in figs.items():
+        data = base64.b64encode(png).decode()
+        parts.append(f"<h3>{html.escape(name)}</h3><img style='max-width:100%' src='data:image/png;base64,{data}'>")
+    parts.append("</body></html>")
+    return "\n".join(parts)
+
+
+def reference_study(out_dir: str | Path) -> dict[str, Any]:
+    """Run the four models and the car-body test; write the report, figures and numbers
+    into ``out_dir``. Returns the numbers (as in ``study.json``) with the wall time (s)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    results = {n: run(presets.get(f"reference-model-{n}")) for n in MODELS}
+    test = car_body_test(presets.get("reference-model-3"))
+    wall = time.perf_counter() - t0
+    numbers = {n: _model_numbers(r) for n, r in results.items()}
+    matching = check_coupler_matching(presets.get("reference-model-3"))
+    findings = _findings(numbers, matching)
+    figs = _plots(results, test)
+    for name, png in figs.items():
+        write_bytes_atomic(out / name, png)
+    doc = {"models": {str(n): m for n, m in numbers.items()},
+           "car_body_test": {e: {"max_load": t.max_load, "deflects_toward": t.deflects_toward} for e, t in test.items()},
+           "matching": matching.as_dict(), "findings": findings, "wall_time": wall}
+    write_text_atomic(out / "study.json", json.dumps(doc, indent=1, default=float))
+    write_text_atomic(out / "report.html", _html(numbers, test, findings, figs, matching, wall))
+    return doc

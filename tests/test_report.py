@@ -1,0 +1,29 @@
+"""`railcrash study reference`: a self-contained report, its figures and numbers."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from railcrash.cli import main
+
+
+def test_study_writes_the_report_figures_and_numbers(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "report"
+    assert main(["study", "reference", "--out", str(out)]) == 0
+    html = (out / "report.html").read_text()
+    for name in ("coupler_forces.png", "wheel_lift.png", "plan_view.png", "energy.png", "car_body_test.png"):
+        assert (out / name).stat().st_size > 1000
+        assert name in html
+    assert html.count("data:image/png;base64,") == 5, "self-contained: every figure embedded"
+    doc = json.loads((out / "study.json").read_text())
+    assert set(doc["models"]) == {"1", "2", "3", "4"}
+    for m in doc["models"].values():
+        assert len(m["couplers"]) == 7 and len(m["cars"]) == 8 and len(m["bogie_lift"]) == 16
+        assert abs(m["energy_balance_error"]) < 0.01
+    assert doc["car_body_test"]["rear"]["deflects_toward"] == "right"
+    assert any(f.startswith("Models that derail") for f in doc["findings"])
+    assert any("plastic onset" in f for f in doc["findings"])
+    assert "Design recommendation" in capsys.readouterr().out
