@@ -51,3 +51,30 @@ def test_model_1_buckles_below_the_design_load_and_lower_the_more_it_pitches():
     by_pitch = sorted(onsets, key=lambda o: abs(o["pitch_deg"]))
     loads = [o["force"] for o in by_pitch]
     assert all(a >= b for a, b in zip(loads, loads[1:])), by_pitch
+
+
+MODELS = [1, 2, 3, 4]
+
+
+@pytest.mark.parametrize("n", MODELS)
+def test_buckling_direction_follows_the_weak_side_not_the_seed(n):
+    """The same buckling direction of every front-half car with a +1 mm, a −1 mm and no
+    seeded imperfection: the weak rear ends decide it."""
+    from railcrash.vehicle import Imperfection
+
+    s = railcrash.presets.get(f"reference-model-{n}")
+    signs = []
+    for imp in ([], [Imperfection(car="M2", lateral=1e-3)], [Imperfection(car="M2", lateral=-1e-3)]):
+        sm = railcrash.run(s.replace(imperfections=imp)).summary()
+        signs.append([c["lateral_buckling_sign"] for c in sm["cars"][:5]])
+    assert signs[0] == signs[1] == signs[2]
+
+
+@pytest.mark.parametrize("n", MODELS)
+def test_rear_cars_stay_in_line_and_symmetric_ends_never_derail(n):
+    s = railcrash.presets.get(f"reference-model-{n}")
+    sm = railcrash.run(s).summary()
+    rear = {"M5-M6", "M6-M7", "M7-M8"}
+    assert not rear & set(sm["buckled_connections"])
+    sym = s.replace(train=s.train.replace(cars=[c.replace(rear_sides=Sides()) for c in s.train.cars]))
+    assert railcrash.run(sym).summary()["derailed_wheelsets"] == []
