@@ -50,33 +50,38 @@ def _plots(results: dict[int, Any], test: dict[str, Any]) -> dict[str, bytes]:
     except ImportError as e:  # pragma: no cover - matplotlib comes with the plot extra
         raise ImportError("the study report needs matplotlib: pip install 'railcrash[plot]'") from e
     figs: dict[str, bytes] = {}
-    # Coupler force against time, per model.
-    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True, sharey=True)
-    for ax, (n, r) in zip(axes.flat, results.items()):
+
+    def per_model(name: str, title: str, ylabel: str, draw: Any) -> None:
+        """One panel per model over time, drawn by ``draw(ax, result)``."""
+        fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True, sharey=True)
+        for ax, (n, r) in zip(axes.flat, results.items()):
+            draw(ax, r)
+            ax.set_title(f"Model {n}: {title or MODELS[n]}")
+            ax.set_ylabel(ylabel)
+            ax.legend(fontsize=7)
+        for ax in axes[1]:
+            ax.set_xlabel("time, s")
+        fig.tight_layout()
+        figs[name] = _figure_png(fig)
+
+    def forces(ax: Any, r: Any) -> None:
         for c in r.couplers:
             ax.plot(r.time, r.channels[f"force:{c['name']}"] / 1e3, label=c["name"])
-        ax.set_title(f"Model {n}: {MODELS[n]}")
-        ax.set_ylabel("coupler force, kN")
-    axes[0, 0].legend(fontsize=7)
-    for ax in axes[1]:
-        ax.set_xlabel("time, s")
-    fig.tight_layout()
-    figs["coupler_forces.png"] = _figure_png(fig)
-    # Wheel lift against time with the EN 15227 limit.
-    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True, sharey=True)
-    for ax, (n, r) in zip(axes.flat, results.items()):
+
+    def lifts(ax: Any, r: Any) -> None:
         limit = r.summary()["en15227"]["wheel_lift_limit"]
         for k, a in r.channels.items():
             if k.startswith("lift:"):
                 ax.plot(r.time, a * 1e3, lw=0.6, color="0.4")
         ax.axhline(limit * 1e3, color="r", ls="--", label=f"limit {limit * 1e3:.0f} mm")
-        ax.set_title(f"Model {n}: wheel lift")
-        ax.set_ylabel("lift, mm")
-        ax.legend(fontsize=7)
-    for ax in axes[1]:
-        ax.set_xlabel("time, s")
-    fig.tight_layout()
-    figs["wheel_lift.png"] = _figure_png(fig)
+
+    def energies(ax: Any, r: Any) -> None:
+        for term in ("kinetic", "stored", "dissipated"):
+            ax.plot(r.time, r.channels[f"energy:{term}"] / 1e6, label=term)
+
+    per_model("coupler_forces.png", "", "coupler force, kN", forces)
+    per_model("wheel_lift.png", "wheel lift", "lift, mm", lifts)
+    per_model("energy.png", "energy", "MJ", energies)
     # The train from above at 0.3 s and 0.6 s.
     fig, axes = plt.subplots(4, 1, figsize=(12, 9), sharex=True)
     for ax, (n, r) in zip(axes, results.items()):
@@ -97,19 +102,6 @@ def _plots(results: dict[int, Any], test: dict[str, Any]) -> dict[str, bytes]:
     axes[-1].set_xlabel("x, m")
     fig.tight_layout()
     figs["plan_view.png"] = _figure_png(fig)
-    # Energy split over time.
-    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True, sharey=True)
-    for ax, (n, r) in zip(axes.flat, results.items()):
-        ch = r.channels
-        for term in ("kinetic", "stored", "dissipated"):
-            ax.plot(r.time, ch[f"energy:{term}"] / 1e6, label=term)
-        ax.set_title(f"Model {n}: energy")
-        ax.set_ylabel("MJ")
-        ax.legend(fontsize=7)
-    for ax in axes[1]:
-        ax.set_xlabel("time, s")
-    fig.tight_layout()
-    figs["energy.png"] = _figure_png(fig)
     # The car-body test.
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for end, t in test.items():

@@ -24,11 +24,11 @@ fn main() {
     for _ in 0..runs {
         if multi {
             let mut m = multibody::Model::build(&s).unwrap();
-            m.stored_every_sample = !lean;
+            m.clock.stored_every_sample = !lean;
             multibody::run(&m, &cancel).unwrap();
         } else {
             let mut m = longitudinal::Model::build(&s).unwrap();
-            m.stored_every_sample = !lean;
+            m.clock.stored_every_sample = !lean;
             longitudinal::run(&m, &cancel).unwrap();
         }
     }

@@ -424,7 +424,7 @@ pub fn run_one(
     if is_multibody(base) {
         match multibody::Model::build(&s) {
             Ok(mut m) => {
-                m.stored_every_sample = false;
+                m.clock.stored_every_sample = false;
                 let out = multibody::run(&m, cancel);
                 outcome(&m, out, width, keep)
             }
@@ -433,7 +433,7 @@ pub fn run_one(
     } else {
         match longitudinal::Model::build(&s) {
             Ok(mut m) => {
-                m.stored_every_sample = false;
+                m.clock.stored_every_sample = false;
                 let out = longitudinal::run(&m, cancel);
                 outcome(&m, out, width, keep)
             }

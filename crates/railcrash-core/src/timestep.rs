@@ -5,32 +5,69 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::error::{positive, Error, Result};
 
-/// The time step (s) and the steps between samples. A user step above the stable estimate
-/// × `safety` is an `UnstableTimeStep` naming the limiting element; without one, the
-/// largest step below the estimate that divides the output interval, so that samples fall
-/// on its multiples.
-pub fn choose(
-    user: Option<f64>,
-    critical: f64,
-    safety: f64,
-    interval: f64,
-    limiter: &str,
-) -> Result<(f64, u64)> {
-    let dt = match user {
-        Some(dt) => {
-            let dt = positive("dt", dt)?;
-            if dt > critical * safety {
-                return Err(Error::UnstableTimeStep {
-                    dt,
-                    suggested: critical * safety,
-                    element: limiter.to_string(),
-                });
+/// How a model runs in time: its step, where that step comes from, its samples and its
+/// stop conditions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Clock {
+    /// s
+    pub dt: f64,
+    /// The stable estimate (before the safety factor), s, and the element that sets it.
+    pub dt_critical: f64,
+    pub dt_limited_by: String,
+    pub n_steps: u64,
+    /// Steps between recorded samples.
+    pub sample_every: u64,
+    /// s
+    pub end_time: f64,
+    /// Energy-balance error (fraction) at which a run stops as diverged.
+    pub energy_limit: f64,
+    /// Record the stored (and so the dissipated) energy at every sample; without it only
+    /// the last sample has them (a batch keeps no channels: this saves a fifth of a run).
+    pub stored_every_sample: bool,
+}
+
+impl Clock {
+    /// A user step above the stable estimate × `safety` is an `UnstableTimeStep` naming
+    /// the limiting element; without one, the largest step below the estimate that divides
+    /// the output interval, so that samples fall on its multiples.
+    pub fn new(
+        user: Option<f64>,
+        critical: f64,
+        safety: f64,
+        interval: f64,
+        limiter: String,
+        end_time: f64,
+        energy_limit: f64,
+    ) -> Result<Clock> {
+        let dt = match user {
+            Some(dt) => {
+                let dt = positive("dt", dt)?;
+                if dt > critical * safety {
+                    return Err(Error::UnstableTimeStep {
+                        dt,
+                        suggested: critical * safety,
+                        element: limiter,
+                    });
+                }
+                dt
             }
-            dt
-        }
-        None => interval / (interval / (critical * safety)).ceil(),
-    };
-    Ok((dt, ((interval / dt).round() as u64).max(1)))
+            None => interval / (interval / (critical * safety)).ceil(),
+        };
+        Ok(Clock {
+            dt,
+            dt_critical: critical,
+            dt_limited_by: limiter,
+            n_steps: (end_time / dt).ceil() as u64,
+            sample_every: ((interval / dt).round() as u64).max(1),
+            end_time,
+            energy_limit,
+            stored_every_sample: true,
+        })
+    }
+
+    pub fn n_samples(&self) -> usize {
+        (self.n_steps / self.sample_every) as usize + 1
+    }
 }
 
 /// Between samples: stop on an energy balance past `limit` (a fraction of the initial

@@ -244,10 +244,10 @@ fn longitudinal_model<'py>(
 
 fn model_dict<'py>(py: Python<'py>, m: &longitudinal::Model) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("dt", m.dt)?;
-    d.set_item("dt_critical", m.dt_critical)?;
-    d.set_item("dt_limited_by", &m.dt_limited_by)?;
-    d.set_item("n_steps", m.n_steps)?;
+    d.set_item("dt", m.clock.dt)?;
+    d.set_item("dt_critical", m.clock.dt_critical)?;
+    d.set_item("dt_limited_by", &m.clock.dt_limited_by)?;
+    d.set_item("n_steps", m.clock.n_steps)?;
     let nodes = PyList::empty(py);
     for n in &m.nodes {
         let nd = PyDict::new(py);

@@ -26,10 +26,10 @@ fn axial_kind(k: AxialKind) -> &'static str {
 fn model_dict<'py>(py: Python<'py>, m: &Model) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("model", "multibody")?;
-    d.set_item("dt", m.dt)?;
-    d.set_item("dt_critical", m.dt_critical)?;
-    d.set_item("dt_limited_by", &m.dt_limited_by)?;
-    d.set_item("n_steps", m.n_steps)?;
+    d.set_item("dt", m.clock.dt)?;
+    d.set_item("dt_critical", m.clock.dt_critical)?;
+    d.set_item("dt_limited_by", &m.clock.dt_limited_by)?;
+    d.set_item("n_steps", m.clock.n_steps)?;
     let bodies = PyList::empty(py);
     for (i, b) in m.bodies.iter().enumerate() {
         let bd = PyDict::new(py);

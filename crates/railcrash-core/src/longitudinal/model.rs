@@ -3,6 +3,7 @@
 
 use crate::error::{non_negative, positive, Error, Result};
 use crate::laws::{AxialLaw, Friction};
+use crate::timestep::Clock;
 
 use super::spec::{self, Obstacle, Scenario};
 
@@ -85,18 +86,7 @@ pub struct Model {
     pub elements: Vec<Element>,
     pub brakes: Vec<Brake>,
     pub cars: Vec<CarInfo>,
-    pub dt: f64,
-    /// The stable estimate (before the safety factor) and the element that sets it.
-    pub dt_critical: f64,
-    pub dt_limited_by: String,
-    pub n_steps: u64,
-    /// Steps between recorded samples.
-    pub sample_every: u64,
-    pub end_time: f64,
-    pub energy_limit: f64,
-    /// Record the stored (and so the dissipated) energy at every sample; without it only
-    /// the last sample has them (a batch keeps no channels: this saves a fifth of a run).
-    pub stored_every_sample: bool,
+    pub clock: Clock,
 }
 
 struct Builder {
@@ -506,28 +496,23 @@ impl Model {
             b.nodes[p].v0 = speed;
         }
         let (dt_crit, limiter) = stable_time_step(&b.nodes, &b.elements, &b.brakes);
-        let (dt, sample_every) =
-            crate::timestep::choose(s.dt, dt_crit, safety, interval, &limiter)?;
-        let n_steps = (end_time / dt).ceil() as u64;
+        let clock = Clock::new(
+            s.dt,
+            dt_crit,
+            safety,
+            interval,
+            limiter,
+            end_time,
+            energy_limit,
+        )?;
         Ok(Model {
             name: s.name.clone(),
             nodes: b.nodes,
             elements: b.elements,
             brakes: b.brakes,
             cars: b.cars,
-            dt,
-            dt_critical: dt_crit,
-            dt_limited_by: limiter,
-            n_steps,
-            sample_every,
-            end_time,
-            energy_limit,
-            stored_every_sample: true,
+            clock,
         })
-    }
-
-    pub fn n_samples(&self) -> usize {
-        (self.n_steps / self.sample_every) as usize + 1
     }
 }
 

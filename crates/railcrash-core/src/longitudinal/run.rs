@@ -178,7 +178,7 @@ fn forces(model: &Model, s: &mut State, events: &mut Events) {
         let v = s.v[b.node];
         let f = b.friction.force(v, b.normal);
         // Work against the motion over the last drift, by the trapezoid rule.
-        s.brake_work[i] += 0.5 * (s.brake_force[i] + f) * v * model.dt;
+        s.brake_work[i] += 0.5 * (s.brake_force[i] + f) * v * model.clock.dt;
         s.brake_force[i] = f;
         s.force[b.node] -= f;
     }
@@ -187,7 +187,7 @@ fn forces(model: &Model, s: &mut State, events: &mut Events) {
 /// One time step.
 #[inline]
 pub fn step(model: &Model, s: &mut State, events: &mut Events) {
-    let dt = model.dt;
+    let dt = model.clock.dt;
     for (i, n) in model.nodes.iter().enumerate() {
         let a = s.force[i] * n.inv_mass;
         s.v[i] += 0.5 * dt * a;
@@ -292,7 +292,7 @@ fn record(model: &Model, s: &State, e0: f64, buf: &mut [f64], n_samples: usize, 
         }
     }
     let ke = s.kinetic_energy(model);
-    let stored = if model.stored_every_sample || k + 1 == n_samples {
+    let stored = if model.clock.stored_every_sample || k + 1 == n_samples {
         s.stored_energy(model)
     } else {
         f64::NAN
@@ -315,7 +315,7 @@ fn check_finite(model: &Model, s: &State) -> Result<()> {
                 return Err(Error::Diverged {
                     time: s.time,
                     step: s.step,
-                    dt: model.dt,
+                    dt: model.clock.dt,
                     element: n.name.clone(),
                     quantity: q.to_string(),
                     value: v,
@@ -328,7 +328,7 @@ fn check_finite(model: &Model, s: &State) -> Result<()> {
 
 /// Run the model to its end time. `cancel` is polled between samples.
 pub fn run(model: &Model, cancel: &AtomicBool) -> Result<Output> {
-    let n_samples = model.n_samples();
+    let n_samples = model.clock.n_samples();
     let mut rec = Recording::new(channel_names(model), n_samples);
     let buf = &mut rec.data;
     let mut s = State::new(model);
@@ -337,18 +337,25 @@ pub fn run(model: &Model, cancel: &AtomicBool) -> Result<Output> {
     let e0 = s.kinetic_energy(model) + s.stored_energy(model);
     record(model, &s, e0, buf, n_samples, 0);
     for k in 1..n_samples {
-        for _ in 0..model.sample_every {
+        for _ in 0..model.clock.sample_every {
             step(model, &mut s, &mut events);
         }
         check_finite(model, &s)?;
         let err = record(model, &s, e0, buf, n_samples, k);
-        crate::timestep::check_sample(err, model.energy_limit, s.time, s.step, model.dt, cancel)?;
+        crate::timestep::check_sample(
+            err,
+            model.clock.energy_limit,
+            s.time,
+            s.step,
+            model.clock.dt,
+            cancel,
+        )?;
     }
     Ok(Output {
         recording: rec,
         state: s,
         events,
         initial_energy: e0,
-        dt: model.dt,
+        dt: model.clock.dt,
     })
 }

@@ -9,6 +9,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use crate::error::{non_negative, positive, Error, Result};
 use crate::laws::{AxialLaw, SpringDamper};
 use crate::scenario::{self as spec, Obstacle, Scenario, Vehicle};
+use crate::timestep::Clock;
 
 use super::elements::{Axial, AxialKind, Body, Brake, Bushing, Coupler, Motion, V3};
 use super::wheel::Wheel;
@@ -60,22 +61,7 @@ pub struct Model {
     pub push: Option<(usize, f64, f64)>,
     pub brakes: Vec<Brake>,
     pub criteria: spec::Criteria,
-    pub dt: f64,
-    pub dt_critical: f64,
-    pub dt_limited_by: String,
-    pub n_steps: u64,
-    pub sample_every: u64,
-    pub end_time: f64,
-    pub energy_limit: f64,
-    /// Record the stored (and so the dissipated) energy at every sample; without it only
-    /// the last sample has them (a batch keeps no channels: this saves a fifth of a run).
-    pub stored_every_sample: bool,
-}
-
-impl Model {
-    pub fn n_samples(&self) -> usize {
-        (self.n_steps / self.sample_every) as usize + 1
-    }
+    pub clock: Clock,
 }
 
 struct Builder<'a> {
@@ -887,8 +873,15 @@ impl Model {
             None => None,
         };
         let (dt_crit, limiter) = stable_time_step(&b);
-        let (dt, sample_every) =
-            crate::timestep::choose(s.dt, dt_crit, safety, interval, &limiter)?;
+        let clock = Clock::new(
+            s.dt,
+            dt_crit,
+            safety,
+            interval,
+            limiter,
+            end_time,
+            energy_limit,
+        )?;
         Ok(Model {
             name: s.name.clone(),
             bodies: b.bodies,
@@ -905,14 +898,7 @@ impl Model {
             push,
             brakes,
             criteria: s.criteria.clone(),
-            dt,
-            dt_critical: dt_crit,
-            dt_limited_by: limiter,
-            n_steps: (end_time / dt).ceil() as u64,
-            sample_every,
-            end_time,
-            energy_limit,
-            stored_every_sample: true,
+            clock,
         })
     }
 }

@@ -187,7 +187,7 @@ fn forces(m: &Model, s: &mut State, ev: &mut Events) {
         f: &mut s.f,
         t: &mut s.t,
     };
-    let dt = m.dt;
+    let dt = m.clock.dt;
     for (e, st) in m.bushings.iter().zip(s.bushings.iter_mut()) {
         e.apply(&k, st, &mut out);
     }
@@ -307,7 +307,7 @@ fn kick(m: &Model, s: &mut State, h: f64) {
 
 /// One time step.
 pub fn step(m: &Model, s: &mut State, ev: &mut Events) {
-    let dt = m.dt;
+    let dt = m.clock.dt;
     kick(m, s, 0.5 * dt);
     for (i, b) in m.bodies.iter().enumerate() {
         match b.motion {
@@ -479,7 +479,7 @@ fn record(m: &Model, s: &State, r0: &Reference, buf: &mut [f64], ns: usize, k: u
     }
     let ke = s.kinetic_energy(m);
     let pe = s.potential_energy(m) - r0.potential;
-    let stored = if m.stored_every_sample || k + 1 == ns {
+    let stored = if m.clock.stored_every_sample || k + 1 == ns {
         s.stored_energy(m)
     } else {
         f64::NAN
@@ -507,7 +507,7 @@ fn check_finite(m: &Model, s: &State) -> Result<()> {
                 return Err(Error::Diverged {
                     time: s.time,
                     step: s.step,
-                    dt: m.dt,
+                    dt: m.clock.dt,
                     element: b.name.clone(),
                     quantity: q.to_string(),
                     value: v,
@@ -539,7 +539,7 @@ impl Output {
 
 /// Run the model to its end time. `cancel` is polled between samples.
 pub fn run(m: &Model, cancel: &AtomicBool) -> Result<Output> {
-    let ns = m.n_samples();
+    let ns = m.clock.n_samples();
     let mut rec = Recording::new(channel_names(m), ns);
     let buf = &mut rec.data;
     let mut s = State::new(m);
@@ -555,18 +555,25 @@ pub fn run(m: &Model, cancel: &AtomicBool) -> Result<Output> {
     };
     record(m, &s, &r0, buf, ns, 0);
     for k in 1..ns {
-        for _ in 0..m.sample_every {
+        for _ in 0..m.clock.sample_every {
             step(m, &mut s, &mut ev);
         }
         check_finite(m, &s)?;
         let err = record(m, &s, &r0, buf, ns, k);
-        crate::timestep::check_sample(err, m.energy_limit, s.time, s.step, m.dt, cancel)?;
+        crate::timestep::check_sample(
+            err,
+            m.clock.energy_limit,
+            s.time,
+            s.step,
+            m.clock.dt,
+            cancel,
+        )?;
     }
     Ok(Output {
         recording: rec,
         state: s,
         events: ev,
         reference: r0,
-        dt: m.dt,
+        dt: m.clock.dt,
     })
 }
