@@ -78,7 +78,7 @@ def test_per_point_arrays_of_the_wrong_length_name_the_argument():
     from railcrash import laws
 
     with pytest.raises(railcrash.ScenarioError, match=r"axial_force = 3 values: expected one per angle point \(2\)"):
-        laws.Hinge().response([0.0, 0.1], [1.0, 2.0, 3.0])
+        laws.Hinge.linear(1e6, 0.1, 1e8).response([0.0, 0.1], [1.0, 2.0, 3.0])
     with pytest.raises(railcrash.ScenarioError, match="rates"):
         laws.Crush(plateau_force=1e6, stroke=0.3).response([0.0, 0.1], rates=[1.0])
 

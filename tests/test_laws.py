@@ -232,13 +232,26 @@ axial_laws = st.one_of(
 
 @st.composite
 def hinges(draw) -> laws.Hinge:
+    # A spring curve of one to three segments with non-decreasing moment.
+    angles = np.cumsum(draw(st.lists(fl(1e-3, 0.3), min_size=1, max_size=3)))
+    moments = np.cumsum(draw(st.lists(fl(0.0, 1e6), min_size=len(angles), max_size=len(angles))))
     return laws.Hinge(
-        centring_stiffness=draw(fl(0.0, 1e7)),
+        spring=[(0.0, 0.0), *zip(angles.tolist(), moments.tolist())],
         friction_arm=draw(fl(0.0, 0.1)),
         friction_stiffness=draw(fl(1e4, 1e10)),
         limit_angle=draw(fl(0.01, 0.5)),
         stop_stiffness=draw(fl(0.0, 1e10)),
     )
+
+
+def spring_moment(h: laws.Hinge, a):
+    """The joint spring's moment from its definition: odd, piecewise linear through the
+    points, the last slope past the last point."""
+    pts = np.array(h.spring)
+    x = np.abs(np.asarray(a, dtype=float))
+    last = (pts[-1, 1] - pts[-2, 1]) / (pts[-1, 0] - pts[-2, 0])
+    m = np.where(x <= pts[-1, 0], np.interp(x, pts[:, 0], pts[:, 1]), pts[-1, 1] + last * (x - pts[-1, 0]))
+    return np.sign(a) * m
 
 
 frictions = st.builds(laws.Friction, coefficient=fl(0.0, 1.5), slip_velocity=fl(1e-4, 1.0))
@@ -740,18 +753,18 @@ def test_hinge_friction_saturates_below_the_limit(h0, n, frac, data):
     fs = max(h0.friction_stiffness, 2.0 * slip / a) * data.draw(fl(1.0, 10.0))
     h = h0.replace(friction_stiffness=fs)
     m = h.envelope(np.array([a, -a]), axial_force=n)
-    expected = h.centring_stiffness * a + h.friction_arm * n
+    expected = spring_moment(h, a) + h.friction_arm * n
     scale = max(abs(expected), 1.0)
     assert m[0] == pytest.approx(expected, rel=1e-9, abs=1e-9 * scale)
     assert m[1] == pytest.approx(-expected, rel=1e-9, abs=1e-9 * scale)
     # tension carries no friction
     mt = h.envelope(np.array([a]), axial_force=-n)
-    assert mt[0] == pytest.approx(h.centring_stiffness * a, rel=1e-9, abs=1e-9)
+    assert mt[0] == pytest.approx(spring_moment(h, a), rel=1e-9, abs=1e-9)
     # before slip the friction element is elastic: at a small angle the moment is fs·a
     small = 0.5 * slip / fs
     if small > 0:
         ms = h.envelope(np.array([small]), axial_force=n)[0]
-        assert ms == pytest.approx((h.centring_stiffness + fs) * small, rel=1e-9)
+        assert ms == pytest.approx(spring_moment(h, small) + fs * small, rel=1e-9)
 
 
 @given(hinges(), axial_forces, fl(1.0, 3.0))
@@ -759,7 +772,7 @@ def test_hinge_stop_beyond_limit(h, n, over):
     a = over * h.limit_angle
     m = h.envelope(np.array([a, -a]), axial_force=n)
     mf = min(h.friction_stiffness * a, h.friction_arm * n)
-    expected = h.centring_stiffness * a + mf + h.stop_stiffness * (a - h.limit_angle)
+    expected = spring_moment(h, a) + mf + h.stop_stiffness * (a - h.limit_angle)
     scale = max(abs(expected), 1.0)
     assert m[0] == pytest.approx(expected, rel=1e-9, abs=1e-9 * scale)
     assert m[1] == pytest.approx(-expected, rel=1e-9, abs=1e-9 * scale)
@@ -787,7 +800,7 @@ def test_hinge_cycle_dissipation(h, data):
     assert r.work[-1] >= r.stored[-1] - tol
     # the moment is bounded by the elastic parts plus the slip moment
     over = np.maximum(np.abs(path) - lim, 0.0)
-    bound = h.centring_stiffness * np.abs(path) + h.friction_arm * np.maximum(axial, 0.0) + h.stop_stiffness * over
+    bound = np.abs(spring_moment(h, path)) + h.friction_arm * np.maximum(axial, 0.0) + h.stop_stiffness * over
     assert np.all(np.abs(r.force) <= bound * (1 + 1e-9) + 1e-9 * fscale)
 
 

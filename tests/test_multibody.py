@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import railcrash
-from railcrash import Device, RigidWall, Scenario
+from railcrash import Device, RigidWall, Scenario, presets
 from railcrash.laws import Crush
 from railcrash.vehicle import Imperfection, Push, Sides
 
@@ -112,7 +112,7 @@ def test_weak_side_turns_the_end_toward_it_and_mirrors_exactly():
 
 def free_hinges(s: Scenario) -> Scenario:
     v = s.vehicle
-    free = {"friction_arm": 0.0, "centring_stiffness": 0.0}
+    free = {"friction_arm": 0.0, "spring": [(0.0, 0.0), (1.0, 0.0)]}
     return s.replace(vehicle=v.replace(pitch_hinge=v.pitch_hinge.replace(**free), yaw_hinge=v.yaw_hinge.replace(**free)))
 
 
@@ -287,5 +287,33 @@ def test_coupled_cars_stay_together_on_rebound_3d():
         gap = r.channels[f"x:{a}"] - r.channels[f"x:{b}"]
         stretch = gap - gap[0]
         assert stretch.max() < bound, (a, b, stretch.max(), bound)
+    # The cars leave as one train, oscillating in their draft gears (a spread of a few
+    # tenths of m/s), not as cars flying apart (with compression-only ends: -0.01 to -2.4 m/s).
     v = [r.channels[f"velocity:{c}"][-1] for c in cars]
-    assert max(v) - min(v) < 0.2 * abs(np.mean(v))
+    assert max(v) - min(v) < 0.5 * abs(np.mean(v))
+
+
+def test_car_ends_meeting_at_an_angle_carry_the_moment_their_two_edges_give():
+    """Two car bodies whose end faces touch (no gap), the second turned by θ about its
+    centre: the faces' right edge closes by a·(cos θ − 1) + w·sin θ (a the face's distance
+    from the car centre, w its half-width) and carries half the contact law there, the
+    left edge opens and carries nothing: a yaw moment w·F_R, which a point on the centre
+    line could not carry."""
+    s = reference()
+    v = s.vehicle
+    law = presets.car_body_end(presets.REAR_END_MAX)
+    itfs = [i.replace(end_gap=0.0, end_contact=law) for i in s.train.interfaces]
+    theta = 5e-4
+    s = s.replace(speed=0.0, end_time=4e-4, output_interval=2e-4, train=s.train.replace(interfaces=itfs),
+                  imperfections=[Imperfection(car="M2", lateral=0.0, yaw=theta)])
+    r = railcrash.run(s)
+    a, w = 0.5 * v.car_length, v.car_end.face_half_width
+    closing = a * (math.cos(theta) - 1.0) + w * math.sin(theta)
+    expected = 0.5 * float(law.envelope([closing])[0])
+    assert expected > 0
+    assert r.channels["force:M1-M2.ends.R"][1] == pytest.approx(expected, rel=1e-3)
+    assert r.channels["force:M1-M2.ends.L"][1] == 0.0
+    # Mirrored: the other edge.
+    m = railcrash.run(s.replace(imperfections=[Imperfection(car="M2", lateral=0.0, yaw=-theta)]))
+    assert m.channels["force:M1-M2.ends.L"][1] == pytest.approx(expected, rel=1e-3)
+    assert m.channels["force:M1-M2.ends.R"][1] == 0.0

@@ -81,7 +81,7 @@ MODELS = [1, 2, 3, 4]
 def test_buckling_direction_follows_the_weak_side_not_the_seed(n):
     """The same result for every front-half car with a +1 mm, a −1 mm and no seeded
     imperfection: it buckles the same way each time, the weak rear ends deciding it, or it
-    stays in line each time (moves less than the 1 mm seed itself)."""
+    stays in line each time (keeps its seed and grows by less than the seed again)."""
     from railcrash.vehicle import Imperfection
 
     seed = 1e-3
@@ -89,7 +89,7 @@ def test_buckling_direction_follows_the_weak_side_not_the_seed(n):
     outcomes = []
     for imp in ([], [Imperfection(car="M2", lateral=seed)], [Imperfection(car="M2", lateral=-seed)]):
         sm = railcrash.run(s.replace(imperfections=imp)).summary()
-        outcomes.append(["in line" if c["lateral_buckling"] < seed else c["lateral_buckling_sign"] for c in sm["cars"][:5]])
+        outcomes.append(["in line" if c["lateral_buckling"] < 2 * seed else c["lateral_buckling_sign"] for c in sm["cars"][:5]])
     assert outcomes[0] == outcomes[1] == outcomes[2]
 
 

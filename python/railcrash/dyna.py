@@ -302,6 +302,8 @@ def scenario_laws(scenario: Any) -> list[tuple[str, AxialLaw]]:
     for i, itf in enumerate(t.interfaces):
         add(f"coupler {t.cars[i].name}-{t.cars[i + 1].name}", itf.coupler.law)
         add(f"car ends {t.cars[i].name}-{t.cars[i + 1].name}", itf.end_contact)
+        for d in itf.devices:
+            add(f"{t.cars[i].name}-{t.cars[i + 1].name} {d.name}", d.law)
     for c in t.cars:
         add(f"{c.name} front structure", c.front_structure)
         add(f"{c.name} rear structure", c.rear_structure)

@@ -251,27 +251,67 @@ for _tag in ("piecewise_linear", "staged_coupler", "crush", "spring_damper", "bu
 
 
 class Hinge(Frozen):
-    """Coupler pitch or yaw hinge: centring spring, stick–slip friction moment
-    ``friction_arm`` × axial compression (μ·r of a loaded bearing), and a stop beyond
-    ``limit_angle``."""
+    """Coupler pitch or yaw joint, as the reference study models it: a revolute joint with
+    a nonlinear rotational spring (``spring``: moment against angle, odd in the angle),
+    viscous damping, and a stop beyond ``limit_angle`` with its own stiffness and damping.
+    Friction under load (a slip moment ``friction_arm`` × the axial compression, μ·r of a
+    loaded bearing) is an option, off by default.
+
+    A file written before the spring curve existed reads as the same joint: its
+    ``centring_stiffness`` k becomes the linear spring ``[(0, 0), (1, k)]`` and the
+    friction it gave stays; a hinge that left ``friction_arm`` out now has none (it was
+    0.01 m)."""
 
     kind: Literal["hinge"] = "hinge"
-    centring_stiffness: float = Field(1.0e5, ge=0, description="N·m/rad (estimate)")
-    friction_arm: float = Field(0.01, ge=0, description="slip moment per newton of axial compression, m (estimate)")
-    friction_stiffness: float = Field(1.0e8, gt=0, description="stick stiffness before slip, N·m/rad (estimate)")
-    limit_angle: float = Field(np.deg2rad(6.0), gt=0, description="angle at which the stop engages, rad")
-    stop_stiffness: float = Field(1.0e9, ge=0, description="N·m/rad (estimate)")
+    spring: list[tuple[float, float]] = Field(
+        description="the spring's [[angle rad, moment N·m], ...] for angles ≥ 0: from (0, 0) with rising angle and "
+        "non-decreasing moment; odd in the angle; past the last point it keeps the last slope"
+    )
+    damping: float = Field(0.0, ge=0, description="viscous damping of the joint, N·m·s/rad")
+    limit_angle: float = Field(gt=0, description="angle at which the stop engages, rad")
+    stop_stiffness: float = Field(ge=0, description="stiffness of the stop beyond the limit angle, N·m/rad")
+    stop_damping: float = Field(0.0, ge=0, description="damping of the engaged stop, N·m·s/rad (it never pulls)")
+    friction_arm: float = Field(0.0, ge=0, description="slip moment per newton of axial compression, m (0: no friction)")
+    friction_stiffness: float = Field(1.0e7, gt=0, description="stick stiffness of the friction before it slips, N·m/rad")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _old_centring_spring(cls, data: Any) -> Any:
+        if isinstance(data, dict) and "centring_stiffness" in data:
+            data = dict(data)
+            k = data.pop("centring_stiffness")
+            if "spring" in data:
+                raise ValueError("give either spring or (the older) centring_stiffness, not both")
+            data["spring"] = [(0.0, 0.0), (1.0, k)]
+        return data
+
+    @model_validator(mode="after")
+    def _checked_in_rust(self) -> "Hinge":
+        _core.hinge_envelope(self._params(), _f64([0.0]), 0.0)
+        return self
+
+    @classmethod
+    def linear(cls, stiffness: float, limit_angle: float, stop_stiffness: float, **kw: Any) -> "Hinge":
+        """A joint with a linear spring of ``stiffness`` (N·m/rad)."""
+        return cls(spring=[(0.0, 0.0), (1.0, stiffness)], limit_angle=limit_angle, stop_stiffness=stop_stiffness, **kw)
+
+    @property
+    def initial_stiffness(self) -> float:
+        """The spring's slope at zero angle, N·m/rad (what resists a small kink)."""
+        (a0, m0), (a1, m1) = self.spring[0], self.spring[1]
+        return (m1 - m0) / (a1 - a0)
 
     def _params(self) -> dict[str, Any]:
         return self.model_dump(exclude={"kind"})
 
     def envelope(self, angle: ArrayLike, axial_force: float = 0.0) -> np.ndarray:
-        """Virgin moment (N·m) at each angle (rad) under a constant axial compression (N)."""
+        """Moment (N·m) at rest at each angle (rad) from the virgin state under a constant
+        axial compression (N)."""
         return _core.hinge_envelope(self._params(), _f64(angle), float(axial_force))
 
     def response(self, angle: ArrayLike, axial_force: ArrayLike | float = 0.0) -> LawResponse:
-        """Moment and energies along an angle history (rad) under axial compression (N,
-        a constant or one value per point)."""
+        """Moment and energies along a quasi-static angle history (rad, no damping) under
+        axial compression (N, a constant or one value per point)."""
         a = _f64(angle)
         n = _per_point(axial_force, a, "axial_force", "angle")
         return LawResponse(**_core.hinge_response(self._params(), a, np.ascontiguousarray(n)))

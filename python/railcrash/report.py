@@ -122,8 +122,10 @@ def _interface_load(r: Any, name: str) -> float:
     """Largest compressive load between two cars, N: the coupler's plus, once the car
     bodies meet, their contact's."""
     f = np.asarray(r.channels[f"force:{name}"], dtype=float)
-    ends = r.channels.get(f"force:{name}.ends")
-    return float(np.max(f + (0.0 if ends is None else np.asarray(ends, dtype=float))))
+    for ends in (f"{name}.ends", f"{name}.ends.L", f"{name}.ends.R"):
+        if f"force:{ends}" in r.channels:
+            f = f + np.asarray(r.channels[f"force:{ends}"], dtype=float)
+    return float(np.max(f))
 
 
 def _model_numbers(r: Any) -> dict[str, Any]:

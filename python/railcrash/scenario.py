@@ -74,7 +74,19 @@ class Interface(Frozen):
 
     coupler: Coupler = Field(default_factory=Coupler)
     end_gap: float = Field(0.0, ge=0, description="free gap before the car-body ends meet, m")
-    end_contact: AxialLaw | None = Field(None, description="law of the car-body ends in contact; None: they never meet")
+    end_contact: AxialLaw | None = Field(
+        None, description="law of the car-body ends in contact, the whole end; None: they never meet. The multibody "
+        "model gives half of it to each edge of the end faces (±end_half_width), so ends meeting at an angle carry "
+        "a yaw moment"
+    )
+    end_half_width: float | None = Field(
+        None, gt=0, description="lateral half-spacing of the end faces' two contact points, m; None: the vehicle's "
+        "car_end.face_half_width"
+    )
+    devices: list[Device] = Field(
+        default_factory=list, description="devices between the two car bodies (anti-climbers or buffers of "
+        "intermediate ends), each with its gap, lateral position and height, beside the end contact"
+    )
 
 
 class Train(Frozen):

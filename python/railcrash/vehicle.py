@@ -127,15 +127,27 @@ class CarEnd(Frozen):
         "1000 kN proof tensile load at the coupler of a P-II car body, which it must carry without permanent "
         "deformation); 0: a compression-only end that lets its base go",
     )
+    face_half_width: float = Field(
+        1.4,
+        gt=0,
+        description="lateral half-spacing at which neighbouring car bodies' end faces meet, m: the end frame's "
+        "corner posts of a 2.9–3.1 m wide EMU body (estimate; an interface's end_half_width overrides it)",
+    )
+
+
+JOINT_STIFFNESS = 1.0e6
+"""Default rotational stiffness of each coupler joint, N·m/rad (estimate, about 17 kN·m per
+degree: the order of an elastomer draft gear's conical stiffness; the reference study gives
+none, and the calibration issue fits it)."""
 
 
 def _pitch_hinge() -> Hinge:
-    return Hinge(
-        centring_stiffness=5.0e4,
-        friction_arm=0.01,
-        friction_stiffness=1.0e7,
+    return Hinge.linear(
+        JOINT_STIFFNESS,
         limit_angle=math.radians(6.0),
         stop_stiffness=1.0e8,
+        damping=5.0e3,
+        stop_damping=2.5e4,
     )
 
 
@@ -174,8 +186,9 @@ class Vehicle(Frozen):
     car_end: CarEnd = Field(default_factory=CarEnd)
     pitch_hinge: Hinge = Field(
         default_factory=_pitch_hinge,
-        description="default coupler pitch joint: 6° limit (reference study), slip moment 0.01 m × axial force "
-        "(REFERENCE_STUDY.md), centring 50 kN·m/rad, stick stiffness 10 MN·m/rad, stop 100 MN·m/rad (estimates)",
+        description="default coupler pitch joint, the study's revolute joint with a spring and a 6° limit "
+        "(REFERENCE_STUDY.md); estimates: a linear spring of 1 MN·m/rad (JOINT_STIFFNESS), damping 5 kN·m·s/rad, "
+        "stop 100 MN·m/rad with 25 kN·m·s/rad (about 20 % of critical on a 40 kg·m² base); no friction",
     )
     yaw_hinge: Hinge = Field(default_factory=_yaw_hinge, description="default coupler yaw joint: as pitch, 20° limit")
     face_friction: float = Field(0.3, ge=0, description="friction between faces in contact (devices, car ends), -")

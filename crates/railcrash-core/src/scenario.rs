@@ -183,8 +183,18 @@ pub struct Interface {
     pub coupler: Coupler,
     /// Free gap before the car-body ends meet, m (only with `end_contact`).
     pub end_gap: f64,
-    /// Law of the car-body ends once the gap has closed (None: they never meet).
+    /// Law of the car-body ends once the gap has closed, the whole end (None: they never
+    /// meet). The multibody model gives each half of it to a contact point at ±
+    /// `end_half_width` on the end face.
     pub end_contact: Option<AxialLaw>,
+    /// Lateral half-spacing of the end faces' contact points, m (None: the vehicle's
+    /// `car_end.face_half_width`).
+    #[serde(default)]
+    pub end_half_width: Option<f64>,
+    /// Devices between the two car bodies (anti-climbers, buffers of intermediate ends),
+    /// at the end faces: each with its own gap, lateral position and height.
+    #[serde(default)]
+    pub devices: Vec<Device>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -388,6 +398,14 @@ pub struct CarEnd {
     /// end, both halves together).
     #[serde(default = "default_tension_strength")]
     pub tension_strength: f64,
+    /// Lateral half-spacing at which neighbouring car bodies' end faces meet, m.
+    #[serde(default = "default_face_half_width")]
+    pub face_half_width: f64,
+}
+
+/// `CarEnd::face_half_width` of a file that does not give it, m (the schema's default).
+pub fn default_face_half_width() -> f64 {
+    1.4
 }
 
 /// `CarEnd::tension_strength` when the scenario has no vehicle data, N (the schema's

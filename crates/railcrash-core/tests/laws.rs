@@ -233,8 +233,9 @@ proptest! {
     fn hinge_friction_never_creates_energy(angles in proptest::collection::vec(-0.2f64..0.2, 2..40),
                                            axial in proptest::collection::vec(0.0f64..5e6, 40)) {
         let hinge = Hinge::try_from(HingeParams {
-            centring_stiffness: 1e5, friction_arm: 0.01, friction_stiffness: 1e8,
-            limit_angle: 0.1, stop_stiffness: 1e9,
+            spring: vec![[0.0, 0.0], [0.02, 1e3], [0.1, 5e4]], damping: 0.0,
+            friction_arm: 0.01, friction_stiffness: 1e8,
+            limit_angle: 0.1, stop_stiffness: 1e9, stop_damping: 0.0,
         }).unwrap();
         let r = hinge_response(&hinge, &angles, &axial[..angles.len()]);
         check_dissipation(&r.dissipated, 1e-6 * 5e6 * 0.2)?;

@@ -7,14 +7,7 @@ use railcrash_core::laws::{AxialLaw, Hinge, HingeParams, SpringDamper};
 use railcrash_core::multibody::elements::{Coupler, CouplerState, Kinematics, Loads, V3};
 
 fn hinge(limit: f64, stop: f64) -> Hinge {
-    Hinge::try_from(HingeParams {
-        centring_stiffness: 0.0,
-        friction_arm: 0.0,
-        friction_stiffness: 1.0,
-        limit_angle: limit,
-        stop_stiffness: stop,
-    })
-    .unwrap()
+    Hinge::linear(0.0, limit, stop).unwrap()
 }
 
 /// Forces and torques on base a (index 0) and base b (index 1) with b at `pitch` below a.
@@ -97,6 +90,161 @@ fn beyond_the_limit_the_stop_acts() {
     let transverse = 2.0 * moment / (2.0 - 0.01);
     assert!(((f[1].z + n * p.sin()).abs() - transverse * p.cos()).abs() < 1e-3 * transverse);
     assert!((f[0] + f[1]).norm() < 1e-6, "momentum");
+}
+
+/// A coupler of length `len` between two mounting bases held against rotation: base a
+/// fixed at the origin, base b at (-(len - squeeze) + dx, y) moving at (vx, vy). Returns the
+/// coupler's force on b (N) and the bar's yaw to base a (rad).
+#[allow(clippy::too_many_arguments)]
+fn on_b(
+    joint: &Hinge,
+    len: f64,
+    ka: f64,
+    squeeze: f64,
+    dx: f64,
+    y: f64,
+    v: (f64, f64),
+    s: &mut CouplerState,
+) -> (V3, f64) {
+    let coupler = Coupler {
+        name: "c".into(),
+        a: 0,
+        b: 1,
+        law: AxialLaw::SpringDamper(SpringDamper {
+            stiffness: ka,
+            damping: 0.0,
+        }),
+        length: len,
+        pitch: joint.clone(),
+        yaw: joint.clone(),
+        buckling: None,
+    };
+    let x = [V3::zeros(), V3::new(-(len - squeeze) + dx, y, 0.0)];
+    let r = [Matrix3::identity(); 2];
+    let v = [V3::zeros(), V3::new(v.0, v.1, 0.0)];
+    let w = [V3::zeros(); 2];
+    let kin = Kinematics {
+        x: &x,
+        r: &r,
+        v: &v,
+        w: &w,
+    };
+    let mut f = [V3::zeros(); 2];
+    let mut t = [V3::zeros(); 2];
+    coupler.apply(
+        &kin,
+        s,
+        &mut Loads {
+            f: &mut f,
+            t: &mut t,
+        },
+    );
+    (f[1], s.ends[0].yaw.angle)
+}
+
+fn lateral(joint: &Hinge, len: f64, force: f64, y: f64) -> f64 {
+    let ka = 1e10;
+    let mut s = CouplerState::default();
+    on_b(joint, len, ka, force / ka, 0.0, y, (0.0, 0.0), &mut s)
+        .0
+        .y
+}
+
+/// Lateral stiffness at b, N/m: the lateral spring's k_s less the coupler's negative
+/// stiffness, by central differences at rest.
+fn lateral_stiffness(joint: &Hinge, len: f64, force: f64, ks: f64) -> f64 {
+    let dy = 1e-6;
+    ks - (lateral(joint, len, force, dy) - lateral(joint, len, force, -dy)) / (2.0 * dy)
+}
+
+/// A nonlinear joint spring: k at small angles, stiffening beyond 1°.
+fn joint_spring(k: f64, limit: f64, stop: f64) -> Hinge {
+    Hinge::try_from(HingeParams {
+        spring: vec![
+            [0.0, 0.0],
+            [1f64.to_radians(), k * 1f64.to_radians()],
+            [0.1, 3.0 * k * 0.1],
+        ],
+        damping: 2e4,
+        limit_angle: limit,
+        stop_stiffness: stop,
+        stop_damping: 1e5,
+        friction_arm: 0.0,
+        friction_stiffness: 1e7,
+    })
+    .unwrap()
+}
+
+#[test]
+fn coupler_buckles_at_twice_the_joint_stiffness_over_length_plus_the_lateral_spring() {
+    // Closed form: the bar turns by θ = y/L at both joints; compression P does P·L·θ²/2 of
+    // work against 2·½kθ² in the joints and ½k_s·y² in the spring: P_cr = 2k/L + k_s·L.
+    let (len, k) = (2.0, 2.0e6);
+    let joint = joint_spring(k, 0.35, 1e8);
+    for ks in [0.0, 1.5e6] {
+        let expected = 2.0 * k / len + ks * len;
+        // The load at which the lateral stiffness crosses zero, by bisection.
+        let (mut lo, mut hi) = (0.5 * expected, 1.5 * expected);
+        assert!(lateral_stiffness(&joint, len, lo, ks) > 0.0);
+        assert!(lateral_stiffness(&joint, len, hi, ks) < 0.0);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if lateral_stiffness(&joint, len, mid, ks) > 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let p_cr = 0.5 * (lo + hi);
+        assert!(
+            (p_cr / expected - 1.0).abs() < 0.02,
+            "k_s = {ks}: P_cr {p_cr} N, closed form {expected} N"
+        );
+    }
+}
+
+/// Base b's motion from a 1 mm sideways offset, integrated (symplectic Euler) for `time`
+/// with a constant `force` pushing it towards a (so the bar stays loaded however far it
+/// swings) and a lateral spring `ks`: the final yaw of the bar, rad.
+fn settle(joint: &Hinge, force: f64, ks: f64, time: f64) -> f64 {
+    let (len, ka, m, dt) = (2.0, 1e9, 400.0, 1e-5);
+    let (mut dx, mut y, mut vx, mut vy) = (0.0, 1e-3, 0.0, 0.0);
+    let mut s = CouplerState::default();
+    let mut yaw = 0.0;
+    for _ in 0..(time / dt) as usize {
+        let (f, a) = on_b(joint, len, ka, force / ka, dx, y, (vx, vy), &mut s);
+        yaw = a;
+        // The axial motion is damped (4 % critical) so the push settles.
+        vx += dt * (f.x + force - 2.0 * 0.04 * (ka * m).sqrt() * vx) / m;
+        vy += dt * (f.y - ks * y) / m;
+        dx += dt * vx;
+        y += dt * vy;
+    }
+    yaw
+}
+
+#[test]
+fn below_the_critical_load_the_bar_straightens_above_it_only_the_stop_holds_it() {
+    let (len, k, ks) = (2.0, 2.0e6, 1.5e6);
+    let p_cr = 2.0 * k / len + ks * len;
+    let limit = 20f64.to_radians();
+    // A linear spring, so nothing past the critical load holds the bar short of the stop.
+    let joint = Hinge::try_from(HingeParams {
+        spring: vec![[0.0, 0.0], [1.0, k]],
+        ..joint_spring(k, limit, 5e8).params().clone()
+    })
+    .unwrap();
+    let below = settle(&joint, 0.9 * p_cr, ks, 2.0);
+    assert!(below.abs() < 1e-3 / len * 0.05, "0.9 P_cr: {below} rad");
+    let above = settle(&joint, 1.1 * p_cr, ks, 2.0);
+    // Held at the limit: past it by no more than the stop's give under the load's moment.
+    let give = 1.1 * p_cr * len * limit.sin() / 5e8;
+    assert!(
+        above > limit && above < limit + 2.0 * give,
+        "1.1 P_cr: {} deg against a {} deg stop",
+        above.to_degrees(),
+        limit.to_degrees()
+    );
 }
 
 mod wheel_rail {

@@ -211,7 +211,7 @@ pub fn hinge_response(hinge: &Hinge, angles: &[f64], axial: &[f64]) -> Response 
     let mut work = 0.0;
     for (&a, &n) in angles.iter().zip(axial) {
         work += hinge.increment_work(&h, a, n);
-        let m = hinge.update(&mut h, a, n);
+        let m = hinge.update(&mut h, a, 0.0, n);
         out.push(m, work, hinge.stored_energy(&h), 0.0);
     }
     out

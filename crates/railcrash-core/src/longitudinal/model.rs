@@ -255,6 +255,19 @@ impl Builder {
                     gap,
                 );
             }
+            // Devices between the car bodies act beside the ends' contact.
+            for (j, d) in itf.devices.iter().enumerate() {
+                let gap = non_negative(&format!("{p}.devices[{j}].gap"), d.gap)?;
+                self.element(
+                    facing,
+                    format!("{name}.{}", d.name),
+                    ElementKind::EndContact,
+                    car_nodes[i],
+                    car_nodes[i + 1],
+                    d.law.clone(),
+                    gap,
+                );
+            }
         }
         for (i, n) in car_nodes.iter().enumerate() {
             let node = &mut self.nodes[*n];

@@ -286,11 +286,11 @@ impl Axial {
 
 /// A coupler between two mounting bases: a massless bar from the hinge point of base `a`
 /// (the rear base of the car ahead) to that of base `b` (the front base of the car
-/// behind). The staged law acts along the bar; pitch and yaw hinges at both ends resist
-/// the bar's angles to each base, with friction that follows the axial compression. The
-/// hinge moments are the gradient of the hinge energy with respect to the bar direction,
-/// so they reach the bases as a couple and a pair of transverse forces that conserve
-/// momentum and do exactly the hinge's work.
+/// behind). The staged law acts along the bar; a pitch and a yaw joint at each end (a
+/// revolute joint per plane with its rotational spring, damping and stop) resist the bar's
+/// angles to each base. The joint moments are the gradient of the joint energy with
+/// respect to the bar direction, so they reach the bases as a couple and a pair of
+/// transverse forces that conserve momentum and do exactly the joint's work.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Coupler {
     pub name: String,
@@ -343,7 +343,10 @@ impl Coupler {
         let l = r.norm();
         let n = r / l;
         let d = self.length - l;
-        let rate = -n.dot(&(k.v[self.b] - k.v[self.a]));
+        let rel_v = k.v[self.b] - k.v[self.a];
+        let rate = -n.dot(&rel_v);
+        // The bar direction's rate, for the joints' damping.
+        let n_dot = (rel_v + rate * n) / l;
         let mut f = self.law.update(&mut s.h, d, rate);
         if let Some(b) = &self.buckling {
             // The drawbar's hinge yields at the load its current angle allows (the angles
@@ -373,10 +376,12 @@ impl Coupler {
             let rot = &k.r[base];
             let u = rot.transpose() * (dir * n);
             let (yaw, pitch, gy, gp) = bar_angles(&u, sigma);
+            // The bar's direction seen from the turning base: u̇ = Rᵀ(ṅ − ω × n)·dir.
+            let u_dot = rot.transpose() * (dir * (n_dot - k.w[base].cross(&n)));
             let es = &mut s.ends[end];
             let (y0, p0) = (es.yaw.angle, es.pitch.angle);
-            let my = self.yaw.update(&mut es.yaw, yaw, f);
-            let mp = self.pitch.update(&mut es.pitch, pitch, f);
+            let my = self.yaw.update(&mut es.yaw, yaw, gy.dot(&u_dot), f);
+            let mp = self.pitch.update(&mut es.pitch, pitch, gp.dot(&u_dot), f);
             work += 0.5 * (es.yaw_moment + my) * (yaw - y0)
                 + 0.5 * (es.pitch_moment + mp) * (pitch - p0);
             es.yaw_moment = my;

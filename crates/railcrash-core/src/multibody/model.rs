@@ -536,24 +536,47 @@ impl Builder<'_> {
                     .clone(),
                 buckling: itf.coupler.buckling.clone(),
             });
+            let (ba, bb) = (ca.body, cb.body);
+            let name = format!("{}-{}", ca.name, cb.name);
+            let x_face = -(i as f64 + 0.5) * car_length;
+            let p = format!("{path}.interfaces[{i}]");
             if let Some(law) = &itf.end_contact {
-                let gap = non_negative(&format!("{path}.interfaces[{i}].end_gap"), itf.end_gap)?;
-                let (ba, bb) = (ca.body, cb.body);
-                let x_face = -(i as f64 + 0.5) * car_length;
-                let pt = V3::new(x_face, 0.0, veh.coupler_height);
-                self.axial(
-                    format!("{}-{}.ends", ca.name, cb.name),
-                    AxialKind::EndContact,
-                    (ba, pt),
-                    (bb, pt),
-                    0,
-                    1.0,
-                    law.clone(),
-                    gap,
-                    1.0,
-                    veh.face_friction,
-                );
+                let gap = non_negative(&format!("{p}.end_gap"), itf.end_gap)?;
+                let half_width = match itf.end_half_width {
+                    Some(w) => positive(&format!("{p}.end_half_width"), w)?,
+                    None => positive(
+                        "vehicle.car_end.face_half_width",
+                        veh.car_end.face_half_width,
+                    )?,
+                };
+                // The end faces meet over their width: half the law at each edge, so ends
+                // that meet at an angle carry a yaw moment.
+                for (side, s) in [(1.0, "L"), (-1.0, "R")] {
+                    let pt = V3::new(x_face, side * half_width, veh.coupler_height);
+                    self.axial(
+                        format!("{name}.ends.{s}"),
+                        AxialKind::EndContact,
+                        (ba, pt),
+                        (bb, pt),
+                        0,
+                        1.0,
+                        law.clone(),
+                        gap,
+                        0.5,
+                        veh.face_friction,
+                    );
+                }
             }
+            self.devices(
+                &itf.devices,
+                &format!("{p}.devices"),
+                &format!("{name}."),
+                AxialKind::EndContact,
+                ba,
+                bb,
+                x_face,
+                0.0,
+            )?;
         }
         Ok(first)
     }
@@ -958,17 +981,20 @@ fn stable_time_step(b: &Builder) -> (f64, String) {
     for c in &b.couplers {
         let k = c.law.max_stiffness();
         let kh = c.pitch.max_stiffness().max(c.yaw.max_stiffness());
+        let ch = c.pitch.max_damping().max(c.yaw.max_damping());
+        let l2 = c.length * c.length;
         for me in [c.a, c.b] {
             rows.add(
                 me,
                 V3::zeros(),
-                k + 2.0 * kh / (c.length * c.length),
-                c.law.damping(),
+                k + 2.0 * kh / l2,
+                c.law.damping() + 2.0 * ch / l2,
                 true,
                 &c.name,
             );
             for j in 0..3 {
                 rows.kr[me][j] += 2.0 * kh;
+                rows.cr[me][j] += 2.0 * ch;
             }
         }
     }
