@@ -17,7 +17,7 @@ import time
 import railcrash
 from railcrash import presets
 from railcrash.report import reference_study
-from railcrash.study import car_body_test, hinge_restraint_map
+from railcrash.study import car_body_test, joint_map
 
 
 def median_time(fn, repeats: int) -> float:
@@ -38,7 +38,7 @@ def main() -> None:
     parts = {
         "four models": lambda: [railcrash.run(s) for s in models],
         "car-body test (both ends)": lambda: car_body_test(models[2]),
-        "hinge-restraint map (96 runs)": lambda: hinge_restraint_map(),
+        "joint map (192 runs)": lambda: joint_map(),
     }
     for label, fn in parts.items():
         print(f"  {label:<30} {median_time(fn, args.repeats):6.2f} s")

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import pytest
 
 import railcrash
@@ -34,9 +37,11 @@ def test_reference_models_are_judged_by_the_study_rules():
     assert any("sides differ by 14.6%" in a for a in c.advice)
     three = check_coupler_matching(with_buckling(s, None))
     assert any("never buckles" in a for a in three.couplers[0].advice)
-    # Model 4 with symmetric ends and a buckling load below the onset passes.
+    # Model 4 with symmetric ends, a buckling load below the onset and joints stiff enough
+    # to hold the bar straight at it (2k/L = 6 MN) passes.
     sym = s.replace(train=s.train.replace(cars=[c.replace(rear_sides=Sides()) for c in s.train.cars]))
-    ok = check_coupler_matching(with_buckling(sym, 3.9e6))
+    stiff = sym.vehicle.yaw_hinge.replace(spring=[(0.0, 0.0), (1.0, 6e6)])
+    ok = check_coupler_matching(with_buckling(sym.replace(vehicle=sym.vehicle.replace(yaw_hinge=stiff)), 3.9e6))
     assert ok.ok and "ok" in str(ok)
     assert ok.as_dict()["ok"] is True
 
@@ -100,15 +105,65 @@ def test_end_swing_matches_the_multibody_car_body_test():
         assert got["hinge_swing"] == pytest.approx(sw.hinge_offset, rel=0.05)
 
 
-def test_hinge_check_expects_a_jackknife_only_past_what_the_yaw_hinges_hold():
+def test_kink_load_with_bodies_held_in_yaw_is_twice_k_over_l_plus_the_ends_in_series():
+    """Closed form: each end on two bogies of k_b (2·k_b), the two ends in series k_s = k_b:
+    P_cr = 2k/L + k_s·L."""
+    from railcrash.design import critical_load
+
+    for k, L, kb in ((1e6, 2.0, 3.5e5), (4e6, 1.5, 1e6), (0.0, 2.0, 3.5e5)):
+        assert critical_load(k, L, kb, 8.75, 11.5, body_yaw=False) == pytest.approx(2 * k / L + kb * L, rel=1e-12)
+
+
+def test_kink_load_is_where_the_two_cars_energy_stops_being_a_minimum():
+    """An independent route to the same load: the two cars' potential energy written out
+    (bogie springs at ±s under each body, the joints' springs on the bar's angle to each
+    body, the compression's work P·L·(1 − cos φ)), its Hessian by finite differences, and
+    the load at which its smallest eigenvalue crosses zero."""
+    from railcrash.design import critical_load
+
+    k, L, kb, s, a = 1e6, 2.0, 3.5e5, 8.75, 11.5
+
+    def energy(q, p):
+        y1, p1, y2, p2 = q
+        e1, e2 = y1 - a * math.sin(p1), y2 + a * math.sin(p2)
+        phi = math.atan2(e1 - e2, L)
+        bogies = 0.5 * kb * sum((y + sgn * s * math.sin(ps)) ** 2 for y, ps in ((y1, p1), (y2, p2)) for sgn in (1, -1))
+        return bogies + 0.5 * k * ((phi - p1) ** 2 + (phi - p2) ** 2) - p * L * (1 - math.cos(phi))
+
+    def smallest(p, h=1e-4):
+        H = np.zeros((4, 4))
+        for i in range(4):
+            for j in range(4):
+                def at(di, dj):
+                    q = np.zeros(4)
+                    q[i] += di
+                    q[j] += dj
+                    return energy(q, p)
+                H[i, j] = (at(h, h) - at(h, -h) - at(-h, h) + at(-h, -h)) / (4 * h * h)
+        # Scale the rotations so both kinds of coordinate weigh alike.
+        D = np.diag([1.0, 1.0 / a, 1.0, 1.0 / a])
+        return np.linalg.eigvalsh(D @ H @ D).min()
+
+    lo, hi = 1e4, 2e7
+    assert smallest(lo) > 0 > smallest(hi)
+    for _ in range(50):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if smallest(mid) > 0 else (lo, mid)
+    assert critical_load(k, L, kb, s, a) == pytest.approx(lo, rel=1e-3)
+
+
+def test_the_kink_check_speaks_of_joint_springs_and_says_when_the_coupler_kinks():
     s = railcrash.presets.get("reference-model-3")
-    held = check_coupler_matching(s).couplers[0]
-    assert held.hinge_hold == pytest.approx(2 * s.vehicle.yaw_hinge.friction_arm)
-    assert 0 < held.hinge_offset < held.hinge_hold
-    assert not any("jackknife" in a for a in held.advice)
-    # A quarter of the friction arm: the same ends now swing the hinges past the hold.
-    weak = s.replace(vehicle=s.vehicle.replace(yaw_hinge=s.vehicle.yaw_hinge.replace(friction_arm=0.0025)))
-    c = check_coupler_matching(weak).couplers[0]
-    assert c.hinge_offset > c.hinge_hold and any("jackknife" in a for a in c.advice)
+    c = check_coupler_matching(s).couplers[0]
+    k = s.vehicle.yaw_hinge.initial_stiffness
+    assert c.kink.joint_stiffness == k and c.check_force == pytest.approx(4.994e6)
+    # Free bodies are softer than held ones, and the joints alone already give 2k/L.
+    assert 2 * k / 2.0 < c.kink.critical_load < c.kink.held_load
+    assert c.kinks and any("kinks" in a for a in c.advice)
+    assert not any("friction" in a for a in c.advice)
+    # Joints stiff enough that 2k/L alone exceeds the buckling load: no kink.
+    stiff = s.vehicle.yaw_hinge.replace(spring=[(0.0, 0.0), (1.0, 6e6)])
+    c = check_coupler_matching(s.replace(vehicle=s.vehicle.replace(yaw_hinge=stiff))).couplers[0]
+    assert not c.kinks and not any("kinks" in a for a in c.advice)
     sym = s.replace(train=s.train.replace(cars=[c.replace(rear_sides=Sides()) for c in s.train.cars]))
-    assert check_coupler_matching(sym).couplers[0].hinge_offset == 0.0
+    assert check_coupler_matching(sym).couplers[0].joint_offset == 0.0

@@ -28,17 +28,20 @@ def test_study_writes_the_report_figures_and_numbers(tmp_path, capsys):
     assert any(f.startswith("Models that derail") for f in doc["findings"])
     assert any("plastic onset" in f for f in doc["findings"])
     assert sum(f.startswith("Interface load") for f in doc["findings"]) == 1
-    # The hinge-restraint map: every model at every combination, with and without the car
-    # bodies meeting, in the numbers, the findings and the report.
-    assert len(doc["hinge_restraint_map"]) == 4 * 4 * 3 * 2
-    assert sum(f.startswith("Hinge-restraint map") for f in doc["findings"]) == 2
-    assert "Hinge-restraint map" in html and "Hinge check" in html
+    # The joint map: every model at every joint spring, end gap and seed sign, in the
+    # numbers, the findings and the report.
+    from railcrash.study import END_GAPS, JOINT_STIFFNESSES, SEEDS
+
+    assert len(doc["joint_map"]) == 4 * len(JOINT_STIFFNESSES) * len(END_GAPS) * len(SEEDS)
+    assert sum(f.startswith("Joint map") for f in doc["findings"]) == len(END_GAPS)
+    assert "Joint map" in html and "Kink check" in html and "friction" not in html
+    assert any(f.startswith("Coupler pitch at buckling onset") and "0.79–1.84°" in f for f in doc["findings"])
     assert "Design recommendation" in capsys.readouterr().out
 
 
 def test_study_set_changes_every_model_and_is_recorded(tmp_path):
-    """``--set`` reaches the runs, the car-body test and the hinge check: with the lateral
-    pivot doubled, the hinge check's swing doubles (it is pivot × turn of the same crush)
+    """``--set`` reaches the runs, the car-body test and the coupler check: with the lateral
+    pivot doubled, the check's joint offset doubles (it is pivot × turn of the same crush)
     and the car-body test's swing is 1 m × its turn."""
     pytest.importorskip("matplotlib")
     import railcrash
@@ -50,7 +53,7 @@ def test_study_set_changes_every_model_and_is_recorded(tmp_path):
     assert doc["inputs"] == {"vehicle.car_end.lateral_pivot": 1.0}
     at = doc["car_body_test"]["rear"]["at_4994_kN"]
     assert at["hinge_swing"] == pytest.approx(1.0 * at["turn"], rel=1e-12)
-    before = check_coupler_matching(railcrash.presets.get("reference-model-3")).couplers[1].hinge_offset
-    assert doc["matching"]["couplers"][1]["hinge_offset"] == pytest.approx(2 * before, rel=1e-9)
+    before = check_coupler_matching(railcrash.presets.get("reference-model-3")).couplers[1].joint_offset
+    assert doc["matching"]["couplers"][1]["joint_offset"] == pytest.approx(2 * before, rel=1e-9)
     assert "vehicle.car_end.lateral_pivot = 1" in (out / "report.html").read_text()
     assert main(["study", "reference", "--out", str(out), "--set", "vehicle.car_end.lateral_pivt=1"]) == 2

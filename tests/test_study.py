@@ -80,17 +80,20 @@ MODELS = [1, 2, 3, 4]
 @pytest.mark.parametrize("n", MODELS)
 def test_buckling_direction_follows_the_weak_side_not_the_seed(n):
     """The same result for every front-half car with a +1 mm, a −1 mm and no seeded
-    imperfection: it buckles the same way each time, the weak rear ends deciding it, or it
-    stays in line each time (keeps its seed and grows by less than the seed again)."""
+    imperfection: its lateral buckling within the seed twice over plus 20 %, and a car that
+    buckles clearly (more than five times the seed in every run) buckles the same way each
+    time, the weak rear ends deciding it."""
     from railcrash.vehicle import Imperfection
 
     seed = 1e-3
     s = railcrash.presets.get(f"reference-model-{n}")
-    outcomes = []
-    for imp in ([], [Imperfection(car="M2", lateral=seed)], [Imperfection(car="M2", lateral=-seed)]):
-        sm = railcrash.run(s.replace(imperfections=imp)).summary()
-        outcomes.append(["in line" if c["lateral_buckling"] < 2 * seed else c["lateral_buckling_sign"] for c in sm["cars"][:5]])
-    assert outcomes[0] == outcomes[1] == outcomes[2]
+    runs = [railcrash.run(s.replace(imperfections=imp)).summary()["cars"][:5]
+            for imp in ([], [Imperfection(car="M2", lateral=seed)], [Imperfection(car="M2", lateral=-seed)])]
+    for cars in zip(*runs):
+        mags = [c["lateral_buckling"] for c in cars]
+        assert max(mags) - min(mags) <= 2 * seed + 0.2 * max(mags), (cars[0]["name"], mags)
+        if min(mags) > 5 * seed:
+            assert len({c["lateral_buckling_sign"] for c in cars}) == 1, (cars[0]["name"], mags)
 
 
 @pytest.mark.parametrize("n", MODELS)
@@ -118,35 +121,42 @@ def test_models_1_and_4_stay_on_the_rails_and_buckle_less_than_a_tenth_of_model_
 
 
 @pytest.fixture(scope="module")
-def hinge_map():
-    from railcrash.study import hinge_restraint_map
+def corner():
+    """A corner of the joint map: Models 3 and 4, free and very stiff yaw joints, car bodies
+    that never meet and ones that meet at the presets' gap, both seed signs."""
+    from railcrash.study import joint_map
 
-    return {(p.model, p.friction_arm, p.lateral_pivot, p.end_contact): p for p in hinge_restraint_map(models=(1, 3, 4))}
+    pts = joint_map(models=(3, 4), joint_stiffnesses=(0.0, 20e6), end_gaps=(None, 0.6))
+    return {(p.model, p.joint_stiffness, p.end_gap, p.seed): p for p in pts}
 
 
-def test_the_hinge_restraint_decides_how_far_the_train_buckles(hinge_map):
-    """Over the map of yaw-hinge friction arm × lateral pivot × car bodies meeting or not:
-    wherever Model 1 or 4 buckles in a sawtooth or derails, Model 3 (the 4994 kN coupler)
-    does too, and derails at least as many wheelsets; with the car bodies meeting (the
-    presets) Model 3 buckles at least as far as 1 and 4 everywhere; the least restrained
-    hinges on the longest swing buckle further than the most restrained on the shortest;
-    and nothing buckles in a sawtooth where the quasi-static hinge check says the hinges
-    hold."""
-    from railcrash.study import FRICTION_ARMS, LATERAL_PIVOTS
+def test_free_joints_without_end_contact_derail_model_3_and_very_stiff_joints_do_not(corner):
+    """The mode is the coupler kinking between its joints: with free joints and nothing
+    between the car bodies it is a mechanism under any compression (it derails Model 3
+    whichever way it is seeded); joints stiff enough that 2k/L (20 MN) is far above the
+    4994 kN buckling load hold the train in line."""
+    for seed in (1e-3, -1e-3):
+        free, stiff = corner[(3, 0.0, None, seed)], corner[(3, 20e6, None, seed)]
+        assert free.derailed > 0 and free.kink_load < free.check_force, seed
+        assert stiff.derailed == 0 and stiff.kink_load > stiff.check_force, seed
+        assert stiff.lateral_buckling < 0.1 * free.lateral_buckling, seed
 
-    for contact in (True, False):
-        for a in FRICTION_ARMS:
-            for l in LATERAL_PIVOTS:
-                m3 = hinge_map[(3, a, l, contact)]
-                for n in (1, 4):
-                    other = hinge_map[(n, a, l, contact)]
-                    assert m3.sawtooth or not other.sawtooth, (n, a, l, contact)
-                    assert other.derailed <= m3.derailed, (n, a, l, contact)
-                    if contact:
-                        assert other.lateral_buckling <= m3.lateral_buckling, (n, a, l)
-        loose = hinge_map[(3, min(FRICTION_ARMS), max(LATERAL_PIVOTS), contact)]
-        tight = hinge_map[(3, max(FRICTION_ARMS), min(LATERAL_PIVOTS), contact)]
-        assert loose.lateral_buckling > tight.lateral_buckling, contact
-    for p in hinge_map.values():
-        if p.end_contact and p.hinge_offset < p.hinge_hold:
-            assert not p.sawtooth, p
+
+def test_the_seed_sign_mirrors_the_outcome_not_decides_it(corner):
+    """Whether a point derails does not depend on the seed's sign anywhere in the corner;
+    where the coupler check says the joints hold the bar straight, neither does how far it
+    buckles (within 10 %). Where they do not (free joints) the faces stop a mechanism whose
+    amplitude the seed sets: that is what the map's seed axis shows."""
+    for (n, k, gap, seed), p in corner.items():
+        if seed > 0:
+            q = corner[(n, k, gap, -seed)]
+            assert (p.derailed > 0) == (q.derailed > 0), (n, k, gap)
+            if p.kink_load > p.check_force:
+                assert p.lateral_buckling == pytest.approx(q.lateral_buckling, rel=0.1, abs=2e-3), (n, k, gap)
+
+
+def test_meeting_car_bodies_hold_what_free_joints_let_go(corner):
+    """Car bodies meeting at the presets' 0.6 m gap: their end faces hold neighbouring ends
+    together, so the same free joints buckle Model 3 less than without them."""
+    for seed in (1e-3, -1e-3):
+        assert corner[(3, 0.0, 0.6, seed)].lateral_buckling < corner[(3, 0.0, None, seed)].lateral_buckling

@@ -277,10 +277,10 @@ def cmd_study(args: argparse.Namespace) -> int:
         try:
             values[path.strip()] = float(text)
         except ValueError:
-            raise ScenarioError(f"--set {item!r}: expected PATH=NUMBER (SI units), e.g. vehicle.yaw_hinge.friction_arm=0.0075") from None
+            raise ScenarioError(f"--set {item!r}: expected PATH=NUMBER (SI units), e.g. vehicle.car_end.lateral_pivot=1.0") from None
     doc = reference_study(args.out, values)
-    print(f"reference study: 4 models, the car-body test and the hinge-restraint map "
-          f"({len(doc['hinge_restraint_map'])} runs) in {doc['wall_time']:.2f} s; wrote {args.out}/report.html")
+    print(f"reference study: 4 models, the car-body test and the joint map "
+          f"({len(doc['joint_map'])} runs) in {doc['wall_time']:.2f} s; wrote {args.out}/report.html")
     for f in doc["findings"]:
         print(f"  - {f}")
     return 0

@@ -2,12 +2,15 @@
 below the load at which the car-body ends it pushes on start to deform plastically, and the
 two sides of a car-body end should be equally strong.
 
-Why the second rule matters, in the multibody model's mechanics: a compressed end whose
-halves differ crushes more on its weak side, so its mounting base turns and the coupler's
-hinge swings toward that side (``end_swing``). The coupler's yaw hinges carry a friction
-moment μr·N each, so a bar under compression N holds its two hinge points laterally apart by
-up to 2·μr whatever N is (N·Δ ≤ 2·μr·N); past that it jackknifes and pushes the cars
-sideways. ``check_coupler_matching`` compares the two.
+Why the coupler kinks, in the multibody model's mechanics: a bar of length L under
+compression P between two joints has a negative lateral stiffness P/L. Its joints' rotational
+springs (k each, against the bar's angle to its base) and the car ends' lateral stiffness to
+the ground resist: with the car bodies held, the bar kinks at P_cr = 2k/L + k_s·L (k_s the
+two ends' lateral stiffness in series). The car bodies are not held: they slide and yaw on
+their suspensions and take the joints' bases with them, so ``kink_load`` solves the two
+neighbouring cars' static stability (``critical_load``). Above it the bar kinks until the
+car bodies meet or the joint's stop holds it. A weak end's unequal crush turns its base
+(``end_swing``): the imperfection that decides which way.
 """
 
 from __future__ import annotations
@@ -20,10 +23,10 @@ import numpy as np
 
 from .laws import AxialLaw, PiecewiseLinear, StagedCoupler
 from .scenario import Car, Scenario
-from .vehicle import Sides
+from .vehicle import Sides, Vehicle
 
-__all__ = ["EndCheck", "EndSwing", "CouplerCheck", "MatchingReport", "check_coupler_matching", "end_max_load", "end_swing",
-           "plastic_onset"]
+__all__ = ["EndCheck", "EndSwing", "KinkCheck", "CouplerCheck", "MatchingReport", "bogie_lateral_stiffness",
+           "check_coupler_matching", "critical_load", "end_max_load", "end_swing", "kink_check", "plastic_onset"]
 
 
 def plastic_onset(law: AxialLaw | None, scale: float = 1.0) -> float | None:
@@ -95,10 +98,10 @@ def end_swing(
     The end is the multibody model's: a left and a right half at ±``half_spacing`` (m), each
     carrying ½·strength × ``law`` (loading curve), and a lateral hold ``pivot`` (m) inward
     about which the base turns. The halves' forces sum to ``force`` and balance, about the
-    centre line, the friction moment of the coupler's yaw hinge (``hinge_moment``, N·m),
-    which resists the turn; each half's crush is where its loading curve reaches its force.
+    centre line, a moment ``hinge_moment`` (N·m) that resists the turn (the coupler joint's,
+    where it is known); each half's crush is where its loading curve reaches its force.
     """
-    # The hinge resists the turn, so the half that would crush more carries less; equal
+    # The moment resists the turn, so the half that would crush more carries less; equal
     # halves do not turn and leave it nothing to resist.
     hold = 0.0 if sides.left == sides.right else min(abs(hinge_moment) / (2.0 * half_spacing), 0.5 * force)
     f_left = 0.5 * force + (hold if sides.right < sides.left else -hold)
@@ -124,6 +127,23 @@ class EndCheck:
 
 
 @dataclass(frozen=True)
+class KinkCheck:
+    """Static stability of one coupler against kinking sideways between its joints."""
+
+    joint_stiffness: float
+    """The yaw joints' spring at small angles, N·m/rad (each end)."""
+    length: float
+    """Bar length between the joints, m."""
+    end_stiffness: float
+    """Lateral stiffness of each car end to the ground with the car body held in yaw, N/m:
+    its bogies' secondary and primary suspensions in series, the wheelsets held by the rails."""
+    held_load: float
+    """2k/L + k_s·L: the kink load with both car bodies held in yaw, N."""
+    critical_load: float
+    """The kink load with the two car bodies free to slide and yaw on their bogies, N."""
+
+
+@dataclass(frozen=True)
 class CouplerCheck:
     name: str
     buckling_load: float | None
@@ -132,13 +152,18 @@ class CouplerCheck:
     ok: bool
     advice: list[str] = field(default_factory=list)
     check_force: float | None = None
-    """Force at which the hinges are checked, N: the buckling load, or for a law that never
+    """Force at which the coupler is checked, N: the buckling load, or for a law that never
     buckles what the weaker end can carry."""
-    hinge_offset: float | None = None
-    """Lateral distance the two ends' turns put between the coupler's hinge points at
-    ``check_force``, m (inf: an end gives way first)."""
-    hinge_hold: float | None = None
-    """Largest such distance the yaw hinges' friction holds, 2·μr, m."""
+    kink: KinkCheck | None = None
+    """The coupler's kink load against ``check_force``."""
+    joint_offset: float | None = None
+    """Lateral distance the two ends' turns put between the coupler's joints at
+    ``check_force``, m (inf: an end gives way first): the imperfection the kink grows from."""
+
+    @property
+    def kinks(self) -> bool:
+        """Whether the check force exceeds the kink load."""
+        return self.kink is not None and self.check_force is not None and self.check_force > self.kink.critical_load
 
 
 @dataclass(frozen=True)
@@ -158,13 +183,11 @@ class MatchingReport:
         lines = [f"coupler matching: {'ok' if self.ok else 'changes needed'}"]
         for c in self.couplers:
             fb = "none (three-stage)" if c.buckling_load is None else f"{c.buckling_load / 1e3:,.0f} kN"
-            hinge = ""
-            if c.hinge_offset is not None and math.isinf(c.hinge_offset) and c.check_force is not None:
-                hinge = f"; an end gives way before {c.check_force / 1e3:,.0f} kN"
-            elif c.hinge_offset is not None and c.hinge_hold is not None and c.check_force is not None:
-                hinge = (f"; at {c.check_force / 1e3:,.0f} kN the ends put the hinges {c.hinge_offset * 1e3:.1f} mm apart, "
-                         f"the yaw hinges hold {c.hinge_hold * 1e3:.1f} mm")
-            lines.append(f"  {c.name}: buckling load {fb}{hinge}")
+            kink = ""
+            if c.kink is not None and c.check_force is not None:
+                kink = (f"; kink load {c.kink.critical_load / 1e3:,.0f} kN against {c.check_force / 1e3:,.0f} kN "
+                        f"(joints {c.kink.joint_stiffness / 1e6:g} MN·m/rad)")
+            lines.append(f"  {c.name}: buckling load {fb}{kink}")
             for a in c.advice:
                 lines.append(f"    - {a}")
         return "\n".join(lines)
@@ -196,29 +219,85 @@ def _end(car: Car, end: str) -> EndCheck:
     )
 
 
-def _hinge_offset(scenario: Scenario, i: int, force: float) -> tuple[float, float]:
-    """(distance the two ends' turns put between interface ``i``'s hinge points at
-    ``force``, what its yaw hinges hold), m."""
-    t, veh = scenario.train, scenario.vehicle
-    itf = t.interfaces[i]
-    arm = (itf.coupler.yaw_hinge or veh.yaw_hinge).friction_arm
-    ce = veh.car_end
+def _joint_offset(scenario: Scenario, i: int, force: float) -> float:
+    """Distance the two ends' turns put between interface ``i``'s joints at ``force``, m."""
+    t, ce = scenario.train, scenario.vehicle.car_end
     y = []
     for car, end in ((t.cars[i], "rear"), (t.cars[i + 1], "front")):
         law, sides = _structure(car, end)
         if law is None:
             y.append(0.0)
             continue
-        sw = end_swing(law, sides, ce.half_spacing, ce.lateral_pivot, force, arm * force)
+        sw = end_swing(law, sides, ce.half_spacing, ce.lateral_pivot, force)
         y.append(-sw.hinge_offset)  # toward the right: −y, in the track's frame for either end
-    return abs(y[0] - y[1]), 2.0 * arm
+    return abs(y[0] - y[1])
+
+
+def bogie_lateral_stiffness(vehicle: Vehicle) -> float:
+    """Lateral stiffness of a car body on one bogie to the ground, N/m: two air springs in
+    series with four axle boxes, the wheelsets held by the rails."""
+    return 1.0 / (1.0 / (2.0 * vehicle.secondary.ky) + 1.0 / (4.0 * vehicle.primary.ky))
+
+
+def critical_load(k: float, length: float, k_bogie: float, bogie_half_spacing: float, end_distance: float,
+                  body_yaw: bool = True) -> float:
+    """Compression at which a coupler of ``length`` (m) with yaw joints of stiffness ``k``
+    (N·m/rad) kinks between two car bodies, N.
+
+    Each body stands on two bogies of lateral stiffness ``k_bogie`` (N/m) at ±``bogie_half_spacing``
+    (m) and carries the joint's base rigidly ``end_distance`` (m) from its centre. With
+    bodies free to slide (y) and yaw (ψ), the bar turns by φ = (e₁ − e₂)/L between the bases'
+    lateral positions e, each joint by φ − ψ, and the compression does P·L·φ²/2 of work: the
+    load at which the stiffness matrix K − P·L·g·gᵀ (φ = g·q) first loses its positivity,
+    P_cr = 1 / (L·gᵀK⁻¹g). ``body_yaw=False`` holds the bodies in yaw: 2k/L + k_s·L.
+    """
+    s, a, L = bogie_half_spacing, end_distance, length
+    # q = (y1, ψ1, y2, ψ2): car 1's rear end at −a, car 2's front end at +a from its centre.
+    e1 = np.array([1.0, -a, 0.0, 0.0])
+    e2 = np.array([0.0, 0.0, 1.0, a])
+    g = (e1 - e2) / L
+    yaw1 = np.array([0.0, 1.0, 0.0, 0.0])
+    yaw2 = np.array([0.0, 0.0, 0.0, 1.0])
+    bogies = 2.0 * k_bogie * np.diag([1.0, s * s, 1.0, s * s])
+    joints = k * (np.outer(g - yaw1, g - yaw1) + np.outer(g - yaw2, g - yaw2))
+    K = bogies + joints
+    if not body_yaw:
+        keep = [0, 2]
+        K, g = K[np.ix_(keep, keep)], g[keep]
+    return float(1.0 / (L * g @ np.linalg.solve(K, g)))
+
+
+def _joint_stiffness_for(scenario: Scenario, i: int, load: float) -> float:
+    """The yaw-joint spring at which interface ``i``'s kink load reaches ``load``, N·m/rad."""
+    veh = scenario.vehicle
+    L = scenario.train.interfaces[i].coupler.length
+    kb, s, a = bogie_lateral_stiffness(veh), 0.5 * veh.bogie_spacing, 0.5 * (veh.car_length - L)
+    lo, hi = 0.0, load * L  # 2k/L alone reaches the load at k = load·L/2
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if critical_load(mid, L, kb, s, a) < load else (lo, mid)
+    return hi
+
+
+def kink_check(scenario: Scenario, i: int) -> KinkCheck:
+    """The kink load of interface ``i``'s coupler from the vehicle data."""
+    veh = scenario.vehicle
+    c = scenario.train.interfaces[i].coupler
+    k = (c.yaw_hinge or veh.yaw_hinge).initial_stiffness
+    kb = bogie_lateral_stiffness(veh)
+    s, a = 0.5 * veh.bogie_spacing, 0.5 * (veh.car_length - c.length)
+    end = 2.0 * kb / (1.0 + (a / s) ** 2)  # a force at the end slides and turns the body
+    return KinkCheck(
+        joint_stiffness=k, length=c.length, end_stiffness=end,
+        held_load=2.0 * k / c.length + 0.5 * 2.0 * kb * c.length,
+        critical_load=critical_load(k, c.length, kb, s, a),
+    )
 
 
 def check_coupler_matching(scenario: Scenario, side_tolerance: float = 0.02) -> MatchingReport:
     """Compare each coupler's buckling load with the plastic onset of the two car-body ends
-    it pushes on, each end's left/right strength difference, and how far the ends' unequal
-    crush swings the coupler's hinges apart against what its yaw hinges hold; say what to
-    change."""
+    it pushes on, each end's left/right strength difference, and its kink load (joints and
+    suspensions) with the force it must carry; say what to change."""
     t = scenario.train
     out = []
     for i, itf in enumerate(t.interfaces):
@@ -244,19 +323,22 @@ def check_coupler_matching(scenario: Scenario, side_tolerance: float = 0.02) -> 
             )
         caps = [e.max_load for e in ends if e.max_load is not None]
         check = fb if fb is not None else (min(caps) if caps else None)
-        offset = hold = None
-        if check is not None:
-            offset, hold = _hinge_offset(scenario, i, check)
+        offset = kink = None
+        if check is not None and scenario.vehicle is not None:
+            offset = _joint_offset(scenario, i, check)
+            kink = kink_check(scenario, i)
             if math.isinf(offset):
                 advice.append(
                     f"the weaker half of an end gives way before the ends carry {check / 1e3:,.0f} kN: "
-                    "its mounting base turns without limit and the coupler jackknifes"
+                    "its mounting base turns without limit and the coupler kinks"
                 )
-            elif offset > hold:
+            elif check > kink.critical_load:
+                need = _joint_stiffness_for(scenario, i, check)
                 advice.append(
-                    f"at {check / 1e3:,.0f} kN the ends' unequal crush puts the coupler's hinges "
-                    f"{offset * 1e3:.1f} mm apart, more than its yaw hinges hold ({hold * 1e3:.1f} mm): "
-                    "expect it to jackknife and the cars to buckle sideways"
+                    f"at {check / 1e3:,.0f} kN the coupler kinks: its joints ({kink.joint_stiffness / 1e6:g} MN·m/rad) "
+                    f"and the car ends' suspensions hold it straight only up to {kink.critical_load / 1e3:,.0f} kN; "
+                    "unless the car bodies meet first, expect the cars to buckle sideways (joints stiffer than about "
+                    f"{need / 1e6:.1f} MN·m/rad, or a buckling load below {kink.critical_load / 1e3:,.0f} kN, hold it)"
                 )
         for e in ends:
             if e.side_difference > side_tolerance:
@@ -265,5 +347,5 @@ def check_coupler_matching(scenario: Scenario, side_tolerance: float = 0.02) -> 
                     "(the weaker side yields first and steers the coupler toward it)"
                 )
         out.append(CouplerCheck(name=f"{a.name}-{b.name}", buckling_load=fb, ends=ends, ok=not advice, advice=advice,
-                                check_force=check, hinge_offset=offset, hinge_hold=hold))
+                                check_force=check, kink=kink, joint_offset=offset))
     return MatchingReport(out)

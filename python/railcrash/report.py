@@ -1,8 +1,8 @@
 """The reference study, run and reported: ``railcrash study reference --out DIR``.
 
 Runs the study's four coupler models (presets ``reference-model-1`` … ``-4``), the
-quasi-static car-body test and the hinge-restraint map (the models again over the
-estimates that decide the lateral buckling), and writes ``DIR/report.html`` (self-contained: the figures are
+quasi-static car-body test and the joint map (the models again over the unknowns that
+decide the lateral outcome: joint spring, end gap, seed sign), and writes ``DIR/report.html`` (self-contained: the figures are
 embedded), the figures as PNG and the numbers as ``DIR/study.json``. The findings are
 generated from the numbers; nothing is keyed to a model's name. ``values`` (``--set
 PATH=VALUE``) changes fields of every model, e.g. component data that replaces an estimate.
@@ -25,7 +25,7 @@ from . import presets
 from ._io import write_bytes_atomic, write_text_atomic
 from .design import check_coupler_matching
 from .run import run
-from .study import MapPoint, car_body_test, hinge_restraint_map
+from .study import MapPoint, car_body_test, joint_map
 from .sweep import with_values
 
 __all__ = ["reference_study"]
@@ -152,7 +152,7 @@ def _model_numbers(r: Any) -> dict[str, Any]:
     }
 
 
-def _findings(numbers: dict[int, Any], matching: Any, hinge_map: list[MapPoint], end_capacity: float) -> list[str]:
+def _findings(numbers: dict[int, Any], matching: Any, points: list[MapPoint], end_capacity: float) -> list[str]:
     out = []
     derailing = [n for n, m in numbers.items() if m["derailed"]]
     out.append(
@@ -179,20 +179,24 @@ def _findings(numbers: dict[int, Any], matching: Any, hinge_map: list[MapPoint],
     m1 = [c["onset"]["force"] for c in numbers[1]["couplers"] if c["onset"]]
     if m1:
         out.append(f"Model 1's couplers buckle at {min(m1) / 1e3:,.0f}–{max(m1) / 1e3:,.0f} kN, below the 4994 kN design value.")
-    hinged = [c for c in matching.couplers if c.hinge_offset is not None and c.hinge_hold is not None]
-    if hinged:
-        c = max(hinged, key=lambda c: c.hinge_offset)
-        if math.isinf(c.hinge_offset):
-            out.append(f"Hinge check (Model 3's train): at {c.name} an end gives way before {c.check_force / 1e3:,.0f} kN.")
-        else:
-            verdict = "more than" if c.hinge_offset > c.hinge_hold else "less than"
-            out.append(
-                f"Hinge check (Model 3's train): at {c.check_force / 1e3:,.0f} kN the weak ends' unequal crush puts the "
-                f"coupler's hinges {c.hinge_offset * 1e3:.1f} mm apart, {verdict} the {c.hinge_hold * 1e3:.1f} mm its yaw "
-                "hinges' friction holds (2 × friction arm): "
-                + ("the coupler should jackknife." if c.hinge_offset > c.hinge_hold else
-                   "the coupler stays straight, which is why the train stays in line at these estimates.")
-            )
+    kinked = [c for c in matching.couplers if c.kink is not None and c.check_force is not None]
+    if kinked:
+        c = min(kinked, key=lambda c: c.kink.critical_load / c.check_force)
+        k = c.kink
+        verdict = ("the coupler kinks unless the car bodies meet first" if c.kinks else
+                   "the coupler stays straight")
+        out.append(
+            f"Kink check (Model 3's train, {c.name}): a {k.length:g} m coupler whose yaw joints have "
+            f"{k.joint_stiffness / 1e6:g} MN·m/rad holds straight up to {k.critical_load / 1e3:,.0f} kN with the car "
+            f"bodies free to slide and yaw on their bogies ({k.held_load / 1e3:,.0f} kN with them held: 2k/L + k_s·L), "
+            f"against the {c.check_force / 1e3:,.0f} kN it must carry: {verdict}."
+        )
+    onset_pitch = [abs(c["onset"]["pitch_deg"]) for m in numbers.values() for c in m["couplers"] if c["onset"]]
+    if onset_pitch:
+        out.append(
+            f"Coupler pitch at buckling onset: {min(onset_pitch):.2f}–{max(onset_pitch):.2f}° over the models "
+            "(the study's refined coupler: 0.79–1.84°)."
+        )
     n_max, load = max(((n, max(c["max_interface_load"] for c in m["couplers"])) for n, m in numbers.items()),
                       key=lambda t: t[1])
     if load > 1.001 * end_capacity:
@@ -205,7 +209,7 @@ def _findings(numbers: dict[int, Any], matching: Any, hinge_map: list[MapPoint],
     else:
         out.append(f"Interface load: at most {load / 1e3:,.0f} kN (Model {n_max}), within the {end_capacity / 1e3:,.0f} kN "
                    "the car-body test's weaker end carries.")
-    out.extend(_map_findings(hinge_map))
+    out.extend(_map_findings(points))
     out.append(
         "Design recommendation (the study's rules, checked on these inputs): keep each coupler's actual buckling load "
         "below the load at which the car body starts to deform plastically, and make both sides of every car-body end "
@@ -214,71 +218,70 @@ def _findings(numbers: dict[int, Any], matching: Any, hinge_map: list[MapPoint],
     return out
 
 
-def _study_like(points: list[MapPoint], contact: bool) -> tuple[list[tuple[float, float]], list[tuple[float, float]]]:
-    """The (friction arm, pivot) combinations at which the map shows the study's findings:
-    Models 2 and 3 buckle in a sawtooth and Models 1 and 4 do not; and those at which
-    moreover Models 2 and 3 derail a wheelset of the second car while 1 and 4 derail none
-    and buckle less than a tenth as far as Model 3."""
-    at = {(p.model, p.friction_arm, p.lateral_pivot): p for p in points if p.end_contact == contact}
-    combos = sorted({(a, l) for _, a, l in at})
-    models = {n for n, _, _ in at}
-    if not {1, 2, 3, 4} <= models:
-        return [], []
-    saw, full = [], []
+def _gap(g: float | None) -> str:
+    return "never" if g is None else f"{g:g} m"
+
+
+def _study_like(points: list[MapPoint], gap: float | None) -> list[float]:
+    """The joint springs at which, for car bodies meeting at ``gap`` and with both seed
+    signs, the map shows the study's finding: Models 2 and 3 derail a wheelset of the
+    second car while Models 1 and 4 derail none."""
+    at = {(p.model, p.joint_stiffness, p.seed): p for p in points if p.end_gap == gap}
+    if not {1, 2, 3, 4} <= {n for n, _, _ in at}:
+        return []
     second = presets.CAR_NAMES[1] + "-"
-    for a, l in combos:
-        p = {n: at[(n, a, l)] for n in (1, 2, 3, 4)}
-        if p[2].sawtooth and p[3].sawtooth and not p[1].sawtooth and not p[4].sawtooth:
-            saw.append((a, l))
-            if (all(any(w.startswith(second) for w in p[n].derailed_wheelsets) for n in (2, 3))
-                    and p[1].derailed == p[4].derailed == 0
-                    and max(p[1].lateral_buckling, p[4].lateral_buckling) < 0.1 * p[3].lateral_buckling):
-                full.append((a, l))
-    return saw, full
+    out = []
+    for k in sorted({k for _, k, _ in at}):
+        seeds = sorted({sd for n, kk, sd in at if kk == k})
+        p = {(n, sd): at[(n, k, sd)] for n in (1, 2, 3, 4) for sd in seeds}
+        if all(any(w.startswith(second) for w in p[(n, sd)].derailed_wheelsets) for n in (2, 3) for sd in seeds) and \
+                all(p[(n, sd)].derailed == 0 for n in (1, 4) for sd in seeds):
+            out.append(k)
+    return out
 
 
 def _map_findings(points: list[MapPoint]) -> list[str]:
-    """What the hinge-restraint map shows, from its numbers."""
+    """What the joint map shows, from its numbers."""
     if not points:
         return []
     out = []
-    fmt = lambda combos: ", ".join(f"{a * 1e3:g} mm / {l:g} m" for a, l in combos)  # noqa: E731
-    for contact in sorted({p.end_contact for p in points}, reverse=True):
-        mine = [p for p in points if p.end_contact == contact]
-        n_combos = len({(p.friction_arm, p.lateral_pivot) for p in mine})
-        saw, full = _study_like(points, contact)
-        where = "car bodies meeting at their end gap" if contact else "car bodies never meeting"
-        line = f"Hinge-restraint map, {where}: "
-        line += (f"Models 2 and 3 buckle in a sawtooth while Models 1 and 4 stay in line at {len(saw)} of {n_combos} "
-                 f"combinations of yaw-hinge friction arm / lateral pivot ({fmt(saw)})" if saw
-                 else f"no combination of the {n_combos} separates Models 2 and 3 from Models 1 and 4")
-        line += (f"; all the study's findings (Models 2 and 3 derail the second car, Models 1 and 4 derail nothing and "
-                 f"buckle less than a tenth as far) at {fmt(full)}" if full else "; none derails only Models 2 and 3")
+    for gap in sorted({p.end_gap for p in points}, key=lambda g: math.inf if g is None else g):
+        mine = [p for p in points if p.end_gap == gap]
+        where = "car bodies never meeting" if gap is None else f"car bodies meeting after {gap:g} m"
+        study = _study_like(points, gap)
         derailing = sorted({p.model for p in mine if p.derailed})
-        worst = max(mine, key=lambda p: p.max_y_over_q)
-        line += (f". Models that derail anywhere: {', '.join(map(str, derailing)) or 'none'}; largest Y/Q "
-                 f"{worst.max_y_over_q:.2f}, largest wheel lift {max(p.max_wheel_lift for p in mine) * 1e3:.0f} mm.")
+        split = [k for k in sorted({p.joint_stiffness for p in mine})
+                 if len({p.derailed > 0 for p in mine if p.joint_stiffness == k and p.model in (2, 3)}) > 1]
+        line = (f"Joint map, {where}: models that derail somewhere: {', '.join(map(str, derailing)) or 'none'}; "
+                + (f"Models 2 and 3 derail the second car and Models 1 and 4 nothing, for either seed sign, at joint "
+                   f"springs {', '.join(f'{k / 1e6:g}' for k in study)} MN·m/rad" if study
+                   else "no joint spring gives the study's split (Models 2 and 3 derail, 1 and 4 do not)")
+                + (f"; the outcome depends on the seed at {', '.join(f'{k / 1e6:g}' for k in split)} MN·m/rad" if split else "")
+                + f". Largest Y/Q {max(p.max_y_over_q for p in mine):.2f}, wheel lift "
+                f"{max(p.max_wheel_lift for p in mine) * 1e3:.0f} mm.")
         out.append(line)
     return out
 
 
 def _map_tables(points: list[MapPoint]) -> list[str]:
     parts = []
-    pivots = sorted({p.lateral_pivot for p in points})
-    arms = sorted({p.friction_arm for p in points})
-    at = {(p.model, p.friction_arm, p.lateral_pivot, p.end_contact): p for p in points}
-    for contact in sorted({p.end_contact for p in points}, reverse=True):
-        parts.append(f"<h3>{'Car bodies meet at their end gap' if contact else 'Car bodies never meet'}</h3>")
-        for n in sorted({p.model for p in points}):
-            rows = []
-            for a in arms:
-                row = [f"Model {n}", f"{a * 1e3:g}"]
-                for l in pivots:
-                    p = at[(n, a, l, contact)]
-                    row.append(f"{p.lateral_buckling * 1e3:.0f}" + (" S" if p.sawtooth else "")
-                               + (f" D{p.derailed}" if p.derailed else "") + (" J" if p.hinge_offset > p.hinge_hold else ""))
-                rows.append(row)
-            parts.append(_table(["model", "yaw friction arm mm"] + [f"pivot {l:g} m" for l in pivots], rows))
+    gaps = sorted({p.end_gap for p in points}, key=lambda g: math.inf if g is None else g)
+    ks = sorted({p.joint_stiffness for p in points})
+    seeds = sorted({p.seed for p in points}, reverse=True)
+    at = {(p.model, p.joint_stiffness, p.end_gap, p.seed): p for p in points}
+    for n in sorted({p.model for p in points}):
+        rows = []
+        for k in ks:
+            row = [f"Model {n}", f"{k / 1e6:g}"]
+            for g in gaps:
+                cell = []
+                for sd in seeds:
+                    p = at[(n, k, g, sd)]
+                    cell.append(f"{p.lateral_buckling * 1e3:.0f}" + (" S" if p.sawtooth else "")
+                                + (f" D{p.derailed}" if p.derailed else ""))
+                row.append(" | ".join(cell) + (" K" if at[(n, k, g, seeds[0])].kink_load < at[(n, k, g, seeds[0])].check_force else ""))
+            rows.append(row)
+        parts.append(_table(["model", "yaw joint MN·m/rad"] + [f"end gap {_gap(g)}" for g in gaps], rows))
     return parts
 
 
@@ -293,7 +296,7 @@ def _table(headers: list[str], rows: list[list[Any]]) -> str:
 
 
 def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], figs: dict[str, bytes], matching: Any,
-          hinge_map: list[MapPoint], wall: float, values: dict[str, float]) -> str:
+          points: list[MapPoint], wall: float, values: dict[str, float]) -> str:
     changed = ("the presets' documented estimates" if not values else
                "the presets with " + ", ".join(f"{html.escape(k)} = {v:g}" for k, v in values.items()))
     parts = [
@@ -301,8 +304,8 @@ def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], fi
         "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse;margin:8px 0}"
         "td,th{border:1px solid #bbb;padding:2px 6px;font-size:12px;text-align:right}th{background:#eee}</style></head><body>",
         "<h1>Reference study: coupler models of an 8-car EMU into a rigid wall at 25 km/h</h1>",
-        f"<p>Multibody model, 0.6 s per model; the four models, the car-body test and the {len(hinge_map)} runs of the "
-        f"hinge-restraint map took {wall:.2f} s. Inputs: {changed} (SI units).</p>",
+        f"<p>Multibody model, 0.6 s per model; the four models, the car-body test and the {len(points)} runs of the "
+        f"joint map took {wall:.2f} s. Inputs: {changed} (SI units).</p>",
         "<h2>Findings</h2><ul>" + "".join(f"<li>{html.escape(f)}</li>" for f in findings) + "</ul>",
     ]
     for n, m in numbers.items():
@@ -341,16 +344,14 @@ def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], fi
          + [v for f in loads for v in _at_cells(t.at(f))] for e, t in test.items()],
     ))
     parts.append(
-        "<h2>Hinge-restraint map</h2><p>Three estimates decide the lateral buckling: the coupler's yaw-hinge friction "
-        "arm μr (its hinges hold the two hinge points up to 2·μr apart under any compression), the underframe's "
-        "lateral pivot ℓ (a weak end turning by β swings the hinge by ℓ·β) and whether the car bodies meet. Each cell: largest lateral buckling of a "
-        "car, mm; S: sawtooth; Dn: n wheelsets derailed; J: the quasi-static hinge check expects a jackknife (the weak "
-        "ends put the hinges further apart than 2·μr at the coupler's buckling load: the straight load for Model 1's "
-        "drawbar, what the weaker end carries for the three-stage law, so J is conservative for both). The presets use "
-        "10 mm, 0.5 m and car bodies that meet after a 0.6 m gap; their contact holds neighbouring ends together "
-        "sideways.</p>"
+        "<h2>Joint map</h2><p>Two unknowns decide the lateral outcome: the coupler joints' yaw spring k (a coupler "
+        "of length L under compression P kinks between its joints once P passes 2k/L plus what the car ends' "
+        "suspensions add) and the free gap at which neighbouring car bodies meet (their end faces then hold the ends "
+        "together sideways). Each cell: largest lateral buckling of a car, mm, for a +1 mm and a −1 mm seed on the "
+        "second car; S: sawtooth; Dn: n wheelsets derailed; K: the coupler check's kink load is below the force "
+        "it must carry. The presets use a 1 MN·m/rad joint and a 0.6 m gap, both estimates.</p>"
     )
-    parts.extend(_map_tables(hinge_map))
+    parts.extend(_map_tables(points))
     parts.append("<h2>Coupler matching</h2><pre>" + html.escape(str(matching)) + "</pre>")
     parts.append("<h2>Figures</h2>")
     for name, png in figs.items():
@@ -362,7 +363,7 @@ def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], fi
 
 def reference_study(out_dir: str | Path, values: dict[str, float] | None = None) -> dict[str, Any]:
     """Run the four models and the car-body test, with the field paths in ``values`` set
-    in every model (``railcrash.sweep.with_values``: e.g. ``vehicle.yaw_hinge.friction_arm``,
+    in every model (``railcrash.sweep.with_values``: e.g. ``vehicle.car_end.lateral_pivot``,
     ``interfaces.end_gap``); write the report, figures and numbers into ``out_dir``. Returns
     the numbers (as in ``study.json``) with the wall time (s)."""
     values = dict(values or {})
@@ -372,11 +373,11 @@ def reference_study(out_dir: str | Path, values: dict[str, float] | None = None)
     t0 = time.perf_counter()
     results = {n: run(s) for n, s in models.items()}
     test = car_body_test(models[3])
-    hinge_map = hinge_restraint_map(tuple(MODELS), values=values)
+    points = joint_map(tuple(MODELS), values=values)
     wall = time.perf_counter() - t0
     numbers = {n: _model_numbers(r) for n, r in results.items()}
     matching = check_coupler_matching(models[3])
-    findings = _findings(numbers, matching, hinge_map, min(t.max_load for t in test.values()))
+    findings = _findings(numbers, matching, points, min(t.max_load for t in test.values()))
     figs = _plots(results, test)
     for name, png in figs.items():
         write_bytes_atomic(out / name, png)
@@ -384,8 +385,8 @@ def reference_study(out_dir: str | Path, values: dict[str, float] | None = None)
            "car_body_test": {e: {"max_load": t.max_load, "deflects_toward": t.deflects_toward,
                                   "at_4000_kN": t.at(4.0e6), "at_4994_kN": t.at(4.994e6)}
                               for e, t in test.items()},
-           "matching": matching.as_dict(), "hinge_restraint_map": [p.as_dict() for p in hinge_map],
+           "matching": matching.as_dict(), "joint_map": [p.as_dict() for p in points],
            "findings": findings, "wall_time": wall}
     write_text_atomic(out / "study.json", json.dumps(doc, indent=1, default=float))
-    write_text_atomic(out / "report.html", _html(numbers, test, findings, figs, matching, hinge_map, wall, values))
+    write_text_atomic(out / "report.html", _html(numbers, test, findings, figs, matching, points, wall, values))
     return doc

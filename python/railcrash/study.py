@@ -7,11 +7,11 @@ force–displacement curve, its maximum load and the way it deflects laterally c
 the car's own end structure (both halves, their strengths and the underframe's lateral
 pivot). The rear end is tested by turning the car round, its left and right swapped.
 
-``hinge_restraint_map``: the reference train's lateral buckling as the estimates that
-decide it vary: the coupler's yaw-hinge friction arm and the underframe's lateral pivot
-(see ``railcrash.design``: a weak end swings the hinge by pivot × turn, and the yaw hinges
-hold an offset of 2 × friction arm), with and without the car bodies meeting (their
-contact holds neighbouring ends together sideways).
+``joint_map``: the reference train's lateral outcome as the unknowns that decide it vary:
+the coupler joints' yaw spring, the free gap at which neighbouring car bodies meet (or that
+they never do) and the sign of a seeded imperfection (see ``railcrash.design``: a bar under
+compression kinks between its joints once the load passes what their springs and the car
+ends' suspensions hold; the car bodies' contact then holds neighbouring ends together).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from .run import run
 from .scenario import Device, RigidWall, Scenario, Train
 from .vehicle import Push
 
-__all__ = ["EndTest", "MapPoint", "car_body_test", "fit_lateral_pivot", "hinge_restraint_map"]
+__all__ = ["EndTest", "MapPoint", "car_body_test", "fit_lateral_pivot", "joint_map", "with_end_gap", "with_joint_stiffness"]
 
 PLATEN_STIFFNESS = 1e9
 """Stiffness of the test rig's platen, N/m (stiff against the 4e8 N/m car end)."""
@@ -181,15 +181,15 @@ def fit_lateral_pivot(
 
 @dataclass(frozen=True)
 class MapPoint:
-    """One run of ``hinge_restraint_map``."""
+    """One run of ``joint_map``."""
 
     model: int
-    friction_arm: float
-    """Yaw-hinge slip moment per newton of coupler compression (μ·r), m."""
-    lateral_pivot: float
-    """Distance inward at which the underframe holds each mounting base laterally, m."""
-    end_contact: bool
-    """Whether neighbouring car bodies meet (the preset's end gap and law) or never do."""
+    joint_stiffness: float
+    """The couplers' yaw-joint spring, N·m/rad (linear)."""
+    end_gap: float | None
+    """Free gap at which neighbouring car bodies meet, m (None: they never do)."""
+    seed: float
+    """Lateral offset of the second car at the start, m (its sign is the seed's)."""
     lateral_buckling: float
     """Largest lateral buckling of any car (its two bases' lateral offset), m."""
     sawtooth: bool
@@ -199,11 +199,11 @@ class MapPoint:
     max_y_over_q: float
     max_wheel_lift: float
     """m"""
-    hinge_offset: float
-    """The quasi-static hinge check's largest distance between a coupler's hinge points at
-    its check force (``railcrash.design.check_coupler_matching``), m."""
-    hinge_hold: float
-    """What the yaw hinges hold, 2 × friction arm, m."""
+    kink_load: float
+    """The smallest kink load of the train's couplers (``railcrash.design.kink_check``), N."""
+    check_force: float
+    """The force the coupler check holds it against (the buckling load, or what the weaker
+    end carries), N."""
 
     def as_dict(self) -> dict[str, Any]:
         from dataclasses import asdict
@@ -211,54 +211,70 @@ class MapPoint:
         return asdict(self)
 
 
-FRICTION_ARMS = (0.0025, 0.005, 0.0075, 0.01)
-"""Yaw-hinge friction arms of the map, m: μ = 0.05–0.2 on a 50 mm pivot, up to the
-REFERENCE_STUDY.md estimate 0.01 m (the default)."""
-LATERAL_PIVOTS = (0.5, 0.75, 1.0)
-"""Lateral pivots of the map, m: half a ~1 m crush zone (the default), up to that plus the
-coupler pivot's ~0.3–0.5 m ahead of the mounting plate."""
+JOINT_STIFFNESSES = (0.0, 0.5e6, 1.0e6, 2.0e6, 4.0e6, 8.0e6)
+"""Yaw-joint springs of the map, N·m/rad: from a free joint past the ~4.5 MN·m/rad at which
+2k/L alone holds a 2 m bar at 4.5 MN."""
+END_GAPS = (0.6, 0.8, 1.0, None)
+"""End gaps of the map, m: the preset's 0.6 m (just past the coupler's stroke to its
+buckling load), two wider, and car bodies that never meet."""
+SEEDS = (1e-3, -1e-3)
+"""Lateral offsets of the second car at the start, m."""
 
 
-def hinge_restraint_map(
+def with_joint_stiffness(s: Scenario, k: float) -> Scenario:
+    """``s`` with the couplers' yaw joints (the vehicle's and any coupler's own) on a linear
+    spring of ``k`` N·m/rad, everything else about them kept."""
+    spring = [(0.0, 0.0), (1.0, float(k))]
+    v = s.vehicle.replace(yaw_hinge=s.vehicle.yaw_hinge.replace(spring=spring))
+    itfs = [i if i.coupler.yaw_hinge is None else
+            i.replace(coupler=i.coupler.replace(yaw_hinge=i.coupler.yaw_hinge.replace(spring=spring)))
+            for i in s.train.interfaces]
+    return s.replace(vehicle=v, train=s.train.replace(interfaces=itfs))
+
+
+def with_end_gap(s: Scenario, gap: float | None) -> Scenario:
+    """``s`` with every interface's car bodies meeting at ``gap`` (m), or never (None)."""
+    itfs = [i.replace(end_contact=None) if gap is None else i.replace(end_gap=gap) for i in s.train.interfaces]
+    return s.replace(train=s.train.replace(interfaces=itfs))
+
+
+def joint_map(
     models: tuple[int, ...] = (1, 2, 3, 4),
-    friction_arms: tuple[float, ...] = FRICTION_ARMS,
-    lateral_pivots: tuple[float, ...] = LATERAL_PIVOTS,
-    end_contacts: tuple[bool, ...] = (True, False),
+    joint_stiffnesses: tuple[float, ...] = JOINT_STIFFNESSES,
+    end_gaps: tuple[float | None, ...] = END_GAPS,
+    seeds: tuple[float, ...] = SEEDS,
     values: dict[str, float] | None = None,
 ) -> list[MapPoint]:
     """The study's models (presets ``reference-model-n``, with the field paths in
-    ``values`` set as in ``railcrash.sweep.with_values``) at every combination of the
-    couplers' yaw-hinge friction arm, the car ends' lateral pivot and whether the car
-    bodies meet: how far the train buckles, whether in a sawtooth, and whether it derails."""
+    ``values`` set as in ``railcrash.sweep.with_values``) at every combination of yaw-joint
+    spring, end gap and seed: how far the train buckles, whether in a sawtooth, and whether
+    it derails."""
     from . import presets
     from .design import check_coupler_matching
     from .sweep import with_values
+    from .vehicle import Imperfection
 
-    def point(task: tuple[int, bool, float, float]) -> MapPoint:
-        n, contact, arm, pivot = task
+    def point(task: tuple[int, float, float | None, float]) -> MapPoint:
+        n, k, gap, seed = task
         base = with_values(presets.get(f"reference-model-{n}"), values or {})
-        v = base.vehicle
-        v = v.replace(yaw_hinge=v.yaw_hinge.replace(friction_arm=arm),
-                      car_end=v.car_end.replace(lateral_pivot=pivot))
-        train = base.train
-        if not contact:
-            train = train.replace(interfaces=[i.replace(end_contact=None) for i in train.interfaces])
-        variant = base.replace(vehicle=v, train=train)
+        variant = with_end_gap(with_joint_stiffness(base, k), gap)
+        variant = variant.replace(imperfections=[Imperfection(car=variant.train.cars[1].name, lateral=seed)])
         sm = run(variant).summary()
-        checks = [c for c in check_coupler_matching(variant).couplers if c.hinge_offset is not None]
+        checks = [c for c in check_coupler_matching(variant).couplers if c.kink is not None]
+        worst = min(checks, key=lambda c: c.kink.critical_load)
         return MapPoint(
-            model=n, friction_arm=arm, lateral_pivot=pivot, end_contact=contact,
+            model=n, joint_stiffness=k, end_gap=gap, seed=seed,
             lateral_buckling=max(c["lateral_buckling"] for c in sm["cars"]),
             sawtooth=bool(sm["sawtooth"]["detected"]),
             derailed=len(sm["derailed_wheelsets"]),
             derailed_wheelsets=list(sm["derailed_wheelsets"]),
             max_y_over_q=max(w["max_y_over_q"] for w in sm["wheelsets"]),
             max_wheel_lift=max(max(w["max_lift"]) for w in sm["wheelsets"]),
-            hinge_offset=max((c.hinge_offset for c in checks), default=0.0),
-            hinge_hold=2.0 * arm,
+            kink_load=worst.kink.critical_load,
+            check_force=float(worst.check_force),
         )
 
     # Each run releases the GIL: one thread per core runs them side by side.
-    tasks = list(product(models, end_contacts, friction_arms, lateral_pivots))
+    tasks = list(product(models, joint_stiffnesses, end_gaps, seeds))
     with ThreadPoolExecutor(max_workers=max(1, min(len(tasks), os.cpu_count() or 1))) as pool:
         return list(pool.map(point, tasks))

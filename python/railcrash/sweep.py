@@ -103,7 +103,7 @@ def resolve_path(spec: Mapping[str, Any], path: str, field: str = "vary") -> lis
 
 def with_values(scenario: Scenario, values: Mapping[str, float], field: str = "set") -> Scenario:
     """``scenario`` with each field path in ``values`` (the sweep's paths and shortcuts,
-    e.g. ``vehicle.yaw_hinge.friction_arm``, ``interfaces.end_gap``) set to its number (SI),
+    e.g. ``vehicle.yaw_hinge.limit_angle``, ``interfaces.end_gap``) set to its number (SI),
     validated again as a whole."""
     if not values:
         return scenario
