@@ -170,7 +170,7 @@ def test_summary_has_every_multibody_field():
             "front_left", "front_right", "rear_left", "rear_right", "front_vertical", "rear_vertical"
         }
     for c in sm["couplers"]:
-        assert {"buckling_onset", "pitch_max", "yaw_max", "max_force", "max_stroke", "stage_reached"} <= set(c)
+        assert {"buckling_onset", "pitch_max", "yaw_max", "drawbar_kink_deg", "max_force", "max_stroke", "stage_reached"} <= set(c)
     assert sm["en15227"]["wheel_lift_limit"] == pytest.approx(0.75 * 0.028)
     assert isinstance(sm["sawtooth"]["detected"], bool)
     import json

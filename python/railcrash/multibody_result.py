@@ -60,6 +60,7 @@ class MultibodyResult(Result):
             },
             "pitch_max": c["max_pitch"],
             "yaw_max": c["max_yaw"],
+            "drawbar_kink_deg": math.degrees(c["kink"]),
         }
 
     def _car(self, name: str) -> dict[str, Any]:

@@ -247,6 +247,102 @@ fn below_the_critical_load_the_bar_straightens_above_it_only_the_stop_holds_it()
     );
 }
 
+/// Apply `c` with base b at `squeeze` (m) of compression and `pitch` (rad) below base a;
+/// the bar's force, N.
+fn squeezed(c: &Coupler, s: &mut CouplerState, squeeze: f64, pitch: f64) -> f64 {
+    let l = c.length - squeeze;
+    let x = [
+        V3::zeros(),
+        V3::new(-l * pitch.cos(), 0.0, -l * pitch.sin()),
+    ];
+    let r = [Matrix3::identity(); 2];
+    let v = [V3::zeros(); 2];
+    let kin = Kinematics {
+        x: &x,
+        r: &r,
+        v: &v,
+        w: &v,
+    };
+    let mut f = [V3::zeros(); 2];
+    let mut t = [V3::zeros(); 2];
+    c.apply(
+        &kin,
+        s,
+        &mut Loads {
+            f: &mut f,
+            t: &mut t,
+        },
+    );
+    s.f
+}
+
+#[test]
+fn a_buckled_drawbar_reloaded_at_a_smaller_angle_stays_at_or_below_its_buckled_cap() {
+    use railcrash_core::laws::{BucklingModel, BucklingParams};
+    let buckling = BucklingModel::try_from(BucklingParams {
+        plastic_moment: 3.5e5,
+        squash_load: 1e7,
+        eccentricity: 0.01,
+        eccentricity_per_radian: 2.0,
+    })
+    .unwrap();
+    let c = Coupler {
+        name: "c".into(),
+        a: 0,
+        b: 1,
+        law: AxialLaw::SpringDamper(SpringDamper {
+            stiffness: 1e9,
+            damping: 0.0,
+        }),
+        length: 2.0,
+        pitch: hinge(0.5, 1e8),
+        yaw: hinge(0.5, 1e8),
+        buckling: Some(buckling.clone()),
+    };
+    let (big, small) = (3f64.to_radians(), 0.5f64.to_radians());
+    let mut s = CouplerState::default();
+    squeezed(&c, &mut s, 0.0, big); // the joints take up the angle
+                                    // Load at 3° until the hinge yields, and on past it.
+    let mut squeeze = 0.0;
+    let mut cap = 0.0;
+    while squeeze < 0.02 {
+        squeeze += 1e-5;
+        let f = squeezed(&c, &mut s, squeeze, big);
+        if s.hinge.yielded && cap == 0.0 {
+            cap = f;
+        }
+    }
+    assert!(
+        cap > 0.0 && (cap / buckling.load(big) - 1.0).abs() < 0.01,
+        "yields at N_b(3°)"
+    );
+    assert!(
+        s.hinge.shortening > 0.01,
+        "shortened plastically: {}",
+        s.hinge.shortening
+    );
+    let kinked = s.f;
+    assert!(
+        kinked < cap,
+        "the kink lowers what it carries: {kinked} < {cap}"
+    );
+    // Unload, turn the bar back to 0.5° and reload far past where it buckled.
+    while s.f > 0.0 {
+        squeeze -= 1e-5;
+        squeezed(&c, &mut s, squeeze, small);
+    }
+    assert!(
+        buckling.load(small) > 1.2 * cap,
+        "a fresh bar at 0.5° would carry more"
+    );
+    let mut most: f64 = 0.0;
+    for _ in 0..4000 {
+        squeeze += 1e-5;
+        most = most.max(squeezed(&c, &mut s, squeeze, small));
+    }
+    assert!(most <= kinked * (1.0 + 1e-9), "reloaded: {most} > {kinked}");
+}
+
 mod wheel_rail {
     use nalgebra::Matrix3;
     use railcrash_core::multibody::elements::{Kinematics, Loads, V3};

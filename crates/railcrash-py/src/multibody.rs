@@ -171,6 +171,7 @@ pub fn run_multibody<'py>(
             cd.set_item("max_deflection", st.max_deflection)?;
             cd.set_item("max_pitch", st.max_pitch)?;
             cd.set_item("max_yaw", st.max_yaw)?;
+            cd.set_item("kink", st.kink)?;
             cd.set_item("onset", st.onset.map(|o| o.to_vec()))?;
             couplers.append(cd)?;
         }

@@ -7,6 +7,12 @@
 //!   N_b(θ) = (√(e² + 4·Mp²/Np²) − e) · Np² / (2·Mp),   e = e0 + a·|θ|.
 //!
 //! Straight (θ = 0) it carries N_b(0); the more the coupler turns, the less it carries.
+//!
+//! Once it yields the hinge is plastic and irreversible: it keeps the largest eccentricity
+//! it yielded at, and the bar's plastic shortening kinks it, adding (L/2)·sin(φ/2) to the
+//! eccentricity. A buckled bar unloaded and reloaded carries at most what it buckled at.
+//! Each half can turn to its base only as far as the joint's stop: once the kink reaches
+//! twice the limit angle the halves bear on the stops and the bar carries load again.
 
 use serde::{Deserialize, Serialize};
 
@@ -57,9 +63,51 @@ impl BucklingModel {
     /// the cars, N.
     #[inline]
     pub fn load(&self, angle: f64) -> f64 {
+        self.load_at(self.eccentricity(angle))
+    }
+
+    /// Eccentricity of the load at the hinge with the straight bar at `angle` to the cars, m.
+    #[inline]
+    pub fn eccentricity(&self, angle: f64) -> f64 {
+        self.p.eccentricity + self.p.eccentricity_per_radian * angle.abs()
+    }
+
+    /// Compressive force at which the hinge yields under eccentricity `e` (m), N.
+    #[inline]
+    pub fn load_at(&self, e: f64) -> f64 {
         let p = &self.p;
-        let e = p.eccentricity + p.eccentricity_per_radian * angle.abs();
         let c = p.plastic_moment / (p.squash_load * p.squash_load);
         ((e * e + 4.0 * c * p.plastic_moment).sqrt() - e) / (2.0 * c)
+    }
+
+    /// Offset of the mid-length hinge from the line of the load once the bar (of `length`
+    /// between its ends, m) has shortened plastically by `shortening` (m): two rigid halves
+    /// kinked at the hinge, (L/2)·sin(φ/2) with cos(φ/2) = 1 − shortening/L.
+    #[inline]
+    pub fn kink_offset(length: f64, shortening: f64) -> f64 {
+        let c = (1.0 - shortening / length).clamp(0.0, 1.0);
+        0.5 * length * (1.0 - c * c).sqrt()
+    }
+}
+
+/// What a drawbar's plastic hinge remembers once it has yielded.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlasticHinge {
+    /// Whether the hinge has yielded.
+    pub yielded: bool,
+    /// The largest eccentricity from the bar's angle it has yielded at, m: the hinge keeps
+    /// it when the bar turns back.
+    pub eccentricity: f64,
+    /// Plastic shortening of the bar, m: the kink.
+    pub shortening: f64,
+    /// The shortening at which the kinked halves reach their joints' stops and the bar
+    /// locks, m: L·(1 − cos(limit)) for the joint limit of the plane it kinked in.
+    pub locks_at: f64,
+}
+
+impl PlasticHinge {
+    /// Kink angle between the bar's two halves, rad.
+    pub fn kink_angle(&self, length: f64) -> f64 {
+        2.0 * (1.0 - self.shortening / length).clamp(-1.0, 1.0).acos()
     }
 }

@@ -17,7 +17,7 @@ pub mod staged;
 
 use serde::{Deserialize, Serialize};
 
-pub use buckling::{BucklingModel, BucklingParams};
+pub use buckling::{BucklingModel, BucklingParams, PlasticHinge};
 pub use crush::{Crush, CrushParams};
 pub use curve::Curve;
 pub use friction::{Friction, FrictionParams};

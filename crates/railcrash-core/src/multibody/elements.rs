@@ -2,9 +2,13 @@
 //! velocities (`Kinematics`), adds its forces and torques (world frame) to the bodies it
 //! joins, and advances its own history and work. Nothing here allocates.
 
+use std::f64::consts::FRAC_PI_2;
+
 use nalgebra::{Matrix3, Vector3};
 
-use crate::laws::{staged, AxialHistory, AxialLaw, BucklingModel, Hinge, HingeHistory};
+use crate::laws::{
+    staged, AxialHistory, AxialLaw, BucklingModel, Hinge, HingeHistory, PlasticHinge,
+};
 
 pub type V3 = Vector3<f64>;
 pub type M3 = Matrix3<f64>;
@@ -320,6 +324,8 @@ pub struct CouplerState {
     pub d: f64,
     pub f: f64,
     pub ends: [EndState; 2],
+    /// The drawbar's plastic hinge (with a `buckling` model).
+    pub hinge: PlasticHinge,
     pub work: f64,
 }
 
@@ -349,16 +355,41 @@ impl Coupler {
         let n_dot = (rel_v + rate * n) / l;
         let mut f = self.law.update(&mut s.h, d, rate);
         if let Some(b) = &self.buckling {
-            // The drawbar's hinge yields at the load its current angle allows (the angles
-            // of the last step): past it the coupler carries that load and deforms
-            // plastically, and unloads from it with the law's unloading stiffness.
-            let angle = s
+            // The drawbar's hinge yields at the load its eccentricity allows: from the
+            // bar's angle (those of the last step), and once yielded never less than it
+            // yielded at, plus the kink its plastic shortening has put in the bar. Past it
+            // the coupler carries that load and shortens plastically; it unloads from it
+            // with the law's unloading stiffness.
+            let (angle, pitch, yaw) = s
                 .ends
                 .iter()
-                .map(|e| e.pitch.angle.hypot(e.yaw.angle))
-                .fold(0.0, f64::max);
-            let cap = b.load(angle);
-            if f > cap {
+                .map(|e| (e.pitch.angle.hypot(e.yaw.angle), e.pitch.angle, e.yaw.angle))
+                .fold((0.0, 0.0, 0.0), |m, a| if a.0 > m.0 { a } else { m });
+            let ph = &mut s.hinge;
+            let mut e = b.eccentricity(angle);
+            if ph.yielded {
+                e = e.max(ph.eccentricity);
+            }
+            let locked = ph.yielded && ph.shortening >= ph.locks_at;
+            let cap = b.load_at(e + BucklingModel::kink_offset(self.length, ph.shortening));
+            if f > cap && !locked {
+                if !ph.yielded {
+                    // It kinks in the plane it turned most in, as far as that joint's stop.
+                    let limit = if pitch.abs() >= yaw.abs() {
+                        self.pitch.params().limit_angle
+                    } else {
+                        self.yaw.params().limit_angle
+                    };
+                    ph.locks_at = self.length * (1.0 - limit.min(FRAC_PI_2).cos());
+                }
+                // The part of this step's shortening the law did not take elastically.
+                let dd = d - s.d;
+                if dd > 0.0 && f > s.f {
+                    ph.shortening += dd * (f - cap.max(s.f)) / (f - s.f);
+                    ph.shortening = ph.shortening.min(ph.locks_at);
+                }
+                ph.yielded = true;
+                ph.eccentricity = e;
                 f = cap;
                 s.h.force = cap;
                 s.h.stage = staged::stage::BUCKLING;

@@ -28,6 +28,8 @@ pub struct CouplerStats {
     /// Largest pitch and yaw of the bar to either car, rad (absolute).
     pub max_pitch: f64,
     pub max_yaw: f64,
+    /// Kink angle of a buckled drawbar's plastic hinge, rad (0 while it has not yielded).
+    pub kink: f64,
     /// Buckling onset: time (s), force (N), pitch and yaw (rad) at the end that turned most.
     pub onset: Option<[f64; 4]>,
 }
@@ -269,6 +271,9 @@ fn forces(m: &Model, s: &mut State, ev: &mut Events) {
             cs.time_of_max_force = s.time;
         }
         cs.max_deflection = cs.max_deflection.max(st.d);
+        if st.hinge.yielded {
+            cs.kink = st.hinge.kink_angle(m.couplers[i].length);
+        }
         let mut turned = (0.0f64, 0.0, 0.0);
         let mut yawed = 0.0f64;
         for end in &st.ends {
