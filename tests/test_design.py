@@ -40,8 +40,10 @@ def test_reference_models_are_judged_by_the_study_rules():
     # Model 4 with symmetric ends, a buckling load below the onset and joints stiff enough
     # to hold the bar straight at it (2k/L = 6 MN) passes.
     sym = s.replace(train=s.train.replace(cars=[c.replace(rear_sides=Sides()) for c in s.train.cars]))
-    stiff = sym.vehicle.yaw_hinge.replace(spring=[(0.0, 0.0), (1.0, 6e6)])
-    ok = check_coupler_matching(with_buckling(sym.replace(vehicle=sym.vehicle.replace(yaw_hinge=stiff)), 3.9e6))
+    spring = [(0.0, 0.0), (1.0, 6e6)]
+    v = sym.vehicle.replace(yaw_hinge=sym.vehicle.yaw_hinge.replace(spring=spring),
+                            pitch_hinge=sym.vehicle.pitch_hinge.replace(spring=spring))
+    ok = check_coupler_matching(with_buckling(sym.replace(vehicle=v), 3.9e6))
     assert ok.ok and "ok" in str(ok)
     assert ok.as_dict()["ok"] is True
 
@@ -159,11 +161,13 @@ def test_the_kink_check_speaks_of_joint_springs_and_says_when_the_coupler_kinks(
     assert c.kink.joint_stiffness == k and c.check_force == pytest.approx(4.994e6)
     # Free bodies are softer than held ones, and the joints alone already give 2k/L.
     assert 2 * k / 2.0 < c.kink.critical_load < c.kink.held_load
-    assert c.kinks and any("kinks" in a for a in c.advice)
+    assert c.kinks and any("the coupler kinks" in a for a in c.advice)
     assert not any("friction" in a for a in c.advice)
-    # Joints stiff enough that 2k/L alone exceeds the buckling load: no kink.
+    # Up and down the same mechanics, on the pitch joints and the vertical suspensions.
+    assert c.check_force > c.pitch_kink.critical_load and any("kinks up and down" in a for a in c.advice)
+    # Yaw joints stiff enough that 2k/L alone exceeds the buckling load: no sideways kink.
     stiff = s.vehicle.yaw_hinge.replace(spring=[(0.0, 0.0), (1.0, 6e6)])
     c = check_coupler_matching(s.replace(vehicle=s.vehicle.replace(yaw_hinge=stiff))).couplers[0]
-    assert not c.kinks and not any("kinks" in a for a in c.advice)
+    assert not c.kinks and not any("the coupler kinks" in a for a in c.advice)
     sym = s.replace(train=s.train.replace(cars=[c.replace(rear_sides=Sides()) for c in s.train.cars]))
     assert check_coupler_matching(sym).couplers[0].joint_offset == 0.0

@@ -317,3 +317,36 @@ def test_car_ends_meeting_at_an_angle_carry_the_moment_their_two_edges_give():
     m = railcrash.run(s.replace(imperfections=[Imperfection(car="M2", lateral=0.0, yaw=-theta)]))
     assert m.channels["force:M1-M2.ends.L"][1] == pytest.approx(expected, rel=1e-3)
     assert m.channels["force:M1-M2.ends.R"][1] == 0.0
+
+
+def test_a_car_body_pitches_under_steady_acceleration_as_its_suspension_statics_say():
+    """One car pushed at its body's centre of mass by a force ramped up and held: at a
+    steady acceleration a the body drags its running gear (bogie frames, wheelsets with
+    their spin inertia I/r², mounting bases) along through elements below its centre of
+    mass: the traction rods at the bogie frame's height, the air springs' shear at theirs,
+    the end structures at the coupler's. Their moment about the centre of mass over the
+    body's pitch stiffness is the pitch, closed form (the dive a decelerating car shows, in
+    the other direction): each bogie heaves on its two air springs in series with its four
+    axle boxes, k_b, so the stiffness is 2·k_b·s²."""
+    s = reference()
+    v = s.vehicle
+    car = s.train.cars[0].replace(name="C1")
+    one = s.replace(train=railcrash.Train(cars=[car], interfaces=[], front=[]), speed=0.0, end_time=4.0,
+                    obstacle=RigidWall(devices=[Device(name="far", law=Crush(plateau_force=1e6, stroke=0.3), gap=100.0)]),
+                    push=Push(force=60e3, ramp_time=1.5), imperfections=[])
+    r = railcrash.run(one)
+    t = r.time
+    late = t > 2.5
+    a = float(np.polyfit(t[late], r.channels["velocity:C1"][late], 1)[0])
+    pitch = float(np.mean(r.channels["pitch:C1"][late]))
+    sec, ws, bog, ce = v.secondary, v.wheelset, v.bogie, v.car_end
+    running_gear = 2 * bog.mass + 4 * (ws.mass + ws.iyy / v.wheel_rail.wheel_radius ** 2)
+    rod = sec.traction_stiffness / (sec.traction_stiffness + 2 * sec.kx)  # share through the rods
+    moment = a * (running_gear * (rod * (v.body_cog_height - v.bogie_cog_height)
+                                  + (1 - rod) * (v.body_cog_height - v.air_spring_height))
+                  + 2 * ce.base_mass * (v.body_cog_height - v.coupler_height))
+    k_bogie = 1 / (1 / (2 * sec.kz) + 1 / (4 * v.primary.kz))
+    expected = moment / (2 * k_bogie * (0.5 * v.bogie_spacing) ** 2)
+    assert a > 1.0
+    # Pushed forward, the running gear pulls back below the centre of mass: nose down (+).
+    assert pitch == pytest.approx(expected, rel=0.03), (pitch, expected)

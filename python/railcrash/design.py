@@ -26,6 +26,7 @@ from .scenario import Car, Scenario
 from .vehicle import Sides, Vehicle
 
 __all__ = ["EndCheck", "EndSwing", "KinkCheck", "CouplerCheck", "MatchingReport", "bogie_lateral_stiffness",
+           "bogie_vertical_stiffness",
            "check_coupler_matching", "critical_load", "end_max_load", "end_swing", "kink_check", "plastic_onset"]
 
 
@@ -128,19 +129,20 @@ class EndCheck:
 
 @dataclass(frozen=True)
 class KinkCheck:
-    """Static stability of one coupler against kinking sideways between its joints."""
+    """Static stability of one coupler against kinking between its joints in one plane."""
 
     joint_stiffness: float
     """The yaw joints' spring at small angles, N·m/rad (each end)."""
     length: float
     """Bar length between the joints, m."""
     end_stiffness: float
-    """Lateral stiffness of each car end to the ground with the car body held in yaw, N/m:
-    its bogies' secondary and primary suspensions in series, the wheelsets held by the rails."""
+    """Stiffness of each car end to the ground in the plane (sideways, or up and down) with
+    the car body free to slide and turn in it, N/m: its bogies' secondary and primary
+    suspensions in series, the wheelsets held by the rails."""
     held_load: float
-    """2k/L + k_s·L: the kink load with both car bodies held in yaw, N."""
+    """2k/L + k_s·L: the kink load with both car bodies held against turning, N."""
     critical_load: float
-    """The kink load with the two car bodies free to slide and yaw on their bogies, N."""
+    """The kink load with the two car bodies free to slide and turn on their bogies, N."""
 
 
 @dataclass(frozen=True)
@@ -155,7 +157,9 @@ class CouplerCheck:
     """Force at which the coupler is checked, N: the buckling load, or for a law that never
     buckles what the weaker end can carry."""
     kink: KinkCheck | None = None
-    """The coupler's kink load against ``check_force``."""
+    """The coupler's kink load sideways against ``check_force``."""
+    pitch_kink: KinkCheck | None = None
+    """… and up and down: above it the bar pitches to its stop."""
     joint_offset: float | None = None
     """Lateral distance the two ends' turns put between the coupler's joints at
     ``check_force``, m (inf: an end gives way first): the imperfection the kink grows from."""
@@ -184,9 +188,9 @@ class MatchingReport:
         for c in self.couplers:
             fb = "none (three-stage)" if c.buckling_load is None else f"{c.buckling_load / 1e3:,.0f} kN"
             kink = ""
-            if c.kink is not None and c.check_force is not None:
-                kink = (f"; kink load {c.kink.critical_load / 1e3:,.0f} kN against {c.check_force / 1e3:,.0f} kN "
-                        f"(joints {c.kink.joint_stiffness / 1e6:g} MN·m/rad)")
+            if c.kink is not None and c.pitch_kink is not None and c.check_force is not None:
+                kink = (f"; kink load sideways {c.kink.critical_load / 1e3:,.0f} kN, up and down "
+                        f"{c.pitch_kink.critical_load / 1e3:,.0f} kN, against {c.check_force / 1e3:,.0f} kN")
             lines.append(f"  {c.name}: buckling load {fb}{kink}")
             for a in c.advice:
                 lines.append(f"    - {a}")
@@ -239,6 +243,12 @@ def bogie_lateral_stiffness(vehicle: Vehicle) -> float:
     return 1.0 / (1.0 / (2.0 * vehicle.secondary.ky) + 1.0 / (4.0 * vehicle.primary.ky))
 
 
+def bogie_vertical_stiffness(vehicle: Vehicle) -> float:
+    """Vertical stiffness of a car body on one bogie to the ground, N/m: two air springs in
+    series with four axle boxes (the wheel–rail contact far stiffer)."""
+    return 1.0 / (1.0 / (2.0 * vehicle.secondary.kz) + 1.0 / (4.0 * vehicle.primary.kz))
+
+
 def critical_load(k: float, length: float, k_bogie: float, bogie_half_spacing: float, end_distance: float,
                   body_yaw: bool = True) -> float:
     """Compression at which a coupler of ``length`` (m) with yaw joints of stiffness ``k``
@@ -267,11 +277,13 @@ def critical_load(k: float, length: float, k_bogie: float, bogie_half_spacing: f
     return float(1.0 / (L * g @ np.linalg.solve(K, g)))
 
 
-def _joint_stiffness_for(scenario: Scenario, i: int, load: float) -> float:
-    """The yaw-joint spring at which interface ``i``'s kink load reaches ``load``, N·m/rad."""
+def _joint_stiffness_for(scenario: Scenario, i: int, load: float, plane: str = "yaw") -> float:
+    """The joint spring at which interface ``i``'s kink load in ``plane`` reaches ``load``,
+    N·m/rad."""
     veh = scenario.vehicle
     L = scenario.train.interfaces[i].coupler.length
-    kb, s, a = bogie_lateral_stiffness(veh), 0.5 * veh.bogie_spacing, 0.5 * (veh.car_length - L)
+    kb = bogie_lateral_stiffness(veh) if plane == "yaw" else bogie_vertical_stiffness(veh)
+    s, a = 0.5 * veh.bogie_spacing, 0.5 * (veh.car_length - L)
     lo, hi = 0.0, load * L  # 2k/L alone reaches the load at k = load·L/2
     for _ in range(60):
         mid = 0.5 * (lo + hi)
@@ -279,12 +291,21 @@ def _joint_stiffness_for(scenario: Scenario, i: int, load: float) -> float:
     return hi
 
 
-def kink_check(scenario: Scenario, i: int) -> KinkCheck:
-    """The kink load of interface ``i``'s coupler from the vehicle data."""
+def kink_check(scenario: Scenario, i: int, plane: str = "yaw") -> KinkCheck:
+    """The kink load of interface ``i``'s coupler from the vehicle data, sideways
+    (``plane="yaw"``: the yaw joints against the bogies' lateral suspension) or up and down
+    (``"pitch"``: the pitch joints against their vertical suspension, the bodies heaving
+    and pitching where they slide and yaw sideways)."""
     veh = scenario.vehicle
     c = scenario.train.interfaces[i].coupler
-    k = (c.yaw_hinge or veh.yaw_hinge).initial_stiffness
-    kb = bogie_lateral_stiffness(veh)
+    if plane == "yaw":
+        k = (c.yaw_hinge or veh.yaw_hinge).initial_stiffness
+        kb = bogie_lateral_stiffness(veh)
+    elif plane == "pitch":
+        k = (c.pitch_hinge or veh.pitch_hinge).initial_stiffness
+        kb = bogie_vertical_stiffness(veh)
+    else:
+        raise ValueError(f"plane = {plane!r}: expected 'yaw' or 'pitch'")
     s, a = 0.5 * veh.bogie_spacing, 0.5 * (veh.car_length - c.length)
     end = 2.0 * kb / (1.0 + (a / s) ** 2)  # a force at the end slides and turns the body
     return KinkCheck(
@@ -323,10 +344,11 @@ def check_coupler_matching(scenario: Scenario, side_tolerance: float = 0.02) -> 
             )
         caps = [e.max_load for e in ends if e.max_load is not None]
         check = fb if fb is not None else (min(caps) if caps else None)
-        offset = kink = None
+        offset = kink = pitch_kink = None
         if check is not None and scenario.vehicle is not None:
             offset = _joint_offset(scenario, i, check)
             kink = kink_check(scenario, i)
+            pitch_kink = kink_check(scenario, i, "pitch")
             if math.isinf(offset):
                 advice.append(
                     f"the weaker half of an end gives way before the ends carry {check / 1e3:,.0f} kN: "
@@ -340,6 +362,14 @@ def check_coupler_matching(scenario: Scenario, side_tolerance: float = 0.02) -> 
                     "unless the car bodies meet first, expect the cars to buckle sideways (joints stiffer than about "
                     f"{need / 1e6:.1f} MN·m/rad, or a buckling load below {kink.critical_load / 1e3:,.0f} kN, hold it)"
                 )
+        if pitch_kink is not None and check is not None and check > pitch_kink.critical_load:
+            need = _joint_stiffness_for(scenario, i, check, "pitch")
+            advice.append(
+                f"at {check / 1e3:,.0f} kN the coupler also kinks up and down: its pitch joints "
+                f"({pitch_kink.joint_stiffness / 1e6:g} MN·m/rad) and the bogies' vertical suspensions hold it straight "
+                f"only up to {pitch_kink.critical_load / 1e3:,.0f} kN, so it pitches until its stop holds it (pitch "
+                f"joints stiffer than about {need / 1e6:.1f} MN·m/rad hold it level)"
+            )
         for e in ends:
             if e.side_difference > side_tolerance:
                 advice.append(
@@ -347,5 +377,5 @@ def check_coupler_matching(scenario: Scenario, side_tolerance: float = 0.02) -> 
                     "(the weaker side yields first and steers the coupler toward it)"
                 )
         out.append(CouplerCheck(name=f"{a.name}-{b.name}", buckling_load=fb, ends=ends, ok=not advice, advice=advice,
-                                check_force=check, kink=kink, joint_offset=offset))
+                                check_force=check, kink=kink, pitch_kink=pitch_kink, joint_offset=offset))
     return MatchingReport(out)

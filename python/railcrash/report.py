@@ -193,10 +193,15 @@ def _findings(numbers: dict[int, Any], matching: Any, points: list[MapPoint], en
         )
     onset_pitch = [abs(c["onset"]["pitch_deg"]) for m in numbers.values() for c in m["couplers"] if c["onset"]]
     if onset_pitch:
-        out.append(
-            f"Coupler pitch at buckling onset: {min(onset_pitch):.2f}–{max(onset_pitch):.2f}° over the models "
-            "(the study's refined coupler: 0.79–1.84°)."
-        )
+        line = (f"Coupler pitch at buckling onset: {min(onset_pitch):.2f}–{max(onset_pitch):.2f}° over the models "
+                "(the study's refined coupler: 0.79–1.84°).")
+        pk = [c for c in kinked if c.pitch_kink is not None]
+        if pk:
+            c = min(pk, key=lambda c: c.pitch_kink.critical_load)
+            line += (f" Up and down the coupler kinks above {c.pitch_kink.critical_load / 1e3:,.0f} kN (pitch joints "
+                     f"{c.pitch_kink.joint_stiffness / 1e6:g} MN·m/rad against the bogies' vertical suspensions), so it "
+                     "pitches until its stop holds it: that, not the car bodies' dive under deceleration, sets the pitch.")
+        out.append(line)
     n_max, load = max(((n, max(c["max_interface_load"] for c in m["couplers"])) for n, m in numbers.items()),
                       key=lambda t: t[1])
     if load > 1.001 * end_capacity:

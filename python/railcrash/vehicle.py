@@ -61,6 +61,12 @@ class Secondary(Frozen):
         description="vertical bump stop between car body and bogie frame: 40 mm gap (estimate); in compression "
         "only, as the rubber stop the body comes down onto (a lifting body is free of it)",
     )
+    extension_stop: BumpStop = Field(
+        default_factory=lambda: BumpStop(gap=0.05, ramp=0.01, stiffness=10e6, sides="compression"),
+        description="the air springs' extension limit per bogie: the body lifts 50 mm off its bogie frame freely, then "
+        "drags the bogie up with it (a stop stiffening over 10 mm to 10 MN/m; estimates of an air spring's "
+        "restraint and the bogie's lifting stops)",
+    )
 
 
 class WheelRail(Frozen):

@@ -346,6 +346,10 @@ pub struct Secondary {
     pub lateral_stop: AxialLaw,
     /// Vertical bump stop between car body and bogie frame.
     pub vertical_stop: AxialLaw,
+    /// The air springs' extension limit: a stop against the car body lifting off its
+    /// bogie frame (compression: the body rising), per bogie.
+    #[serde(default = "default_extension_stop")]
+    pub extension_stop: AxialLaw,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -401,6 +405,16 @@ pub struct CarEnd {
     /// Lateral half-spacing at which neighbouring car bodies' end faces meet, m.
     #[serde(default = "default_face_half_width")]
     pub face_half_width: f64,
+}
+
+/// `Secondary::extension_stop` of a file that does not give it (the schema's default).
+pub fn default_extension_stop() -> AxialLaw {
+    AxialLaw::BumpStop(crate::laws::BumpStop {
+        gap: 0.05,
+        ramp: 0.01,
+        stiffness: 10e6,
+        sides: crate::laws::StopSides::Compression,
+    })
 }
 
 /// `CarEnd::face_half_width` of a file that does not give it, m (the schema's default).

@@ -331,13 +331,28 @@ impl Builder<'_> {
                 V3::zeros(),
                 V3::zeros(),
             );
-            for (axis, kind, law, what) in [
-                (1, AxialKind::LateralStop, &s.lateral_stop, "lateral_stop"),
+            // The extension stop acts the other way: its compression is the body rising.
+            for (axis, sign, kind, law, what) in [
+                (
+                    1,
+                    1.0,
+                    AxialKind::LateralStop,
+                    &s.lateral_stop,
+                    "lateral_stop",
+                ),
                 (
                     2,
+                    1.0,
                     AxialKind::VerticalStop,
                     &s.vertical_stop,
                     "vertical_stop",
+                ),
+                (
+                    2,
+                    -1.0,
+                    AxialKind::VerticalStop,
+                    &s.extension_stop,
+                    "extension_stop",
                 ),
             ] {
                 self.axial(
@@ -346,7 +361,7 @@ impl Builder<'_> {
                     (body, pin),
                     (bogie, pin),
                     axis,
-                    1.0,
+                    sign,
                     law.clone(),
                     0.0,
                     1.0,
