@@ -166,3 +166,22 @@ def test_meeting_car_bodies_hold_what_free_joints_let_go(corner):
     together, so the same free joints buckle Model 3 less than without them."""
     for seed in (1e-3, -1e-3):
         assert corner[(3, 0.0, 0.6, seed)].lateral_buckling < corner[(3, 0.0, None, seed)].lateral_buckling
+
+
+def test_a_derailed_train_runs_on_with_its_energy_balance_closed():
+    """The map's worst case (Model 3, free joints, car bodies that never meet) to 0.8 s:
+    wheelsets derail and run off the rail heads onto the sleepers down the rails' flanks,
+    and the energy balance still closes within 1 % at every sample."""
+    from railcrash.study import with_end_gap, with_joint_stiffness
+    from railcrash.vehicle import Imperfection
+
+    s = with_end_gap(with_joint_stiffness(railcrash.presets.get("reference-model-3"), 0.0), None)
+    sm = railcrash.run(s.replace(end_time=0.8, imperfections=[Imperfection(car="M2", lateral=1e-3)])).summary()
+    assert len(sm["derailed_wheelsets"]) > 0
+    assert abs(sm["energy"]["max_balance_error"]) < 0.01
+    # A derailed wheel is reported as derailed with its time; its lift is EN 15227's, taken
+    # while it was still on the rail: never above the flange height it climbed past.
+    h = s.vehicle.wheel_rail.flange_height
+    for w in sm["wheelsets"]:
+        assert max(w["max_lift"]) < h + 1e-3
+        assert w["derailed"] == (w["derail_time"] is not None)

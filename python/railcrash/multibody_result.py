@@ -88,6 +88,7 @@ class MultibodyResult(Result):
 
     def _wheelsets(self) -> list[dict[str, Any]]:
         out = []
+        nadal_time = self.scenario.vehicle.wheel_rail.nadal_time
         for ws, lateral in zip(self._raw["wheelsets"], self._raw["wheelset_max_lateral"], strict=True):
             wheels = [self.wheels[w] for w in ws["wheels"]]
             times = [w["derail_time"] for w in wheels if w["derailed"]]
@@ -97,6 +98,9 @@ class MultibodyResult(Result):
                     "max_lift": [w["max_lift"] for w in wheels],
                     "max_lateral": lateral,
                     "max_y_over_q": max(w["max_y_over_q"] for w in wheels),
+                    "max_nadal_time": max(w["max_over_nadal"] for w in wheels),
+                    "max_climb_distance": max(w["max_climb_distance"] for w in wheels),
+                    "nadal_exceeded": max(w["max_over_nadal"] for w in wheels) >= nadal_time > 0,
                     "derailed": bool(times),
                     "derail_time": min(times) if times else None,
                 }

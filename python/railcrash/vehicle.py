@@ -10,9 +10,9 @@ default is an input.
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Any, Literal
 
-from pydantic import Field, TypeAdapter
+from pydantic import Field, TypeAdapter, model_validator
 
 from . import _core
 from ._model import Frozen
@@ -92,13 +92,37 @@ class WheelRail(Frozen):
     slip_velocity: float = Field(
         0.01, gt=0, description="regularisation speed of tread friction, m/s (estimate: gives creep-like damping)"
     )
-    flange_slip_velocity: float = Field(0.05, gt=0, description="regularisation speed of flange friction, m/s (estimate)")
+    flange_offset: float = Field(
+        0.035, ge=0, description="the flange contact point's distance inboard of the tread contact point, m (estimate: "
+        "S1002 on UIC 60 at 1:40, the gauge corner ~35 mm inside the running band); the flange force acts there"
+    )
+    flange_drop: float = Field(
+        0.01, ge=0, description="the flange contact point's depth below the tread contact point, m (estimate: "
+        "the gauge corner ~10 mm below the rail top)"
+    )
+    flange_shear_stiffness: float = Field(
+        1.0e8, gt=0, description="tangential stiffness of the flange contact before it slips, N/m (estimate; "
+        "flange friction is elastic–slip: it sticks up to μ × the flange force)"
+    )
     nadal_time: float = Field(
-        0.05, ge=0, description="a flanging wheel derails when Y/Q stays above Nadal's limit this long, s "
-        "(estimate: the 0.05 s duration of the JNR flange-climb criterion)"
+        0.05, ge=0, description="a spell of Y/Q above Nadal's limit this long is reported as exceeding it "
+        "(wheelsets[].nadal_exceeded), s (the 0.05 s of the JNR flange-climb criterion); the wheel derails only "
+        "when its flange climbs past the flange height"
     )
     rail_head_width: float = Field(0.07, gt=0, description="m (UIC 60: 72 mm)")
     rail_height: float = Field(0.172, gt=0, description="rail top above the sleepers, m (UIC 60)")
+    rail_flank_slope: float = Field(
+        2.5, gt=0, description="fall of the ground per metre of lateral travel past the rail head, -: the rail's "
+        "corner and flank down to the sleepers (estimate), so a wheel slides off the head continuously"
+    )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _older_files(cls, data: Any) -> Any:
+        # flange_slip_velocity regularised the flange friction before it became elastic–slip.
+        if isinstance(data, dict) and "flange_slip_velocity" in data:
+            data = {k: v for k, v in data.items() if k != "flange_slip_velocity"}
+        return data
     sleeper_friction: float = Field(0.5, ge=0, description="friction of a derailed wheel on the sleepers, - (estimate)")
 
 

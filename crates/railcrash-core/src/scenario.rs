@@ -369,15 +369,37 @@ pub struct WheelRail {
     /// Rail–wheel friction coefficient and its regularisation speed, - and m/s.
     pub friction: f64,
     pub slip_velocity: f64,
-    /// Regularisation speed of flange friction, m/s.
-    pub flange_slip_velocity: f64,
-    /// A flanging wheel derails when its Y/Q stays above the Nadal limit this long, s.
+    /// The flange contact point: inboard of the tread contact and below it, m.
+    #[serde(default = "default_flange_offset")]
+    pub flange_offset: f64,
+    #[serde(default = "default_flange_drop")]
+    pub flange_drop: f64,
+    /// Tangential stiffness of the flange contact before it slips, N/m.
+    #[serde(default = "default_flange_shear_stiffness")]
+    pub flange_shear_stiffness: f64,
+    /// A spell of Y/Q above the Nadal limit this long is reported as exceeding it, s.
     pub nadal_time: f64,
     /// Rail head width and rail height above the sleepers, m.
     pub rail_head_width: f64,
     pub rail_height: f64,
+    /// Fall of the rail's flank per metre of lateral travel past the head, -.
+    #[serde(default = "default_rail_flank_slope")]
+    pub rail_flank_slope: f64,
     /// Friction of a derailed wheel on the sleepers, -.
     pub sleeper_friction: f64,
+}
+
+fn default_flange_offset() -> f64 {
+    0.035
+}
+fn default_flange_drop() -> f64 {
+    0.01
+}
+fn default_flange_shear_stiffness() -> f64 {
+    1.0e8
+}
+fn default_rail_flank_slope() -> f64 {
+    2.5
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -348,50 +348,61 @@ mod wheel_rail {
     use railcrash_core::multibody::elements::{Kinematics, Loads, V3};
     use railcrash_core::multibody::wheel::{Wheel, WheelState};
 
-    fn wheel(nadal_time: f64) -> Wheel {
+    fn wheel(mu: f64) -> Wheel {
         let delta = 70f64.to_radians();
-        let mu = 0.3;
         Wheel {
             name: "w".into(),
             body: 0,
             side: 1.0,
             radius: 0.43,
             half_spacing: 0.75,
+            flange_offset: 0.035,
+            flange_drop: 0.01,
             flange_height: 0.028,
             sin_flange: delta.sin(),
             cos_flange: delta.cos(),
             clearance: 0.009,
             stiffness: 1e9,
-            damping: 0.0,
+            damping: 2e5,
             friction: mu,
             slip_velocity: 0.01,
-            flange_slip_velocity: 0.05,
+            flange_shear_stiffness: 1e8,
             mass: 1000.0,
             nadal_limit: (delta.tan() - mu) / (1.0 + mu * delta.tan()),
-            nadal_time,
+            nadal_time: 0.05,
             rail_head_width: 0.07,
             rail_height: 0.172,
+            rail_flank_slope: 2.5,
             sleeper_friction: 0.5,
         }
     }
 
     /// The rail's force on a wheelset whose left wheel is at lateral offset `y` (m) from
-    /// centred and `lift` (m) above the rail top, at rest.
-    fn contact(w: &Wheel, s: &mut WheelState, y: f64, lift: f64, time: f64) -> V3 {
+    /// centred and `lift` (m) above the rail top, moving at `v`.
+    fn contact_moving(
+        w: &Wheel,
+        s: &mut WheelState,
+        y: f64,
+        lift: f64,
+        v: V3,
+        time: f64,
+        dt: f64,
+    ) -> V3 {
         let x = [V3::new(0.0, y, 0.43 + lift)];
         let r = [Matrix3::identity()];
-        let v = [V3::zeros()];
+        let vv = [v];
+        let om = [V3::zeros()];
         let kin = Kinematics {
             x: &x,
             r: &r,
-            v: &v,
-            w: &v,
+            v: &vv,
+            w: &om,
         };
         let mut f = [V3::zeros()];
         let mut t = [V3::zeros()];
         w.apply(
             &kin,
-            1e-4,
+            dt,
             time,
             s,
             &mut Loads {
@@ -402,9 +413,13 @@ mod wheel_rail {
         f[0]
     }
 
+    fn contact(w: &Wheel, s: &mut WheelState, y: f64, lift: f64, time: f64) -> V3 {
+        contact_moving(w, s, y, lift, V3::zeros(), time, 1e-4)
+    }
+
     #[test]
     fn tread_carries_stiffness_times_penetration() {
-        let w = wheel(0.05);
+        let w = wheel(0.3);
         let mut s = WheelState::default();
         let f = contact(&w, &mut s, 0.0, -1e-4, 0.0);
         assert!((f.z - 1e9 * 1e-4).abs() < 1e-6 && f.y.abs() < 1e-9);
@@ -414,7 +429,7 @@ mod wheel_rail {
     fn flange_force_is_normal_to_a_face_at_the_flange_angle() {
         // Lifted off the tread and pressed past the clearance: only the flange touches,
         // and without sliding its force is normal to the face: Y/Q = tan δ.
-        let w = wheel(0.05);
+        let w = wheel(0.3);
         let mut s = WheelState::default();
         let f = contact(&w, &mut s, 0.009 + 0.004, 0.001, 0.0);
         assert!(
@@ -427,38 +442,157 @@ mod wheel_rail {
     }
 
     #[test]
-    fn y_over_q_above_nadal_derails_after_the_stated_time() {
-        let w = wheel(0.05);
+    fn the_flange_force_acts_at_the_flange_contact_point() {
+        // Inboard of the tread contact by the flange offset and below it by the drop: about
+        // the wheelset's centre its moment is that point's arm crossed with the force.
+        let w = wheel(0.3);
+        let mut s = WheelState::default();
+        let x = [V3::new(0.0, 0.013, 0.43 + 0.001)];
+        let r = [Matrix3::identity()];
+        let z = [V3::zeros()];
+        let kin = Kinematics {
+            x: &x,
+            r: &r,
+            v: &z,
+            w: &z,
+        };
+        let mut f = [V3::zeros()];
+        let mut t = [V3::zeros()];
+        w.apply(
+            &kin,
+            1e-4,
+            0.0,
+            &mut s,
+            &mut Loads {
+                f: &mut f,
+                t: &mut t,
+            },
+        );
+        let arm = V3::new(0.0, 0.75 - 0.035, -0.43 - 0.01);
+        assert!((t[0] - arm.cross(&f[0])).norm() < 1e-9 * f[0].norm());
+    }
+
+    /// A wheel of weight Q on its flange alone, pushed outward by a steady force `h`,
+    /// integrated for `time`: its largest lift and whether it climbed.
+    fn pushed(w: &Wheel, h: f64, time: f64) -> (f64, bool) {
+        let (m, g, dt) = (w.mass, 9.80665, 1e-5);
+        let (delta, q) = (70f64.to_radians(), w.mass * 9.80665);
+        // Start seated on the flange in static equilibrium with the weight alone.
+        let mut lift = 1e-3;
+        let mut y =
+            w.clearance + (lift * delta.cos() + q / delta.cos() / w.stiffness) / delta.sin();
+        let mut v = V3::zeros();
+        let mut s = WheelState::default();
+        let mut most: f64 = 0.0;
+        let mut t = 0.0;
+        while t < time && !s.derailed {
+            let f = contact_moving(w, &mut s, y, lift, v, t, dt);
+            // Ramped over 0.1 s, so that it is steady rather than a blow.
+            let push = h * (t / 0.1).min(1.0);
+            v += dt * (f + V3::new(0.0, push, -m * g)) / m;
+            y += dt * v.y;
+            lift += dt * v.z;
+            most = most.max(s.lift);
+            t += dt;
+        }
+        (most, s.derailed)
+    }
+
+    #[test]
+    fn a_wheel_pushed_sideways_climbs_its_flange_above_the_friction_limit_and_holds_below() {
+        // Closed form for a wheel sliding (not rolling) on a face at δ with Coulomb
+        // friction μ opposing the climb: it holds while H/Q < (tan δ + μ)/(1 − μ tan δ).
+        let mu = 0.1;
+        let w = wheel(mu);
+        let t = 70f64.to_radians().tan();
+        let limit = (t + mu) / (1.0 - mu * t);
+        let q = w.mass * 9.80665;
+        let (below, climbed) = pushed(&w, 0.9 * limit * q, 1.0);
+        assert!(!climbed && below < 2e-3, "0.9 × the limit: lift {below} m");
+        let (_, climbed) = pushed(&w, 1.1 * limit * q, 1.0);
+        assert!(climbed, "1.1 × the limit climbs and derails");
+        // Frictionless, the limit is tan δ itself.
+        let w0 = wheel(0.0);
+        assert!(!pushed(&w0, 0.9 * t * q, 1.0).1 && pushed(&w0, 1.1 * t * q, 1.0).1);
+    }
+
+    #[test]
+    fn y_over_q_above_nadal_is_reported_not_acted_on() {
+        let w = wheel(0.3);
         assert!(70f64.to_radians().tan() > w.nadal_limit);
         let mut s = WheelState::default();
         let mut t = 0.0;
-        while t < 0.0499 {
-            contact(&w, &mut s, 0.013, 0.001, t);
-            assert!(!s.derailed, "not before 0.05 s (t = {t})");
-            t += 1e-4;
-        }
-        for _ in 0..5 {
+        while t < 0.0799 {
             contact(&w, &mut s, 0.013, 0.001, t);
             t += 1e-4;
         }
+        assert!(!s.derailed, "the flange still holds");
         assert!(
-            s.derailed && (s.derail_time - 0.05).abs() < 2e-4,
+            (s.max_over_nadal - 0.08).abs() < 2e-4,
             "{}",
-            s.derail_time
+            s.max_over_nadal
         );
-        // Derailed: no flange restraint any more.
-        let f = contact(&w, &mut s, 0.013, 0.001, t);
-        assert!(f.norm() == 0.0);
     }
 
     #[test]
     fn lift_above_the_flange_height_derails_at_once() {
-        let w = wheel(10.0);
+        let w = wheel(0.3);
         let mut s = WheelState::default();
         contact(&w, &mut s, 0.0, 0.029, 0.3);
         assert!(s.derailed && s.derail_time == 0.3);
         let mut s = WheelState::default();
         contact(&w, &mut s, 0.0, 0.027, 0.3);
         assert!(!s.derailed);
+        // Derailed: no flange restraint any more, and the lift no longer counts.
+        let mut s = WheelState::default();
+        contact(&w, &mut s, 0.0, 0.029, 0.3);
+        let f = contact(&w, &mut s, 0.013, 0.001, 0.31);
+        assert!(
+            f.norm() == 0.0 && (s.max_lift - 0.029).abs() < 1e-12,
+            "{f:?} {}",
+            s.max_lift
+        );
+    }
+
+    #[test]
+    fn the_ground_falls_continuously_off_the_rail_head() {
+        // A derailed wheel beside the rail, 2 mm above the sleepers, moved towards the rail:
+        // it meets the rail's flank, which pushes it back out with a force continuous in its
+        // lateral position, never a step up onto the rail top.
+        let w = wheel(0.3);
+        let mut s = WheelState::default();
+        contact(&w, &mut s, 0.0, 0.029, 0.0);
+        assert!(s.derailed);
+        let mut last: Option<V3> = None;
+        let mut touched = false;
+        for i in 0..2000 {
+            let y = 0.25 - i as f64 * 1e-4;
+            let f = contact(&w, &mut s, y, -0.170, 0.1);
+            if s.pen > 0.01 {
+                break;
+            }
+            if let Some(prev) = last {
+                // The profile's height and slope are continuous: over a 0.1 mm move the
+                // force changes by at most k·(1 + slope²)·dy; a step would be k × its height.
+                let jump: V3 = f - prev;
+                let bound = 1.1 * 1e9 * (1.0 + 2.5f64.powi(2)) * 1e-4;
+                assert!(
+                    jump.norm() < bound,
+                    "a step in the ground at y = {y}: {jump:?}"
+                );
+            }
+            if s.pen > 0.0 {
+                touched = true;
+                assert!(
+                    f.y > 0.0 && f.z > 0.0,
+                    "pushed back out and up at y = {y}: {f:?}"
+                );
+            }
+            last = Some(f);
+        }
+        assert!(touched);
+        // On the sleepers, well beyond the rail, the ground is flat again.
+        let on_sleepers = contact(&w, &mut s, 0.3, -0.172 - 1e-4, 0.1);
+        assert!((on_sleepers.z - 1e9 * 1e-4).abs() < 1e-6 && on_sleepers.y.abs() < 1e-6);
     }
 }

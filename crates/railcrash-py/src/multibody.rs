@@ -182,6 +182,8 @@ pub fn run_multibody<'py>(
             wd.set_item("name", &w.name)?;
             wd.set_item("max_lift", st.max_lift)?;
             wd.set_item("max_y_over_q", st.max_y_over_q)?;
+            wd.set_item("max_over_nadal", st.max_over_nadal)?;
+            wd.set_item("max_climb_distance", st.max_climb_distance)?;
             wd.set_item("derailed", st.derailed)?;
             wd.set_item("derail_time", st.derailed.then_some(st.derail_time))?;
             wd.set_item("final_load", st.q_force)?;

@@ -70,14 +70,18 @@ impl TryFrom<HingeParams> for Hinge {
         }
         for (i, w) in p.spring.windows(2).enumerate() {
             let (a, b) = (w[0], w[1]);
-            if !(b[0] > a[0]) || !b[0].is_finite() {
+            if b[0].partial_cmp(&a[0]) != Some(std::cmp::Ordering::Greater) || !b[0].is_finite() {
                 return Err(Error::invalid(
                     format!("spring[{}][0]", i + 1),
                     b[0],
                     format!("a finite angle above the previous point's {} rad", a[0]),
                 ));
             }
-            if !(b[1] >= a[1]) || !b[1].is_finite() {
+            if b[1]
+                .partial_cmp(&a[1])
+                .is_none_or(|o| o == std::cmp::Ordering::Less)
+                || !b[1].is_finite()
+            {
                 return Err(Error::invalid(
                     format!("spring[{}][1]", i + 1),
                     b[1],

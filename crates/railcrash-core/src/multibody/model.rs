@@ -625,15 +625,18 @@ impl Builder<'_> {
             damping: non_negative(&format!("{p}.normal_damping"), wr.normal_damping)?,
             friction: mu,
             slip_velocity: positive(&format!("{p}.slip_velocity"), wr.slip_velocity)?,
-            flange_slip_velocity: positive(
-                &format!("{p}.flange_slip_velocity"),
-                wr.flange_slip_velocity,
+            flange_offset: non_negative(&format!("{p}.flange_offset"), wr.flange_offset)?,
+            flange_drop: non_negative(&format!("{p}.flange_drop"), wr.flange_drop)?,
+            flange_shear_stiffness: positive(
+                &format!("{p}.flange_shear_stiffness"),
+                wr.flange_shear_stiffness,
             )?,
             mass: 0.5 * self.bodies[body].mass,
             nadal_limit: (delta.tan() - mu) / (1.0 + mu * delta.tan()),
             nadal_time: non_negative(&format!("{p}.nadal_time"), wr.nadal_time)?,
             rail_head_width: positive(&format!("{p}.rail_head_width"), wr.rail_head_width)?,
             rail_height: positive(&format!("{p}.rail_height"), wr.rail_height)?,
+            rail_flank_slope: positive(&format!("{p}.rail_flank_slope"), wr.rail_flank_slope)?,
             sleeper_friction: non_negative(&format!("{p}.sleeper_friction"), wr.sleeper_friction)?,
         });
         Ok(self.wheels.len() - 1)
@@ -1019,7 +1022,14 @@ fn stable_time_step(b: &Builder) -> (f64, String) {
         let m = b.bodies[w.body].mass;
         let load = m * GRAVITY * 4.0;
         let c = w.friction * load / w.slip_velocity + w.damping;
-        rows.add(w.body, arm, w.stiffness, c, false, &w.name);
+        rows.add(
+            w.body,
+            arm,
+            w.stiffness + w.flange_shear_stiffness,
+            c,
+            false,
+            &w.name,
+        );
     }
     let mut best = (f64::INFINITY, String::from("no element"));
     let mut consider = |omega2: f64, c_over_m: f64, i: usize, rows: &Rows| {

@@ -160,7 +160,7 @@ impl State {
             e += el.stored_energy(s);
         }
         for (w, s) in m.wheels.iter().zip(&self.wheels) {
-            e += 0.5 * w.stiffness * (s.pen.max(0.0).powi(2) + s.flange_pen.max(0.0).powi(2));
+            e += w.stored_energy(s);
         }
         e
     }
