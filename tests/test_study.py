@@ -106,12 +106,6 @@ def test_rear_cars_stay_in_line_and_symmetric_ends_never_derail(n):
     assert railcrash.run(sym).summary()["derailed_wheelsets"] == []
 
 
-@pytest.mark.xfail(
-    reason="the study's finding, not yet reproduced at the estimates: with joint springs and a kinking drawbar, "
-    "Model 1 buckles as far as Model 3 at the defaults; calibrating the joint springs and end gap (the next "
-    "issue) is what this test waits for",
-    strict=False,
-)
 def test_models_1_and_4_stay_on_the_rails_and_buckle_less_than_a_tenth_of_model_3():
     """The study's finding for the couplers that give way at or below the car body's
     plastic onset (Model 1's buckling drawbar, Model 4's 4000 kN): no derailed wheelset,

@@ -341,6 +341,37 @@ fn a_buckled_drawbar_reloaded_at_a_smaller_angle_stays_at_or_below_its_buckled_c
         most = most.max(squeezed(&c, &mut s, squeeze, small));
     }
     assert!(most <= kinked * (1.0 + 1e-9), "reloaded: {most} > {kinked}");
+    // Joints with a 4° stop: the kink stops growing at twice that, L·(1 − cos 4°) of
+    // shortening, and the bar goes on yielding there, never above its buckled load.
+    let stop = 4f64.to_radians();
+    let c = Coupler {
+        pitch: hinge(stop, 1e8),
+        yaw: hinge(stop, 1e8),
+        ..c
+    };
+    let mut s = CouplerState::default();
+    squeezed(&c, &mut s, 0.0, big);
+    let (mut squeeze, mut cap, mut last) = (0.0, 0.0, 0.0);
+    for _ in 0..15000 {
+        squeeze += 1e-5;
+        last = squeezed(&c, &mut s, squeeze, big);
+        if s.hinge.yielded && cap == 0.0 {
+            cap = last;
+        }
+        assert!(cap == 0.0 || last <= cap * (1.0 + 1e-9), "{last} > {cap}");
+    }
+    let locks = 2.0 * (1.0 - stop.cos());
+    assert!(
+        (s.hinge.shortening - locks).abs() < 1e-12
+            && (s.hinge.kink_angle(2.0) - 2.0 * stop).abs() < 1e-9
+    );
+    assert!(
+        last > 0.0 && last < cap,
+        "a plateau below the buckled load: {last}"
+    );
+    // Folded past three quarters of its length the bar is solid: head bears on head.
+    let folded = squeezed(&c, &mut s, 0.8 * 2.0, big);
+    assert!(folded >= 1e9 * 0.05 * 2.0, "{folded}");
 }
 
 mod wheel_rail {

@@ -11,8 +11,10 @@
 //! Once it yields the hinge is plastic and irreversible: it keeps the largest eccentricity
 //! it yielded at, and the bar's plastic shortening kinks it, adding (L/2)·sin(φ/2) to the
 //! eccentricity. A buckled bar unloaded and reloaded carries at most what it buckled at.
-//! Each half can turn to its base only as far as the joint's stop: once the kink reaches
-//! twice the limit angle the halves bear on the stops and the bar carries load again.
+//! The kink grows until its halves reach their joints' stops (a kink of twice the limit
+//! angle of the plane it kinked in); then the hinge goes on yielding at that eccentricity:
+//! a buckled bar never again carries more than it buckled at (the refined model of the
+//! reference study never exceeds its straight buckling load).
 
 use serde::{Deserialize, Serialize};
 
@@ -100,8 +102,8 @@ pub struct PlasticHinge {
     pub eccentricity: f64,
     /// Plastic shortening of the bar, m: the kink.
     pub shortening: f64,
-    /// The shortening at which the kinked halves reach their joints' stops and the bar
-    /// locks, m: L·(1 − cos(limit)) for the joint limit of the plane it kinked in.
+    /// The shortening at which the kinked halves reach their joints' stops and the kink
+    /// stops growing, m: L·(1 − cos(limit)) for the joint limit of the plane it kinked in.
     pub locks_at: f64,
 }
 

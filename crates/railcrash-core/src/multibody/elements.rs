@@ -288,6 +288,10 @@ impl Axial {
     }
 }
 
+/// Share of a coupler's length left when it has folded solid (a buckled drawbar's halves
+/// and heads bearing on each other), -: below it the bar carries load again, elastically.
+pub const SOLID_FRACTION: f64 = 0.25;
+
 /// A coupler between two mounting bases: a massless bar from the hinge point of base `a`
 /// (the rear base of the car ahead) to that of base `b` (the front base of the car
 /// behind). The staged law acts along the bar; a pitch and a yaw joint at each end (a
@@ -357,9 +361,11 @@ impl Coupler {
         if let Some(b) = &self.buckling {
             // The drawbar's hinge yields at the load its eccentricity allows: from the
             // bar's angle (those of the last step), and once yielded never less than it
-            // yielded at, plus the kink its plastic shortening has put in the bar. Past it
-            // the coupler carries that load and shortens plastically; it unloads from it
-            // with the law's unloading stiffness.
+            // yielded at, plus the kink its plastic shortening has put in the bar, which
+            // grows until the halves reach their joints' stops. Past it the coupler
+            // carries that load and shortens plastically (a buckled bar never carries
+            // more than it buckled at); it unloads from it with the law's unloading
+            // stiffness.
             let (angle, pitch, yaw) = s
                 .ends
                 .iter()
@@ -370,9 +376,8 @@ impl Coupler {
             if ph.yielded {
                 e = e.max(ph.eccentricity);
             }
-            let locked = ph.yielded && ph.shortening >= ph.locks_at;
             let cap = b.load_at(e + BucklingModel::kink_offset(self.length, ph.shortening));
-            if f > cap && !locked {
+            if f > cap {
                 if !ph.yielded {
                     // It kinks in the plane it turned most in, as far as that joint's stop.
                     let limit = if pitch.abs() >= yaw.abs() {
@@ -396,6 +401,9 @@ impl Coupler {
                 s.h.max_stage = s.h.max_stage.max(staged::stage::BUCKLING);
             }
         }
+        // A coupler folded past its solid length bears head to head, elastically.
+        let solid = (d - (1.0 - SOLID_FRACTION) * self.length).max(0.0);
+        f += self.law.max_stiffness() * solid;
         // Compression pushes the bases apart.
         let mut fb = f * n;
         let mut work = 0.5 * (s.f + f) * (d - s.d);
@@ -433,7 +441,9 @@ impl Coupler {
     }
 
     pub fn stored_energy(&self, s: &CouplerState) -> f64 {
-        self.law.stored_energy(&s.h)
+        let solid = (s.d - (1.0 - SOLID_FRACTION) * self.length).max(0.0);
+        0.5 * self.law.max_stiffness() * solid * solid
+            + self.law.stored_energy(&s.h)
             + s.ends
                 .iter()
                 .map(|e| self.pitch.stored_energy(&e.pitch) + self.yaw.stored_energy(&e.yaw))
