@@ -1038,3 +1038,29 @@ def test_the_vertical_bump_stop_holds_a_falling_body_and_frees_a_lifting_one():
     assert np.array_equal(stop.envelope(d), both.envelope(d))
     assert np.all(both.envelope(-d) < 0)
     assert np.all(stop.envelope(-d) == 0)
+
+
+def test_a_hinge_written_with_centring_stiffness_reads_as_the_same_linear_joint():
+    """Files from before the spring curve: centring_stiffness k is the spring [(0,0),(1,k)]
+    and the friction it gave stays; both read give the same moments."""
+    old = laws.Hinge.model_validate({"kind": "hinge", "centring_stiffness": 5e4, "friction_arm": 0.01,
+                                     "friction_stiffness": 1e7, "limit_angle": 0.1, "stop_stiffness": 1e8})
+    assert old.spring == [(0.0, 0.0), (1.0, 5e4)] and old.friction_arm == 0.01
+    a = np.linspace(-0.15, 0.15, 31)
+    expected = 5e4 * a + np.clip(1e7 * a, -0.01 * 2e6, 0.01 * 2e6) + 1e8 * np.sign(a) * np.maximum(np.abs(a) - 0.1, 0)
+    np.testing.assert_allclose(old.envelope(a, axial_force=2e6), expected, rtol=1e-12, atol=1e-6)
+    with pytest.raises(ScenarioError, match="either spring or"):
+        laws.Hinge(centring_stiffness=5e4, spring=[(0, 0), (1, 1)], limit_angle=0.1, stop_stiffness=0.0)
+
+
+@given(hinges(), st.data())
+def test_a_joint_springs_stored_energy_is_the_area_under_its_curve(h, data):
+    """Without friction, the stored energy at angle a is ∫₀^|a| M da (midpoint rule on the
+    curve's own definition), and no energy is dissipated going there and back."""
+    h = h.replace(friction_arm=0.0, stop_stiffness=0.0)
+    a = data.draw(fl(-0.8, 0.8))
+    r = h.response(np.array([0.0, a, 0.0]))
+    xs = (np.arange(4000) + 0.5) / 4000 * abs(a)
+    area = float(np.sum(np.abs(spring_moment(h, xs))) * abs(a) / 4000)
+    assert r.stored[1] == pytest.approx(area, rel=1e-4, abs=1e-9)
+    assert abs(r.dissipated[-1]) <= 1e-9 * max(area, 1.0)
