@@ -12,7 +12,7 @@ from railcrash.cli import main
 def test_study_writes_the_report_figures_and_numbers(tmp_path, capsys):
     pytest.importorskip("matplotlib")
     out = tmp_path / "report"
-    assert main(["study", "reference", "--out", str(out)]) == 0
+    assert main(["study", "reference", "--out", str(out), "--ensemble", "8"]) == 0
     html = (out / "report.html").read_text()
     for name in ("coupler_forces.png", "wheel_lift.png", "plan_view.png", "energy.png", "car_body_test.png"):
         assert (out / name).stat().st_size > 1000
@@ -23,7 +23,9 @@ def test_study_writes_the_report_figures_and_numbers(tmp_path, capsys):
     for m in doc["models"].values():
         assert len(m["couplers"]) == 7 and len(m["cars"]) == 8 and len(m["bogie_lift"]) == 16
         assert abs(m["energy_balance_error"]) < 0.01
-        assert all(c["max_interface_load"] >= c["max_force"] for c in m["couplers"]), "the coupler is part of it"
+        # The coupler is part of it (the interface load comes from the sampled channels, the
+        # coupler's peak from every step: a sharp peak may fall between samples).
+        assert all(c["max_interface_load"] >= 0.95 * c["max_force"] for c in m["couplers"]), "the coupler is part of it"
     assert doc["car_body_test"]["rear"]["deflects_toward"] == "right"
     assert any(f.startswith("Models that derail") for f in doc["findings"])
     assert any("plastic onset" in f for f in doc["findings"])
@@ -36,6 +38,12 @@ def test_study_writes_the_report_figures_and_numbers(tmp_path, capsys):
     assert sum(f.startswith("Joint map") for f in doc["findings"]) == len(END_GAPS)
     assert "Joint map" in html and "Kink check" in html and "friction" not in html
     assert any(f.startswith("Coupler pitch at buckling onset") and "0.79–1.84°" in f for f in doc["findings"])
+    # Calibration and prediction, labelled: the fitted targets, the predicted models, the
+    # ensemble with every run counted.
+    assert "Calibration and prediction" in html and "<b>Calibrated</b>" in html and "<b>Predicted</b>" in html
+    assert {t["preset"] for t in doc["calibration"]["targets"]} == {"reference-model-3", "reference-model-4"}
+    assert {t["preset"] for t in doc["prediction"]} == {"reference-model-1", "reference-model-2"}
+    assert [e["model"] for e in doc["ensemble"]] == [1, 2, 3, 4] and all(e["runs"] == 8 for e in doc["ensemble"])
     assert "Design recommendation" in capsys.readouterr().out
 
 
@@ -48,7 +56,7 @@ def test_study_set_changes_every_model_and_is_recorded(tmp_path):
     from railcrash.design import check_coupler_matching
 
     out = tmp_path / "report"
-    assert main(["study", "reference", "--out", str(out), "--set", "vehicle.car_end.lateral_pivot=1.0"]) == 0
+    assert main(["study", "reference", "--out", str(out), "--ensemble", "0", "--set", "vehicle.car_end.lateral_pivot=1.0"]) == 0
     doc = json.loads((out / "study.json").read_text())
     assert doc["inputs"] == {"vehicle.car_end.lateral_pivot": 1.0}
     at = doc["car_body_test"]["rear"]["at_4994_kN"]

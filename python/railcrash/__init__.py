@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 from . import laws, presets
+from .calibration import calibrate
 from ._core import __version__
 from .errors import RailcrashError, ScenarioError, SimulationDiverged, StoreMismatch, UnstableTimeStep
 from .multibody_result import MultibodyResult
@@ -19,6 +20,7 @@ from .vehicle import Vehicle
 from .scenario import Car, Coupler, Device, FreeMass, Interface, RigidWall, Scenario, Train, TrainObstacle
 
 __all__ = [
+    "calibrate",
     "sweep",
     "MultibodyResult",
     "Vehicle",

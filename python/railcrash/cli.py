@@ -278,11 +278,23 @@ def cmd_study(args: argparse.Namespace) -> int:
             values[path.strip()] = float(text)
         except ValueError:
             raise ScenarioError(f"--set {item!r}: expected PATH=NUMBER (SI units), e.g. vehicle.car_end.lateral_pivot=1.0") from None
-    doc = reference_study(args.out, values)
-    print(f"reference study: 4 models, the car-body test and the joint map "
-          f"({len(doc['joint_map'])} runs) in {doc['wall_time']:.2f} s; wrote {args.out}/report.html")
+    doc = reference_study(args.out, values, ensemble_runs=args.ensemble)
+    print(f"reference study: 4 models, the car-body test, the joint map ({len(doc['joint_map'])} runs), the "
+          f"calibration and predictions, and an ensemble of {args.ensemble} runs per model in {doc['wall_time']:.2f} s; "
+          f"wrote {args.out}/report.html")
     for f in doc["findings"]:
         print(f"  - {f}")
+    return 0
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from .calibration import calibrate
+
+    c = calibrate(maxiter=args.maxiter, popsize=args.popsize)
+    print(c)
+    if args.out:
+        write_text_atomic(Path(args.out), json.dumps(c.as_dict(), indent=1, default=float))
+        print(f"wrote {args.out}")
     return 0
 
 
@@ -328,10 +340,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     st = sub.add_parser("study", help="run and report a published study")
     st.add_argument("which", choices=["reference"], help="reference: the 8-car EMU's four coupler models")
     st.add_argument("--out", default="report", metavar="DIR", help="folder for report.html, figures and study.json")
+    st.add_argument("--ensemble", type=int, default=100, metavar="N",
+                    help="runs per model over the documented uncertainty (default 100; 0: none)")
     st.add_argument("--set", action="append", metavar="PATH=VALUE",
                     help="set a field of every model (SI), e.g. vehicle.car_end.lateral_pivot=1.0 or interfaces.end_gap=0.8; "
                          "repeatable")
     st.set_defaults(func=cmd_study)
+    ca = sub.add_parser("calibrate", help="fit the joint spring and end gap to the study's Models 3 and 4 (scipy)")
+    ca.add_argument("--out", default=None, metavar="FILE", help="also write the calibration as JSON here")
+    ca.add_argument("--maxiter", type=int, default=6, help="differential-evolution generations (default 6)")
+    ca.add_argument("--popsize", type=int, default=5, help="population per unknown (default 5)")
+    ca.set_defaults(func=cmd_calibrate)
     pr = sub.add_parser("presets", help="list the presets")
     pr.set_defaults(func=cmd_presets)
     args = p.parse_args(argv)

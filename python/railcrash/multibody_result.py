@@ -140,6 +140,10 @@ class MultibodyResult(Result):
         wheelsets = self._wheelsets()
         limit = self.scenario.acceptance.wheel_lift_fraction * self.scenario.vehicle.wheel_rail.flange_height
         cars = [self._car(n) for n in self.car_names]
+        for c in cars:
+            mine = [w for w in wheelsets if w["name"].startswith(c["name"] + "-B")]
+            c["max_wheelset_lateral"] = max((w["max_lateral"] for w in mine), default=0.0)
+            c["derailed"] = any(w["derailed"] for w in mine)
         connections = self._connections()
         runs: list[list[dict[str, Any]]] = []
         for c in connections:

@@ -321,10 +321,34 @@ def buckling_coupler():
     return fit_buckling(4.994e6, STUDY_BUCKLING_POINTS, DRAWBAR_PLASTIC_MOMENT, DRAWBAR_SQUASH_LOAD)
 
 
-def reference_model(n: int) -> Scenario:
+CALIBRATED = {"vehicle.yaw_hinge.spring[1][1]": 24360.0, "interfaces.end_gap": 0.7349}
+"""The two unknowns no component data gives, calibrated to the study's Models 3 and 4
+(train-level) by ``railcrash calibrate`` (``railcrash.calibrate.calibrate()``, differential
+evolution over the documented ranges, seeds of +1, −1 and 0 mm on M2): the coupler joints'
+yaw spring, 24.4 kN·m/rad (a nearly free joint; the fit's band 0–0.2 MN·m/rad), and the gap
+at which neighbouring car bodies meet, 0.735 m (band narrower than the 20 mm scan step).
+Residuals (mean log(obtained/target) over the seeds): Model 3 M2 lateral buckling −0.23
+(488–550 against 651 mm), M2 wheelset lateral −1.18 (98–125 against 362 mm); Model 4 M2
+lateral buckling +0.00 (7 mm unseeded, 131–142 mm seeded, against 51 mm), wheelset lateral
+−0.86 (0.3–9.5 against 10.4 mm); every yes/no target (Model 3 derails and buckles in a
+sawtooth, Model 4 does neither) holds for every seed. Models 1 and 2 were not used."""
+
+
+def reference_model(n: int, calibrated: bool = True) -> Scenario:
     """The study's Model n in the multibody model: 1, a coupler that buckles by its own
     geometry (three-stage law capped by a calibrated drawbar hinge); 2, the three-stage
-    law; 3, four-stage at 4994 kN; 4, four-stage at 4000 kN."""
+    law; 3, four-stage at 4994 kN; 4, four-stage at 4000 kN. ``calibrated``: with the
+    joint spring and end gap of ``CALIBRATED``; otherwise the estimates of
+    ``railcrash.vehicle`` and ``END_GAP``."""
+    from .sweep import with_values
+
+    s = _reference_model(n)
+    if not calibrated:
+        return s.replace(name=f"reference-model-{n}-estimates")
+    return with_values(s, CALIBRATED)
+
+
+def _reference_model(n: int) -> Scenario:
     base = reference_3d()
     fmax = {1: None, 2: None, 3: 4.994e6, 4: 4.0e6}[n]
     itfs = []
@@ -339,10 +363,12 @@ def reference_model(n: int) -> Scenario:
 PRESETS: dict[str, tuple[str, Callable[[], Scenario]]] = {
     "reference-1d": ("the reference study's 8-car EMU at 25 km/h into a rigid wall, four-stage couplers at 4994 kN", reference_1d),
     "reference-3d": ("the same train in the multibody model: bogies, wheel–rail contact, 3D couplers, weak rear ends", reference_3d),
-    "reference-model-1": ("study Model 1: a coupler whose buckling load falls as it turns (3D)", lambda: reference_model(1)),
-    "reference-model-2": ("study Model 2: three-stage coupler law (3D)", lambda: reference_model(2)),
-    "reference-model-3": ("study Model 3: four-stage law at the design buckling load 4994 kN (3D)", lambda: reference_model(3)),
-    "reference-model-4": ("study Model 4: four-stage law at the car body's plastic onset, 4000 kN (3D)", lambda: reference_model(4)),
+    "reference-model-1": ("study Model 1: a coupler whose buckling load falls as it turns (3D, calibrated joints and gap)", lambda: reference_model(1)),
+    "reference-model-2": ("study Model 2: three-stage coupler law (3D, calibrated joints and gap)", lambda: reference_model(2)),
+    "reference-model-3": ("study Model 3: four-stage law at the design buckling load 4994 kN (3D, calibrated joints and gap)", lambda: reference_model(3)),
+    "reference-model-4": ("study Model 4: four-stage law at the car body's plastic onset, 4000 kN (3D, calibrated joints and gap)", lambda: reference_model(4)),
+    **{f"reference-model-{n}-estimates": (f"study Model {n} at the estimates, before the calibration (3D)",
+                                          (lambda n=n: reference_model(n, calibrated=False))) for n in (1, 2, 3, 4)},
     "single-absorber": ("one 50 t mass on a 1500 kN constant-force absorber (oracle: m·v²/2F)", single_absorber),
     "spring-wall": ("one 50 t mass on a linear spring against a wall (oracle: v·√(km), π·√(m/k))", spring_wall),
     "equal-strength": ("8 × 50 t, every interface 1500 kN rigid–plastic (oracle: only the front crushes)", uniform_chain),

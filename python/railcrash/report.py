@@ -25,7 +25,8 @@ from . import presets
 from ._io import write_bytes_atomic, write_text_atomic
 from .design import check_coupler_matching
 from .run import run
-from .study import MapPoint, car_body_test, joint_map
+from .calibration import PREDICTION_METRICS, SEEDS, evaluate
+from .study import MapPoint, car_body_test, ensemble, joint_map
 from .sweep import with_values
 
 __all__ = ["reference_study"]
@@ -223,6 +224,78 @@ def _findings(numbers: dict[int, Any], matching: Any, points: list[MapPoint], en
     return out
 
 
+def _value(v: Any) -> str:
+    if v is None:
+        return "failed"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    return f"{float(v) * 1e3:.1f} mm"
+
+
+def _seeds() -> str:
+    return ", ".join(f"{s * 1e3:+g} mm" for s in SEEDS)
+
+
+def _calibration_findings(calibrated: dict[str, Any], predicted: dict[str, Any], ens: list[Any]) -> list[str]:
+    out = []
+    fitted = ", ".join(f"{k} = {v:g}" for k, v in presets.CALIBRATED.items())
+    holds = all(t["residual"] == 0 for t in calibrated["targets"] if isinstance(t["target"], bool))
+    out.append(f"Calibrated on the study's Models 3 and 4 ({fitted}): every yes/no target "
+               + ("holds for every seed" if holds else "does not hold for every seed") + "; the lengths' residuals are "
+               + ", ".join(f"{t['preset'].split('-')[-1]}:{t['metric']} {t['residual']:+.2f}" for t in calibrated["targets"]
+                           if not isinstance(t["target"], bool)) + " (mean log(obtained/target)).")
+    words = []
+    for t in predicted["targets"]:
+        if t["metric"] == "cars[M2].derailed":
+            n = t["preset"].split("-")[-1]
+            got = {bool(g) for g in t["obtained"] if g is not None}
+            words.append(f"Model {n} " + ("derails" if got == {True} else "stays on the rails" if got == {False}
+                                           else "derails for some seeds only"))
+    out.append("Predicted, nothing changed (seeds " + _seeds() + "): " + "; ".join(words) + ".")
+    for e in ens:
+        out.append(f"Ensemble, Model {e.model}: P(derailment) {e.p_derailment:.2f} (95 % {e.ci95[0]:.2f}–{e.ci95[1]:.2f}, "
+                   f"{e.runs} runs, {e.failed} failed); M2 lateral buckling median {e.m2_buckling_median * 1e3:.0f} mm "
+                   f"(90 % {e.m2_buckling_band[0] * 1e3:.0f}–{e.m2_buckling_band[1] * 1e3:.0f} mm); P(sawtooth) "
+                   f"{e.p_sawtooth:.2f}; most influential input {max(e.influence, key=lambda k: abs(e.influence[k]))}.")
+    return out
+
+
+def _calibration_html(calibrated: dict[str, Any], predicted: dict[str, Any], ens: list[Any], matching: Any) -> list[str]:
+    parts = ["<h2>Calibration and prediction</h2>",
+             "<p><b>Calibrated</b>: fitted to the study's Models 3 and 4 by <code>railcrash calibrate</code>, the only "
+             "inputs fitted being " + ", ".join(f"<code>{html.escape(k)}</code> = {v:g}" for k, v in presets.CALIBRATED.items())
+             + f" (SI). Every row is evaluated for seeds of {_seeds()} on M2.</p>"]
+    parts.append(_table(["calibrated", "target", "obtained (per seed)", "residual", "source"],
+                        [[f"{t['preset']} {t['metric']}", _value(t["target"]), ", ".join(_value(g) for g in t["obtained"]),
+                          f"{t['residual']:+.3f}", t["source"]] for t in calibrated["targets"]]))
+    parts.append("<p>Not modelled: the vertical deformation of M2's underframe floor against its side beam (84 / 50 mm "
+                 "in the study): railcrash's car bodies are rigid.</p>")
+    parts.append("<p><b>Predicted</b>: Models 1 and 2 with nothing changed; the study's words for them are the test.</p>")
+    parts.append(_table(["predicted", "obtained (per seed)"],
+                        [[f"{t['preset']} {t['metric']}", ", ".join(_value(g) for g in t["obtained"])]
+                         for t in predicted["targets"]]))
+    if ens:
+        parts.append("<p><b>Ensemble</b>: each model over the documented uncertainty (<code>railcrash.study.Uncertainty</code>: "
+                     "every car's offset and yaw, the weak side's strength, the joint spring and the end gap over the "
+                     "calibration's bands). The sawtooth verdict's 50 mm threshold (<code>criteria.buckled_offset</code>) sits "
+                     "on Model 4's 51 mm target, so it is given as a probability.</p>")
+        parts.append(_table(["model", "runs", "failed", "P(derailment)", "95 % interval", "M2 buckling median mm",
+                             "90 % band mm", "P(sawtooth)"] + [f"ρ {k}" for k in ens[0].influence],
+                            [[e.model, e.runs, e.failed, f"{e.p_derailment:.2f}", f"{e.ci95[0]:.2f}–{e.ci95[1]:.2f}",
+                              f"{e.m2_buckling_median * 1e3:.0f}",
+                              f"{e.m2_buckling_band[0] * 1e3:.0f}–{e.m2_buckling_band[1] * 1e3:.0f}", f"{e.p_sawtooth:.2f}"]
+                             + [f"{v:+.2f}" for v in e.influence.values()] for e in ens]))
+    rows = [[c.name, f"{c.check_force / 1e3:,.0f}", f"{c.kink.critical_load / 1e3:,.0f}",
+             f"{c.kink.critical_load / c.check_force:.2f}", f"{c.pitch_kink.critical_load / 1e3:,.0f}"]
+            for c in matching.couplers if c.kink is not None and c.check_force]
+    if rows:
+        parts.append("<p><b>Static stability margins</b> (Model 3's train; two neighbouring cars, "
+                     "<code>railcrash.design.kink_check</code>): the coupler's kink load against the force it must carry. "
+                     "A margin below 1: the bar kinks unless the car bodies meet first.</p>")
+        parts.append(_table(["coupler", "force kN", "kink load sideways kN", "margin", "kink load up and down kN"], rows))
+    return parts
+
+
 def _gap(g: float | None) -> str:
     return "never" if g is None else f"{g:g} m"
 
@@ -301,7 +374,8 @@ def _table(headers: list[str], rows: list[list[Any]]) -> str:
 
 
 def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], figs: dict[str, bytes], matching: Any,
-          points: list[MapPoint], wall: float, values: dict[str, float]) -> str:
+          points: list[MapPoint], wall: float, values: dict[str, float],
+          calibration: tuple[dict[str, Any], dict[str, Any], list[Any]] | None = None) -> str:
     changed = ("the presets' documented estimates" if not values else
                "the presets with " + ", ".join(f"{html.escape(k)} = {v:g}" for k, v in values.items()))
     parts = [
@@ -313,6 +387,8 @@ def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], fi
         f"joint map took {wall:.2f} s. Inputs: {changed} (SI units).</p>",
         "<h2>Findings</h2><ul>" + "".join(f"<li>{html.escape(f)}</li>" for f in findings) + "</ul>",
     ]
+    if calibration is not None:
+        parts.extend(_calibration_html(*calibration, matching))
     for n, m in numbers.items():
         parts.append(f"<h2>Model {n}: {MODELS[n]}</h2>")
         parts.append(_table(
@@ -354,7 +430,7 @@ def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], fi
         "suspensions add) and the free gap at which neighbouring car bodies meet (their end faces then hold the ends "
         "together sideways). Each cell: largest lateral buckling of a car, mm, for a +1 mm and a −1 mm seed on the "
         "second car; S: sawtooth; Dn: n wheelsets derailed; K: the coupler check's kink load is below the force "
-        "it must carry. The presets use a 1 MN·m/rad joint and a 0.6 m gap, both estimates.</p>"
+        "it must carry. The presets use the calibrated joint spring and gap (presets.CALIBRATED).</p>"
     )
     parts.extend(_map_tables(points))
     parts.append("<h2>Coupler matching</h2><pre>" + html.escape(str(matching)) + "</pre>")
@@ -366,11 +442,12 @@ def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], fi
     return "\n".join(parts)
 
 
-def reference_study(out_dir: str | Path, values: dict[str, float] | None = None) -> dict[str, Any]:
+def reference_study(out_dir: str | Path, values: dict[str, float] | None = None, ensemble_runs: int = 100) -> dict[str, Any]:
     """Run the four models and the car-body test, with the field paths in ``values`` set
     in every model (``railcrash.sweep.with_values``: e.g. ``vehicle.car_end.lateral_pivot``,
-    ``interfaces.end_gap``); write the report, figures and numbers into ``out_dir``. Returns
-    the numbers (as in ``study.json``) with the wall time (s)."""
+    ``interfaces.end_gap``), the calibration's targets and the predictions, and an ensemble
+    of ``ensemble_runs`` per model (0: none); write the report, figures and numbers into
+    ``out_dir``. Returns the numbers (as in ``study.json``) with the wall time (s)."""
     values = dict(values or {})
     models = {n: with_values(presets.get(f"reference-model-{n}"), values) for n in MODELS}
     out = Path(out_dir)
@@ -379,10 +456,14 @@ def reference_study(out_dir: str | Path, values: dict[str, float] | None = None)
     results = {n: run(s) for n, s in models.items()}
     test = car_body_test(models[3])
     points = joint_map(tuple(MODELS), values=values)
+    calibrated = evaluate(values)
+    predicted = evaluate(values, PREDICTION_METRICS)
+    ens = ensemble(tuple(MODELS), n=ensemble_runs, values=values) if ensemble_runs > 0 else []
     wall = time.perf_counter() - t0
     numbers = {n: _model_numbers(r) for n, r in results.items()}
     matching = check_coupler_matching(models[3])
     findings = _findings(numbers, matching, points, min(t.max_load for t in test.values()))
+    findings[:0] = _calibration_findings(calibrated, predicted, ens)
     figs = _plots(results, test)
     for name, png in figs.items():
         write_bytes_atomic(out / name, png)
@@ -391,7 +472,10 @@ def reference_study(out_dir: str | Path, values: dict[str, float] | None = None)
                                   "at_4000_kN": t.at(4.0e6), "at_4994_kN": t.at(4.994e6)}
                               for e, t in test.items()},
            "matching": matching.as_dict(), "joint_map": [p.as_dict() for p in points],
+           "calibration": {"values": presets.CALIBRATED, "targets": calibrated["targets"]},
+           "prediction": predicted["targets"], "ensemble": [e.as_dict() for e in ens],
            "findings": findings, "wall_time": wall}
     write_text_atomic(out / "study.json", json.dumps(doc, indent=1, default=float))
-    write_text_atomic(out / "report.html", _html(numbers, test, findings, figs, matching, points, wall, values))
+    write_text_atomic(out / "report.html", _html(numbers, test, findings, figs, matching, points, wall, values,
+                                                 (calibrated, predicted, ens)))
     return doc

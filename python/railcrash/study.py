@@ -26,12 +26,14 @@ from typing import Any
 import numpy as np
 
 from .design import end_max_load
+from .errors import RailcrashError
 from .laws import PiecewiseLinear
 from .run import run
 from .scenario import Device, RigidWall, Scenario, Train
 from .vehicle import Push
 
-__all__ = ["EndTest", "MapPoint", "car_body_test", "fit_lateral_pivot", "joint_map", "with_end_gap", "with_joint_stiffness"]
+__all__ = ["EndTest", "EnsembleResult", "MapPoint", "Uncertainty", "car_body_test", "ensemble", "fit_lateral_pivot", "joint_map",
+           "with_end_gap", "with_joint_stiffness"]
 
 PLATEN_STIFFNESS = 1e9
 """Stiffness of the test rig's platen, N/m (stiff against the 4e8 N/m car end)."""
@@ -278,3 +280,150 @@ def joint_map(
     tasks = list(product(models, joint_stiffnesses, end_gaps, seeds))
     with ThreadPoolExecutor(max_workers=max(1, min(len(tasks), os.cpu_count() or 1))) as pool:
         return list(pool.map(point, tasks))
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    """The documented uncertainty an ensemble samples (SI)."""
+
+    lateral_offset: float = 1e-3
+    """Standard deviation of each car's initial lateral offset, m (a 1 mm placement and
+    track-alignment imperfection)."""
+    yaw: float = 1e-4
+    """Standard deviation of each car's initial yaw, rad (0.1 mrad: 0.9 mm at a bogie)."""
+    weak_side: float = 0.02
+    """Standard deviation of the weak rear half's strength factor, relative (the car-body
+    test fixes it to about 2 %: its two ends' loads are given to four digits, their
+    structure's scatter is not)."""
+    joint_stiffness: tuple[float, float] = (0.0, 2.2e5)
+    """Range of the yaw-joint spring, N·m/rad, sampled uniformly: the calibration's band."""
+    end_gap: tuple[float, float] = (0.70, 0.745)
+    """Range of the end gap, m, sampled uniformly: the calibration's band for the derailment
+    targets."""
+
+
+INPUTS = ("joint_stiffness", "end_gap", "weak_side", "m2_offset", "m2_yaw")
+"""The sampled inputs an ensemble reports the influence of (M2's own offset and yaw stand
+for the cars' imperfections)."""
+
+
+@dataclass(frozen=True)
+class EnsembleResult:
+    """One model's ensemble."""
+
+    model: int
+    runs: int
+    failed: int
+    """Runs refused or diverged: counted, not dropped silently (they are not in the
+    probability)."""
+    derailed: int
+    p_derailment: float
+    """Share of the completed runs in which a wheelset derails."""
+    ci95: tuple[float, float]
+    """Wilson 95 % interval of that share."""
+    m2_buckling_median: float
+    """M2's lateral buckling, m: median, and 5 % and 95 % quantiles."""
+    m2_buckling_band: tuple[float, float]
+    p_sawtooth: float
+    influence: dict[str, float]
+    """Spearman rank correlation of each input with M2's lateral buckling."""
+    errors: list[str]
+
+    def as_dict(self) -> dict[str, Any]:
+        from dataclasses import asdict
+
+        return asdict(self)
+
+
+def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return (0.0 if k == 0 else max(0.0, c - h), 1.0 if k == n else min(1.0, c + h))
+
+
+def _spearman(a: np.ndarray, b: np.ndarray) -> float:
+    ra = np.argsort(np.argsort(a)).astype(float)
+    rb = np.argsort(np.argsort(b)).astype(float)
+    if ra.std() == 0 or rb.std() == 0:
+        return 0.0
+    return float(np.corrcoef(ra, rb)[0, 1])
+
+
+def ensemble(
+    models: tuple[int, ...] = (1, 2, 3, 4),
+    n: int = 100,
+    seed: int = 0,
+    uncertainty: Uncertainty = Uncertainty(),
+    values: dict[str, float] | None = None,
+) -> list[EnsembleResult]:
+    """Each model (presets ``reference-model-m``, ``values`` set as in
+    ``railcrash.sweep.with_values``) over ``n`` samples of ``uncertainty``: every car's
+    initial offset and yaw, the weak side's strength, the joint spring and the end gap. The
+    outcome is a race between a growing mode and the moment the bodies meet, so one run is
+    no answer: this gives P(derailment) with its interval, M2's buckling band and which
+    input matters most. The same ``seed`` draws the same samples for every model."""
+    from . import presets
+    from .sweep import with_values
+    from .vehicle import Imperfection
+
+    rng = np.random.default_rng(seed)
+    base0 = presets.get("reference-model-1")
+    names = [c.name for c in base0.train.cars]
+    samples = []
+    for _ in range(n):
+        samples.append({
+            "joint_stiffness": rng.uniform(*uncertainty.joint_stiffness),
+            "end_gap": rng.uniform(*uncertainty.end_gap),
+            "weak_side": rng.normal(1.0, uncertainty.weak_side),
+            "offsets": rng.normal(0.0, uncertainty.lateral_offset, len(names)),
+            "yaws": rng.normal(0.0, uncertainty.yaw, len(names)),
+        })
+
+    def one(task: tuple[int, int]) -> dict[str, Any]:
+        m, i = task
+        smp = samples[i]
+        s = with_values(presets.get(f"reference-model-{m}"), values or {})
+        s = with_end_gap(with_joint_stiffness(s, smp["joint_stiffness"]), smp["end_gap"])
+        cars = [c.replace(rear_sides=c.rear_sides.replace(right=c.rear_sides.right * smp["weak_side"]))
+                if c.rear_sides.right < c.rear_sides.left else c for c in s.train.cars]
+        imps = [Imperfection(car=nm, lateral=float(dy), yaw=float(dp))
+                for nm, dy, dp in zip(names, smp["offsets"], smp["yaws"])]
+        s = s.replace(train=s.train.replace(cars=cars), imperfections=imps)
+        try:
+            sm = run(s).summary()
+        except RailcrashError as e:  # a refused or diverged run is counted, not lost
+            return {"error": f"{type(e).__name__}: {e}"}
+        m2 = next(c for c in sm["cars"] if c["name"] == names[1])
+        return {"derailed": bool(sm["derailed_wheelsets"]), "m2": m2["lateral_buckling"],
+                "sawtooth": bool(sm["sawtooth"]["detected"])}
+
+    tasks = [(m, i) for m in models for i in range(n)]
+    with ThreadPoolExecutor(max_workers=max(1, min(len(tasks), os.cpu_count() or 1))) as pool:
+        out = dict(zip(tasks, pool.map(one, tasks)))
+    results = []
+    for m in models:
+        rows = [(i, out[(m, i)]) for i in range(n)]
+        ok = [(i, r) for i, r in rows if "error" not in r]
+        k = sum(r["derailed"] for _, r in ok)
+        m2 = np.array([r["m2"] for _, r in ok]) if ok else np.zeros(0)
+        inputs = {
+            "joint_stiffness": [samples[i]["joint_stiffness"] for i, _ in ok],
+            "end_gap": [samples[i]["end_gap"] for i, _ in ok],
+            "weak_side": [samples[i]["weak_side"] for i, _ in ok],
+            "m2_offset": [samples[i]["offsets"][1] for i, _ in ok],
+            "m2_yaw": [samples[i]["yaws"][1] for i, _ in ok],
+        }
+        results.append(EnsembleResult(
+            model=m, runs=n, failed=n - len(ok), derailed=k,
+            p_derailment=k / len(ok) if ok else math.nan, ci95=_wilson(k, len(ok)),
+            m2_buckling_median=float(np.median(m2)) if ok else math.nan,
+            m2_buckling_band=(float(np.quantile(m2, 0.05)), float(np.quantile(m2, 0.95))) if ok else (math.nan, math.nan),
+            p_sawtooth=sum(r["sawtooth"] for _, r in ok) / len(ok) if ok else math.nan,
+            influence={name: _spearman(np.array(v), m2) for name, v in inputs.items()} if ok else {},
+            errors=[r["error"] for _, r in rows if "error" in r],
+        ))
+    return results

@@ -41,7 +41,7 @@ def _leaves(tree: Any, prefix: str = "") -> Iterable[str]:
     if isinstance(tree, dict):
         for k, v in tree.items():
             yield from _leaves(v, f"{prefix}.{k}" if prefix else k)
-    elif isinstance(tree, list):
+    elif isinstance(tree, (list, tuple)):
         for i, v in enumerate(tree):
             yield from _leaves(v, f"{prefix}[{i}]")
     else:
@@ -56,7 +56,7 @@ def _get(tree: Any, path: str) -> Any:
     node = tree
     for part in _parts(path):
         if isinstance(part, int):
-            if not isinstance(node, list) or part >= len(node):
+            if not isinstance(node, (list, tuple)) or part >= len(node):
                 raise KeyError(path)
         elif not isinstance(node, dict) or part not in node:
             raise KeyError(path)
@@ -68,6 +68,8 @@ def _set(tree: Any, path: str, value: Any) -> None:
     *parents, last = _parts(path)
     node = tree
     for part in parents:
+        if isinstance(node[part], tuple):  # a point of a curve: set one of its numbers
+            node[part] = list(node[part])
         node = node[part]
     node[last] = value
 
@@ -96,7 +98,7 @@ def resolve_path(spec: Mapping[str, Any], path: str, field: str = "vary") -> lis
             close = difflib.get_close_matches(p, list(_leaves(spec)), n=1, cutoff=0.6)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise ScenarioError(f"{field} = {path!r}: expected a field path of the scenario{hint}") from None
-        if isinstance(value, (dict, list)) or isinstance(value, (str, bool)):
+        if isinstance(value, (dict, list, tuple)) or isinstance(value, (str, bool)):
             raise ScenarioError(f"{field} = {path!r}: expected a path to a number, not to {type(value).__name__}")
     return out
 

@@ -1,0 +1,95 @@
+"""The calibration on the study's Models 3 and 4, and what it predicts for Models 1 and 2.
+
+Nothing here asserts a number taken from a run: the calibration's yes/no targets are the
+study's, the predictions are the study's words."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import railcrash
+from railcrash.calibration import PREDICTION_METRICS, SEEDS, STUDY_TARGETS, UNKNOWNS, evaluate, summary_metric
+
+pytest.importorskip("scipy")
+
+
+@pytest.fixture(scope="module")
+def calibrated():
+    return evaluate({})
+
+
+@pytest.fixture(scope="module")
+def predicted():
+    return {(t["preset"], t["metric"]): t["obtained"] for t in evaluate({}, PREDICTION_METRICS)["targets"]}
+
+
+def test_every_target_names_a_summary_metric_of_its_preset():
+    """The targets are summary metrics by name: a refactor that moves one breaks this test,
+    not silently the calibration."""
+    for t in (*STUDY_TARGETS, *PREDICTION_METRICS):
+        value = summary_metric(railcrash.run(railcrash.presets.get(t.preset)).summary(), t.metric)
+        assert isinstance(value, bool) if isinstance(t.value, bool) else isinstance(value, float), t.metric
+
+
+def test_the_calibrated_presets_meet_every_yes_no_target_for_every_seed(calibrated):
+    """Model 3 derails M2 and buckles in a sawtooth, Model 4 does neither, for seeds of
+    +1 mm, −1 mm and none: the study's results the calibration was fitted to."""
+    for t in calibrated["targets"]:
+        if isinstance(t["target"], bool):
+            assert t["obtained"] == [t["target"]] * len(SEEDS), (t["preset"], t["metric"], t["obtained"])
+    assert calibrated["failed_runs"] == 0
+
+
+def test_the_calibrated_values_lie_in_their_documented_ranges():
+    for u in UNKNOWNS:
+        assert u.low <= railcrash.presets.CALIBRATED[u.path] <= u.high, u.path
+
+
+def test_predicted_model_2_derails_and_model_1_stays_on_the_rails(predicted):
+    """The study: Models 2 and 3 derail M2, Models 1 and 4 stay on the rails; nothing was
+    fitted to Models 1 and 2."""
+    assert predicted[("reference-model-2", "cars[M2].derailed")] == [True] * len(SEEDS)
+    assert predicted[("reference-model-1", "cars[M2].derailed")] == [False] * len(SEEDS)
+
+
+def test_predicted_model_2_buckles_m2_further_than_model_3(calibrated, predicted):
+    """The study: Model 2 (the three-stage law) is the worst."""
+    m3 = next(t["obtained"] for t in calibrated["targets"]
+              if t["preset"] == "reference-model-3" and t["metric"] == "cars[M2].lateral_buckling")
+    m2 = predicted[("reference-model-2", "cars[M2].lateral_buckling")]
+    assert np.mean(m2) > np.mean(m3)
+
+
+def test_calibrate_fits_within_the_ranges_and_measures_how_well_the_targets_identify_them():
+    """A small budget: the fit stays in the ranges, every target has its residual, the
+    sensitivity matrix has a rank between 0 and the number of unknowns, each band holds
+    the fit, and the 0.8 s check ran."""
+    from railcrash.calibration import calibrate
+
+    c = calibrate(maxiter=1, popsize=2, band_scan=(3, 3))
+    for u in UNKNOWNS:
+        v = c.values[u.path]
+        assert u.low <= v <= u.high
+        lo, hi = c.bands[u.path]
+        assert lo <= v <= hi
+    assert len(c.targets) == len(STUDY_TARGETS) and all(math.isfinite(t["residual"]) for t in c.targets)
+    assert 0 <= c.rank <= len(UNKNOWNS) and len(c.singular_values) == len(UNKNOWNS)
+    assert set(c.robust) == {"holds", "changed"}
+    assert "calibrated on the study's Models 3 and 4" in str(c)
+
+
+def test_an_ensemble_gives_a_probability_with_its_interval_and_counts_every_run():
+    from railcrash.study import ensemble
+
+    e3, e4 = ensemble(models=(3, 4), n=6)
+    for e in (e3, e4):
+        assert e.runs == 6 and e.failed == len(e.errors)
+        assert 0.0 <= e.ci95[0] <= e.p_derailment <= e.ci95[1] <= 1.0
+        assert e.m2_buckling_band[0] <= e.m2_buckling_median <= e.m2_buckling_band[1]
+        assert set(e.influence) == {"joint_stiffness", "end_gap", "weak_side", "m2_offset", "m2_yaw"}
+    # The four-stage coupler at the design load derails the train at least as often as the
+    # one at the car body's plastic onset, on the same samples.
+    assert e3.p_derailment >= e4.p_derailment
