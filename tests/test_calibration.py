@@ -93,3 +93,15 @@ def test_an_ensemble_gives_a_probability_with_its_interval_and_counts_every_run(
     # The four-stage coupler at the design load derails the train at least as often as the
     # one at the car body's plastic onset, on the same samples.
     assert e3.p_derailment >= e4.p_derailment
+
+
+def test_the_design_check_reports_the_margin_and_the_derailment_probability():
+    """The study's design rule shown with what it buys: Model 4's coupler (below the ends'
+    plastic onset) against Model 3's (above it), on the same samples."""
+    from railcrash.design import check_coupler_matching
+
+    m3 = check_coupler_matching(railcrash.presets.get("reference-model-3"), ensemble_runs=6)
+    m4 = check_coupler_matching(railcrash.presets.get("reference-model-4"), ensemble_runs=6)
+    assert m3.derailment.runs == 6 and "P(derailment)" in str(m3) and "margin" in str(m3)
+    assert m3.derailment.p_derailment >= m4.derailment.p_derailment
+    assert m3.as_dict()["derailment"]["runs"] == 6

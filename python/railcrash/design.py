@@ -173,6 +173,9 @@ class CouplerCheck:
 @dataclass(frozen=True)
 class MatchingReport:
     couplers: list[CouplerCheck]
+    derailment: Any = None
+    """With ``ensemble_runs``: the train's ``railcrash.study.EnsembleResult`` (P(derailment)
+    over the documented uncertainty)."""
 
     @property
     def ok(self) -> bool:
@@ -181,7 +184,8 @@ class MatchingReport:
     def as_dict(self) -> dict[str, Any]:
         from dataclasses import asdict
 
-        return {"ok": self.ok, "couplers": [asdict(c) for c in self.couplers]}
+        return {"ok": self.ok, "couplers": [asdict(c) for c in self.couplers],
+                "derailment": None if self.derailment is None else self.derailment.as_dict()}
 
     def __str__(self) -> str:
         lines = [f"coupler matching: {'ok' if self.ok else 'changes needed'}"]
@@ -191,9 +195,15 @@ class MatchingReport:
             if c.kink is not None and c.pitch_kink is not None and c.check_force is not None:
                 kink = (f"; kink load sideways {c.kink.critical_load / 1e3:,.0f} kN, up and down "
                         f"{c.pitch_kink.critical_load / 1e3:,.0f} kN, against {c.check_force / 1e3:,.0f} kN")
+            if c.kink is not None and c.check_force:
+                kink += f" (margin {c.kink.critical_load / c.check_force:.2f})"
             lines.append(f"  {c.name}: buckling load {fb}{kink}")
             for a in c.advice:
                 lines.append(f"    - {a}")
+        if self.derailment is not None:
+            e = self.derailment
+            lines.append(f"  P(derailment) {e.p_derailment:.2f} (95 % {e.ci95[0]:.2f}–{e.ci95[1]:.2f}) over {e.runs} runs "
+                         f"of the documented uncertainty ({e.failed} failed)")
         return "\n".join(lines)
 
 
@@ -315,10 +325,12 @@ def kink_check(scenario: Scenario, i: int, plane: str = "yaw") -> KinkCheck:
     )
 
 
-def check_coupler_matching(scenario: Scenario, side_tolerance: float = 0.02) -> MatchingReport:
+def check_coupler_matching(scenario: Scenario, side_tolerance: float = 0.02, ensemble_runs: int = 0) -> MatchingReport:
     """Compare each coupler's buckling load with the plastic onset of the two car-body ends
     it pushes on, each end's left/right strength difference, and its kink load (joints and
-    suspensions) with the force it must carry; say what to change."""
+    suspensions: the margin it buys) with the force it must carry; say what to change.
+    ``ensemble_runs`` > 0 also runs the multibody scenario that many times over the
+    documented uncertainty (``railcrash.study.ensemble_of``) for its P(derailment)."""
     t = scenario.train
     out = []
     for i, itf in enumerate(t.interfaces):
@@ -378,4 +390,9 @@ def check_coupler_matching(scenario: Scenario, side_tolerance: float = 0.02) -> 
                 )
         out.append(CouplerCheck(name=f"{a.name}-{b.name}", buckling_load=fb, ends=ends, ok=not advice, advice=advice,
                                 check_force=check, kink=kink, pitch_kink=pitch_kink, joint_offset=offset))
-    return MatchingReport(out)
+    derailment = None
+    if ensemble_runs > 0:
+        from .study import ensemble_of
+
+        derailment = ensemble_of({0: scenario}, n=ensemble_runs)[0]
+    return MatchingReport(out, derailment)

@@ -32,7 +32,7 @@ from .run import run
 from .scenario import Device, RigidWall, Scenario, Train
 from .vehicle import Push
 
-__all__ = ["EndTest", "EnsembleResult", "MapPoint", "Uncertainty", "car_body_test", "ensemble", "fit_lateral_pivot", "joint_map",
+__all__ = ["EndTest", "EnsembleResult", "MapPoint", "Uncertainty", "car_body_test", "ensemble", "ensemble_of", "fit_lateral_pivot", "joint_map",
            "with_end_gap", "with_joint_stiffness"]
 
 PLATEN_STIFFNESS = 1e9
@@ -368,11 +368,19 @@ def ensemble(
     input matters most. The same ``seed`` draws the same samples for every model."""
     from . import presets
     from .sweep import with_values
+
+    scenarios = {m: with_values(presets.get(f"reference-model-{m}"), values or {}) for m in models}
+    return ensemble_of(scenarios, n=n, seed=seed, uncertainty=uncertainty)
+
+
+def ensemble_of(scenarios: dict[int, Scenario], n: int = 100, seed: int = 0,
+                uncertainty: Uncertainty = Uncertainty()) -> list[EnsembleResult]:
+    """``ensemble`` for any multibody scenarios (keyed by a number that labels them), all
+    over the same ``n`` samples; the second car's lateral buckling is the one reported."""
     from .vehicle import Imperfection
 
     rng = np.random.default_rng(seed)
-    base0 = presets.get("reference-model-1")
-    names = [c.name for c in base0.train.cars]
+    names = [c.name for c in next(iter(scenarios.values())).train.cars]
     samples = []
     for _ in range(n):
         samples.append({
@@ -382,11 +390,12 @@ def ensemble(
             "offsets": rng.normal(0.0, uncertainty.lateral_offset, len(names)),
             "yaws": rng.normal(0.0, uncertainty.yaw, len(names)),
         })
+    models = tuple(scenarios)
 
     def one(task: tuple[int, int]) -> dict[str, Any]:
         m, i = task
         smp = samples[i]
-        s = with_values(presets.get(f"reference-model-{m}"), values or {})
+        s = scenarios[m]
         s = with_end_gap(with_joint_stiffness(s, smp["joint_stiffness"]), smp["end_gap"])
         cars = [c.replace(rear_sides=c.rear_sides.replace(right=c.rear_sides.right * smp["weak_side"]))
                 if c.rear_sides.right < c.rear_sides.left else c for c in s.train.cars]
