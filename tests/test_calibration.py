@@ -105,3 +105,35 @@ def test_the_design_check_reports_the_margin_and_the_derailment_probability():
     assert m3.derailment.runs == 6 and "P(derailment)" in str(m3) and "margin" in str(m3)
     assert m3.derailment.p_derailment >= m4.derailment.p_derailment
     assert m3.as_dict()["derailment"]["runs"] == 6
+
+
+def test_a_train_at_rest_on_straight_track_has_no_growing_mode():
+    """Linearised at rest (no compression anywhere), nothing may grow: a sign error in the
+    tangent would show here."""
+    from railcrash.study import stability
+
+    s = railcrash.presets.get("reference-3d").replace(speed=0.0)
+    st = stability(s, 0.01)
+    assert st.sawtooth_rate == 0.0 and st.vertical_rate == 0.0
+    assert all(i.growth_rate == 0.0 for i in st.interfaces)
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_the_linearised_sawtooth_rate_matches_the_growth_of_m2_in_the_run(n):
+    """Over the interval where the mode grows freely (from M2's bases 30 mm apart, the
+    lateral stop gap, to the first contact of M2's end faces), the median of the
+    linearised sawtooth rate and the run's own log-slope of M2's base offset agree
+    within 25 %."""
+    from railcrash.study import stability
+
+    s = railcrash.presets.get(f"reference-model-{n}")
+    r = railcrash.run(s)
+    t = r.time
+    off = np.abs(r.channels["base_y:M2.front"] - r.channels["base_y:M2.rear"])
+    a = float(t[np.argmax(off > s.vehicle.secondary.lateral_stop.gap)])
+    b = min(e.time for e in r.events if e.kind == "contact_closed" and e.where.split(".")[0] in ("M1-M2", "M2-M3")
+            and ".ends" in e.where)
+    assert b - a > 0.02
+    run_rate = math.log(off[np.searchsorted(t, b)] / off[np.searchsorted(t, a)]) / (b - a)
+    linear = [stability(s, float(x)).sawtooth_rate for x in np.linspace(a, b, 5)]
+    assert float(np.median(linear)) == pytest.approx(run_rate, rel=0.25), (run_rate, linear)

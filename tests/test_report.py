@@ -44,6 +44,7 @@ def test_study_writes_the_report_figures_and_numbers(tmp_path, capsys):
     assert {t["preset"] for t in doc["calibration"]["targets"]} == {"reference-model-3", "reference-model-4"}
     assert {t["preset"] for t in doc["prediction"]} == {"reference-model-1", "reference-model-2"}
     assert [e["model"] for e in doc["ensemble"]] == [1, 2, 3, 4] and all(e["runs"] == 8 for e in doc["ensemble"])
+    assert set(doc["stability"]) == {"1", "2", "3", "4"} and "Linearised stability" in html
     assert "Design recommendation" in capsys.readouterr().out
 
 

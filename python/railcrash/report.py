@@ -26,7 +26,7 @@ from ._io import write_bytes_atomic, write_text_atomic
 from .design import check_coupler_matching
 from .run import run
 from .calibration import PREDICTION_METRICS, SEEDS, evaluate
-from .study import MapPoint, car_body_test, ensemble, joint_map
+from .study import MapPoint, car_body_test, ensemble, joint_map, stability
 from .sweep import with_values
 
 __all__ = ["reference_study"]
@@ -224,6 +224,11 @@ def _findings(numbers: dict[int, Any], matching: Any, points: list[MapPoint], en
     return out
 
 
+STABILITY_TIME = 0.35
+"""When the report linearises each model, s: the couplers have reached their buckling loads
+and M2's car bodies have not met (the interval the sawtooth grows in)."""
+
+
 def _value(v: Any) -> str:
     if v is None:
         return "failed"
@@ -260,7 +265,8 @@ def _calibration_findings(calibrated: dict[str, Any], predicted: dict[str, Any],
     return out
 
 
-def _calibration_html(calibrated: dict[str, Any], predicted: dict[str, Any], ens: list[Any], matching: Any) -> list[str]:
+def _calibration_html(calibrated: dict[str, Any], predicted: dict[str, Any], ens: list[Any], margins: dict[int, Any],
+                      matching: Any) -> list[str]:
     parts = ["<h2>Calibration and prediction</h2>",
              "<p><b>Calibrated</b>: fitted to the study's Models 3 and 4 by <code>railcrash calibrate</code>, the only "
              "inputs fitted being " + ", ".join(f"<code>{html.escape(k)}</code> = {v:g}" for k, v in presets.CALIBRATED.items())
@@ -293,6 +299,19 @@ def _calibration_html(calibrated: dict[str, Any], predicted: dict[str, Any], ens
                      "<code>railcrash.design.kink_check</code>): the coupler's kink load against the force it must carry. "
                      "A margin below 1: the bar kinks unless the car bodies meet first.</p>")
         parts.append(_table(["coupler", "force kN", "kink load sideways kN", "margin", "kink load up and down kN"], rows))
+    if margins:
+        parts.append(f"<p><b>Linearised stability at {STABILITY_TIME:g} s</b> (<code>railcrash.study.stability</code>: the "
+                     "train's tangent stiffness and damping from its own force elements, the growing modes with their "
+                     "modal damping). Per model, the fastest growing sideways mode of the car bodies (the sawtooth) and "
+                     "the coupler where it acts most.</p>")
+        rows = []
+        for n, st in margins.items():
+            i = max(st.interfaces, key=lambda x: x.growth_rate)
+            rows.append([n, f"{st.sawtooth_rate:.1f}", f"{st.vertical_rate:.0f}", i.name, f"{i.force / 1e3:,.0f}",
+                         f"{i.kink_load / 1e3:,.0f}", f"{i.margin:.2f}", f"{i.growth_rate:.1f}",
+                         "–" if math.isinf(i.time_to_stop) else f"{i.time_to_stop:.3f}"])
+        parts.append(_table(["model", "sawtooth λ 1/s", "vertical λ 1/s", "coupler", "force kN", "kink load kN", "margin",
+                             "λ there 1/s", "1 mm to the lateral stop s"], rows))
     return parts
 
 
@@ -375,7 +394,7 @@ def _table(headers: list[str], rows: list[list[Any]]) -> str:
 
 def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], figs: dict[str, bytes], matching: Any,
           points: list[MapPoint], wall: float, values: dict[str, float],
-          calibration: tuple[dict[str, Any], dict[str, Any], list[Any]] | None = None) -> str:
+          calibration: tuple[dict[str, Any], dict[str, Any], list[Any], dict[int, Any]] | None = None) -> str:
     changed = ("the presets' documented estimates" if not values else
                "the presets with " + ", ".join(f"{html.escape(k)} = {v:g}" for k, v in values.items()))
     parts = [
@@ -458,6 +477,7 @@ def reference_study(out_dir: str | Path, values: dict[str, float] | None = None,
     points = joint_map(tuple(MODELS), values=values)
     calibrated = evaluate(values)
     predicted = evaluate(values, PREDICTION_METRICS)
+    margins = {n: stability(s, STABILITY_TIME) for n, s in models.items()}
     ens = ensemble(tuple(MODELS), n=ensemble_runs, values=values) if ensemble_runs > 0 else []
     wall = time.perf_counter() - t0
     numbers = {n: _model_numbers(r) for n, r in results.items()}
@@ -474,8 +494,9 @@ def reference_study(out_dir: str | Path, values: dict[str, float] | None = None,
            "matching": matching.as_dict(), "joint_map": [p.as_dict() for p in points],
            "calibration": {"values": presets.CALIBRATED, "targets": calibrated["targets"]},
            "prediction": predicted["targets"], "ensemble": [e.as_dict() for e in ens],
+           "stability": {str(n): m.as_dict() for n, m in margins.items()},
            "findings": findings, "wall_time": wall}
     write_text_atomic(out / "study.json", json.dumps(doc, indent=1, default=float))
     write_text_atomic(out / "report.html", _html(numbers, test, findings, figs, matching, points, wall, values,
-                                                 (calibrated, predicted, ens)))
+                                                 (calibrated, predicted, ens, margins)))
     return doc

@@ -32,7 +32,7 @@ from .run import run
 from .scenario import Device, RigidWall, Scenario, Train
 from .vehicle import Push
 
-__all__ = ["EndTest", "EnsembleResult", "MapPoint", "Uncertainty", "car_body_test", "ensemble", "ensemble_of", "fit_lateral_pivot", "joint_map",
+__all__ = ["EndTest", "EnsembleResult", "MapPoint", "Uncertainty", "InterfaceMargin", "Stability", "car_body_test", "ensemble", "ensemble_of", "fit_lateral_pivot", "stability", "joint_map",
            "with_end_gap", "with_joint_stiffness"]
 
 PLATEN_STIFFNESS = 1e9
@@ -436,3 +436,74 @@ def ensemble_of(scenarios: dict[int, Scenario], n: int = 100, seed: int = 0,
             errors=[r["error"] for _, r in rows if "error" in r],
         ))
     return results
+
+
+@dataclass(frozen=True)
+class InterfaceMargin:
+    """One coupler's stability at a moment of a run."""
+
+    name: str
+    force: float
+    """Its compression then, N."""
+    kink_load: float
+    """What its joints and the two cars' suspensions hold straight (``design.kink_check``), N."""
+    margin: float
+    """kink_load / force (below 1: it kinks)."""
+    growth_rate: float
+    """Growth rate of the fastest growing sideways mode of the car bodies in which this
+    coupler's bases move apart sideways the most, 1/s (0: none grows here)."""
+    time_to_stop: float
+    """Time that mode needs to grow from a 1 mm seed to the bogies' lateral stop gap, s."""
+
+
+@dataclass(frozen=True)
+class Stability:
+    """The train linearised about its state at ``time``."""
+
+    time: float
+    sawtooth_rate: float
+    """Growth rate of the fastest growing mode whose kinetic energy is mostly the car
+    bodies' sideways motion, 1/s (the sawtooth; 0: none grows)."""
+    vertical_rate: float
+    """… of the fastest growing mode whose bases part mostly up and down, 1/s."""
+    interfaces: list[InterfaceMargin]
+
+    def as_dict(self) -> dict[str, Any]:
+        from dataclasses import asdict
+
+        return asdict(self)
+
+
+def stability(scenario: Scenario, time: float) -> Stability:
+    """Run ``scenario`` to ``time`` and linearise the train about its state there, from the
+    model's own force elements (``railcrash._core.linearize_multibody``: central
+    differences of every force, the symmetric tangent's modes, each with its modal
+    damping). Yielding elements enter with the mean of their loading and unloading
+    tangents, so a growth rate is if anything low."""
+    from . import _core
+    from .design import kink_check
+
+    d = _core.linearize_multibody(scenario.replace(end_time=time).model_dump(), 10_000)
+    rates = np.asarray(d["growth_rates"], dtype=float)
+    share = np.asarray(d["body_lateral_share"], dtype=float)
+    lat = np.abs(np.asarray(d["lateral"], dtype=float)).reshape(len(rates), -1)
+    ver = np.abs(np.asarray(d["vertical"], dtype=float)).reshape(len(rates), -1)
+    sideways = share > 0.5
+    upright = (ver.max(axis=1, initial=0.0) > lat.max(axis=1, initial=0.0)) if len(rates) else np.zeros(0, bool)
+    gap = scenario.vehicle.secondary.lateral_stop.gap
+    out = []
+    for i, name in enumerate(d["couplers"]):
+        here = sideways & (lat[:, i] >= lat.max(axis=1, initial=0.0) - 1e-12) if len(rates) else np.zeros(0, bool)
+        lam = float(rates[here].max()) if here.any() else 0.0
+        k = kink_check(scenario, i)
+        f = float(d["forces"][i])
+        out.append(InterfaceMargin(
+            name=name, force=f, kink_load=k.critical_load, margin=k.critical_load / f if f > 0 else math.inf,
+            growth_rate=lam, time_to_stop=math.log(gap / 1e-3) / lam if lam > 0 else math.inf,
+        ))
+    return Stability(
+        time=float(d["time"]),
+        sawtooth_rate=float(rates[sideways].max()) if sideways.any() else 0.0,
+        vertical_rate=float(rates[upright].max()) if upright.any() else 0.0,
+        interfaces=out,
+    )

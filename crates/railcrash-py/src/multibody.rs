@@ -103,6 +103,45 @@ pub fn multibody_model<'py>(
     guarded(py, || model_dict(py, &build(py, scenario)?))
 }
 
+/// Run a multibody scenario to its end time without the GIL and linearise the train about
+/// its state there: the growing modes, their rates and where they act.
+#[pyfunction]
+#[pyo3(signature = (scenario, keep = 12))]
+pub fn linearize_multibody<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    keep: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    guarded(py, || {
+        let model = build(py, scenario)?;
+        let (out, mg) = interrupt::run_detached(py, |cancel| {
+            let out = multibody::run(&model, cancel)?;
+            let mg = railcrash_core::multibody::linear::margins(&model, &out.state, keep);
+            Ok((out, mg))
+        })?;
+        let d = PyDict::new(py);
+        d.set_item("time", out.state.time)?;
+        d.set_item(
+            "couplers",
+            model
+                .couplers
+                .iter()
+                .map(|c| c.name.clone())
+                .collect::<Vec<_>>(),
+        )?;
+        d.set_item(
+            "forces",
+            out.state.couplers.iter().map(|c| c.f).collect::<Vec<_>>(),
+        )?;
+        d.set_item("growth_rates", mg.rates)?;
+        d.set_item("undamped_rates", mg.undamped)?;
+        d.set_item("lateral", mg.lateral)?;
+        d.set_item("vertical", mg.vertical)?;
+        d.set_item("body_lateral_share", mg.body_lateral_share)?;
+        Ok(d)
+    })
+}
+
 /// Run a multibody scenario without the GIL; Ctrl-C stops it.
 #[pyfunction]
 pub fn run_multibody<'py>(

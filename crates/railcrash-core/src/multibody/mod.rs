@@ -7,6 +7,7 @@
 //! top is z = 0. Body angular velocities and torques are in body frames.
 
 pub mod elements;
+pub mod linear;
 pub mod model;
 pub mod run;
 pub mod wheel;

@@ -196,6 +196,12 @@ pub fn element_name(m: &Model, i: usize) -> &str {
     }
 }
 
+/// The forces and torques on every body in state `s` (into `s.f`, `s.t`), advancing the
+/// elements' histories in `s` as a step would: the linear analysis calls it on copies.
+pub fn forces_at(m: &Model, s: &mut State) {
+    forces(m, s, &mut Events::new());
+}
+
 fn forces(m: &Model, s: &mut State, ev: &mut Events) {
     for (i, b) in m.bodies.iter().enumerate() {
         s.f[i] = if b.motion == Motion::Free {
