@@ -627,3 +627,205 @@ mod wheel_rail {
         assert!((on_sleepers.z - 1e9 * 1e-4).abs() < 1e-6 && on_sleepers.y.abs() < 1e-6);
     }
 }
+
+mod linearised {
+    //! The linear analysis (`multibody::linear`) on models built by hand, against closed
+    //! forms: its tangent is the model's own, so these test the differencing and the modes.
+    use nalgebra::UnitQuaternion;
+    use railcrash_core::laws::{AxialLaw, Hinge, SpringDamper};
+    use railcrash_core::multibody::elements::{Body, Bushing, Coupler, Motion, V3};
+    use railcrash_core::multibody::linear::{growing_modes, tangent};
+    use railcrash_core::multibody::run::forces_at;
+    use railcrash_core::multibody::{Model, State};
+    use railcrash_core::scenario::Criteria;
+    use railcrash_core::timestep::Clock;
+
+    fn body(name: &str, mass: f64, inertia: f64, motion: Motion) -> Body {
+        Body {
+            name: name.into(),
+            mass,
+            inertia: V3::new(inertia, inertia, inertia),
+            motion,
+        }
+    }
+
+    /// A stiff bushing from the fixed ground to body `b` at `at`, with lateral stiffness
+    /// `ky` and everything else held.
+    fn on_ground(b: usize, at: V3, ky: f64) -> Bushing {
+        Bushing {
+            name: format!("ground-{b}"),
+            a: 0,
+            b,
+            pa: at,
+            pb: V3::zeros(),
+            k: V3::new(1e10, ky, 1e10),
+            c: V3::zeros(),
+            kr: V3::new(1e10, 1e10, 0.0),
+            cr: V3::zeros(),
+            preload: V3::zeros(),
+        }
+    }
+
+    fn model(
+        bodies: Vec<Body>,
+        x0: Vec<V3>,
+        bushings: Vec<Bushing>,
+        couplers: Vec<Coupler>,
+    ) -> Model {
+        let n = bodies.len();
+        Model {
+            name: "hand-built".into(),
+            bodies,
+            x0,
+            q0: vec![UnitQuaternion::identity(); n],
+            v0: vec![V3::zeros(); n],
+            w0: vec![V3::zeros(); n],
+            bushings,
+            axials: vec![],
+            couplers,
+            wheels: vec![],
+            cars: vec![],
+            wheelsets: vec![],
+            push: None,
+            brakes: vec![],
+            criteria: Criteria::default(),
+            clock: Clock {
+                dt: 1e-5,
+                dt_critical: 1e-5,
+                dt_limited_by: String::new(),
+                n_steps: 1,
+                sample_every: 1,
+                end_time: 1e-5,
+                energy_limit: 1.0,
+                stored_every_sample: false,
+            },
+        }
+    }
+
+    fn coupler(a: usize, b: usize, len: f64, k: f64) -> Coupler {
+        Coupler {
+            name: "c".into(),
+            a,
+            b,
+            law: AxialLaw::SpringDamper(SpringDamper {
+                stiffness: 1e10,
+                damping: 0.0,
+            }),
+            length: len,
+            pitch: Hinge::linear(k, 0.5, 0.0).unwrap(),
+            yaw: Hinge::linear(k, 0.5, 0.0).unwrap(),
+            buckling: None,
+        }
+    }
+
+    /// Whether anything grows in `m` at rest in its initial pose.
+    fn grows(m: &Model) -> bool {
+        let mut s = State::new(m);
+        forces_at(m, &mut s);
+        !growing_modes(&tangent(m, &s, 1e-7)).is_empty()
+    }
+
+    /// Bisection on the compression at which `build(P)` first grows, N.
+    fn critical(build: impl Fn(f64) -> Model, lo: f64, hi: f64) -> f64 {
+        let (mut lo, mut hi) = (lo, hi);
+        assert!(!grows(&build(lo)) && grows(&build(hi)), "bracket");
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if grows(&build(mid)) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+
+    #[test]
+    fn a_coupler_between_held_bases_kinks_at_twice_k_over_l_plus_k_s_l() {
+        // Base a fixed; base b held against rotation and in x and z, on a lateral spring
+        // k_s; the bar compressed by P through its initial geometry.
+        let (len, k, ks) = (2.0, 2.0e6, 1.5e6);
+        let build = |p: f64| {
+            let xb = V3::new(-(len - p / 1e10), 0.0, 0.0);
+            let mut held = on_ground(2, xb, ks);
+            held.kr = V3::new(1e10, 1e10, 1e10);
+            model(
+                vec![
+                    body("ground", 1.0, 1.0, Motion::Fixed),
+                    body("a", 1.0, 1.0, Motion::Fixed),
+                    body("b", 400.0, 40.0, Motion::Free),
+                ],
+                vec![V3::zeros(), V3::zeros(), xb],
+                vec![held],
+                vec![coupler(1, 2, len, k)],
+            )
+        };
+        let expected = 2.0 * k / len + ks * len;
+        let p = critical(build, 0.5 * expected, 1.5 * expected);
+        assert!((p / expected - 1.0).abs() < 0.02, "{p} against {expected}");
+    }
+
+    #[test]
+    fn two_cars_on_lateral_springs_kink_where_their_energy_stops_being_a_minimum() {
+        // Two car bodies on lateral springs k_b at ±s (free to slide and yaw), each with a
+        // light base held rigidly at its end, a distance a from its centre; the coupler of
+        // length L between the bases with joints k. Closed form (the bodies' y and ψ):
+        // P_cr = 1/(L·gᵀK⁻¹g), K = 2k_b·diag(1, s², 1, s²) + k·Σ(g − e_ψ)(g − e_ψ)ᵀ.
+        let (len, k, kb, s, a) = (2.0, 1.0e6, 3.5e5, 8.75, 11.5);
+        type V4 = nalgebra::Vector4<f64>;
+        let g: V4 = V4::new(1.0, -a, -1.0, -a) / len;
+        let (y1, y2): (V4, V4) = (V4::new(0.0, 1.0, 0.0, 0.0), V4::new(0.0, 0.0, 0.0, 1.0));
+        let springs: nalgebra::Matrix4<f64> =
+            nalgebra::Matrix4::from_diagonal(&V4::new(1.0, s * s, 1.0, s * s)) * (2.0 * kb);
+        let joints: nalgebra::Matrix4<f64> =
+            ((g - y1) * (g - y1).transpose() + (g - y2) * (g - y2).transpose()) * k;
+        let kmat = springs + joints;
+        let expected = 1.0 / (len * g.dot(&(kmat.try_inverse().unwrap() * g)));
+        let build = |p: f64| {
+            let c1 = V3::zeros();
+            let c2 = V3::new(-(2.0 * a + len - p / 1e10), 0.0, 0.0);
+            let (b1, b2) = (c1 - V3::new(a, 0.0, 0.0), c2 + V3::new(a, 0.0, 0.0));
+            let mut bushings = vec![];
+            for (car, c) in [(1, c1), (2, c2)] {
+                for side in [1.0, -1.0] {
+                    let mut bs = on_ground(car, c + V3::new(side * s, 0.0, 0.0), kb);
+                    bs.pb = V3::new(side * s, 0.0, 0.0);
+                    bs.kr = V3::new(1e10, 1e10, 0.0);
+                    bushings.push(bs);
+                }
+            }
+            for (car, base) in [(1, 3), (2, 4)] {
+                bushings.push(Bushing {
+                    name: format!("tie-{car}"),
+                    a: car,
+                    b: base,
+                    pa: if car == 1 {
+                        V3::new(-a, 0.0, 0.0)
+                    } else {
+                        V3::new(a, 0.0, 0.0)
+                    },
+                    pb: V3::zeros(),
+                    k: V3::new(1e10, 1e10, 1e10),
+                    c: V3::zeros(),
+                    kr: V3::new(1e10, 1e10, 1e10),
+                    cr: V3::zeros(),
+                    preload: V3::zeros(),
+                });
+            }
+            model(
+                vec![
+                    body("ground", 1.0, 1.0, Motion::Fixed),
+                    body("car1", 30e3, 1.5e6, Motion::Free),
+                    body("car2", 30e3, 1.5e6, Motion::Free),
+                    body("base1", 400.0, 40.0, Motion::Free),
+                    body("base2", 400.0, 40.0, Motion::Free),
+                ],
+                vec![V3::zeros(), c1, c2, b1, b2],
+                bushings,
+                vec![coupler(3, 4, len, k)],
+            )
+        };
+        let p = critical(build, 0.5 * expected, 1.5 * expected);
+        assert!((p / expected - 1.0).abs() < 0.02, "{p} against {expected}");
+    }
+}
