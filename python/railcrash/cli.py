@@ -288,6 +288,11 @@ def cmd_study(args: argparse.Namespace) -> int:
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
+    try:
+        import scipy  # noqa: F401
+    except ImportError:
+        raise ScenarioError("railcrash calibrate needs scipy: pip install 'railcrash[calibrate]' (or '.[calibrate]' "
+                            "in a checkout)") from None
     from .calibration import calibrate
 
     c = calibrate(maxiter=args.maxiter, popsize=args.popsize)

@@ -285,7 +285,9 @@ class Criteria(Frozen):
         description="a connection is buckled (laterally) when its coupler's yaw to either car exceeds this, rad",
     )
     buckled_offset: float = Field(
-        0.05, gt=0, description="… or when the lateral offset between the two mounting bases exceeds this, m"
+        0.05, gt=0, description="… or when the lateral offset between the two mounting bases exceeds this, m "
+        "(estimate: the study defines no threshold; 50 mm is past the bogies' 30 mm lateral stop gap. It sits on "
+        "the study's 51 mm for Model 4, so the report gives the sawtooth verdict as a probability over its ensemble)"
     )
     onset_angle: float = Field(
         math.radians(1.0),
