@@ -90,3 +90,51 @@ def test_saving_never_leaves_the_chosen_folder(tmp_path):
     railcrash.run(s).save(out)
     assert sorted(p.name for p in out.iterdir()) == ["channels.npz", "scenario.toml", "summary.json"]
     assert not (tmp_path / "outside").exists() and not (tmp_path.parent / "outside").exists()
+
+
+def test_cli_failures_are_one_line_with_a_documented_exit_code(tmp_path, capsys):
+    """No traceback where a message belongs: a file that cannot be written, a folder where
+    a file goes, a binary file to fit; --debug shows the traceback; --version answers."""
+    from railcrash.cli import main
+
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    assert main(["run", "single-absorber", "--summary-json", str(blocker / "s.json")]) == 4
+    err = capsys.readouterr().err
+    assert err.startswith("railcrash: cannot use") and "Traceback" not in err and err.count("\n") == 1
+    assert main(["export", "dyna", "single-absorber", "--out", str(tmp_path)]) == 4
+    binary = tmp_path / "b.csv"
+    binary.write_bytes(bytes(range(256)) * 4)
+    assert main(["fit", str(binary), "--max-stroke", "0.475"]) == 2
+    assert "railcrash: invalid input" in capsys.readouterr().err
+    with pytest.raises(OSError):
+        main(["--debug", "run", "single-absorber", "--summary-json", str(blocker / "s.json")])
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0 and capsys.readouterr().out.startswith("railcrash ")
+
+
+def test_run_check_exits_with_the_acceptance_code_when_it_fails(tmp_path, capsys):
+    """The same scenario with a deceleration limit no train meets fails its acceptance:
+    --check says so by its exit code, a plain run still exits 0."""
+    from railcrash.cli import EXIT_ACCEPTANCE, main
+
+    s = railcrash.presets.get("en15227-2")
+    strict = s.replace(acceptance=s.acceptance.replace(max_mean_deceleration=0.01))
+    strict.to_toml(tmp_path / "strict.toml")
+    assert main(["run", str(tmp_path / "strict.toml"), "--check"]) == EXIT_ACCEPTANCE
+    assert "acceptance failed" in capsys.readouterr().err
+    assert main(["run", str(tmp_path / "strict.toml")]) == 0
+    if railcrash.run(s).summary()["en15227"]["passed"]:
+        assert main(["run", "en15227-2", "--check"]) == 0
+
+
+def test_a_recording_too_large_is_refused_before_it_is_allocated():
+    """output_interval = 1e-9 s over 0.6 s would need hundreds of GB: a ScenarioError naming
+    the field and the size, not a native abort; an interval below the stable step says it
+    sets the step."""
+    s = railcrash.presets.get("reference-1d")
+    with pytest.raises(railcrash.ScenarioError, match=r"output_interval = 0.000000001: expected .*max_recording_bytes.*bytes"):
+        railcrash.run(s.replace(output_interval=1e-9))
+    info = railcrash.model_info(s.replace(output_interval=1e-6))
+    assert "output_interval" in info["dt_limited_by"], info["dt_limited_by"]

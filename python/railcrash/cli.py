@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from . import presets
+from ._core import __version__
 from ._io import write_text_atomic
 from .errors import RailcrashError, ScenarioError, SimulationDiverged
 from .run import run
@@ -168,6 +169,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.out:
         folder = result.save(args.out)
         print(f"\nwrote {folder}/summary.json, channels.npz, scenario.toml")
+    if args.check and "en15227" in summary and not summary["en15227"]["passed"]:
+        print("railcrash: the EN 15227-style acceptance failed (--check)", file=sys.stderr)
+        return EXIT_ACCEPTANCE
     return 0
 
 
@@ -311,12 +315,19 @@ def cmd_presets(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="railcrash", description="Train-collision simulation with a Rust core.")
+    p = argparse.ArgumentParser(prog="railcrash", description="Train-collision simulation with a Rust core.",
+                                epilog="exit codes: 0 done; 1 a run that stopped (cancelled, no result); 2 invalid input; "
+                                       "3 a simulation that diverged; 4 a file that cannot be read or written; "
+                                       f"{EXIT_ACCEPTANCE} a failed acceptance (run --check); 130 interrupted")
+    p.add_argument("--version", action="version", version=f"railcrash {__version__}")
+    p.add_argument("--debug", action="store_true", help="show the traceback of a failure")
     sub = p.add_subparsers(dest="command")
     r = sub.add_parser("run", help="run a scenario (default: the reference scenario)")
     r.add_argument("scenario", nargs="?", help=f"a scenario TOML file or a preset name (default {DEFAULT_PRESET})")
     r.add_argument("--summary-json", metavar="FILE", help="write the summary as JSON")
     r.add_argument("--out", metavar="DIR", help="write summary, channels and scenario into DIR")
+    r.add_argument("--check", action="store_true",
+                   help=f"exit with code {EXIT_ACCEPTANCE} when the EN 15227-style acceptance fails")
     r.set_defaults(func=cmd_run)
     sw = sub.add_parser("sweep", help="run a grid of variants of a scenario (Rust batches, resumable store)")
     sw.add_argument("scenario", help="a scenario TOML file or a preset name")
@@ -360,21 +371,48 @@ def main(argv: Sequence[str] | None = None) -> int:
     pr.set_defaults(func=cmd_presets)
     args = p.parse_args(argv)
     if args.command is None:
-        args = p.parse_args(["run", *(argv or [])])
+        args = p.parse_args([*(["--debug"] if args.debug else []), "run", *[a for a in (argv or []) if a != "--debug"]])
     try:
         return int(args.func(args))
-    except ScenarioError as e:
-        print(f"railcrash: invalid input: {e}", file=sys.stderr)
-        return 2
-    except SimulationDiverged as e:
-        print(f"railcrash: {e}", file=sys.stderr)
-        return 3
-    except RailcrashError as e:
-        print(f"railcrash: {e}", file=sys.stderr)
-        return 1
+    except Exception as e:
+        if args.debug:
+            raise
+        code, message = _failure(e)
+        if code:
+            print(f"railcrash: {message}", file=sys.stderr)
+        return code
     except KeyboardInterrupt:
         print("railcrash: interrupted", file=sys.stderr)
         return 130
+
+
+EXIT_ACCEPTANCE = 5
+"""Exit code of ``railcrash run --check`` when the acceptance fails."""
+
+
+def _failure(e: Exception) -> tuple[int, str]:
+    """The exit code and the one-line message of a failure (``--debug`` shows its traceback)."""
+    if isinstance(e, ScenarioError):
+        return 2, f"invalid input: {e}"
+    if isinstance(e, SimulationDiverged):
+        return 3, str(e)
+    if isinstance(e, RailcrashError):
+        return 1, str(e)
+    if isinstance(e, BrokenPipeError):
+        # The reader went away (`railcrash ... | head`): nothing more to say, and no
+        # second error when Python flushes stdout on the way out.
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0, "output closed"
+    if isinstance(e, OSError):
+        where = f" {e.filename}" if e.filename else ""
+        return 4, f"cannot use{where}: {e.strerror or e}"
+    if isinstance(e, UnicodeDecodeError):
+        return 2, f"invalid input: not a text file ({e.reason} at byte {e.start})"
+    if isinstance(e, (ValueError, OverflowError, IndexError, KeyError)):
+        return 2, f"invalid input: {type(e).__name__}: {e} (--debug shows where)"
+    return 1, f"unexpected failure: {type(e).__name__}: {e} (--debug shows the traceback; please report it)"
 
 
 if __name__ == "__main__":  # pragma: no cover

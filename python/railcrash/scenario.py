@@ -164,7 +164,12 @@ class Scenario(Frozen):
     train: Train
     obstacle: Obstacle = Field(default_factory=RigidWall)
     end_time: float = Field(0.6, gt=0, description="simulated time, s")
-    output_interval: float = Field(1e-3, gt=0, description="interval between recorded samples, s")
+    output_interval: float = Field(1e-3, gt=0, description="interval between recorded samples, s (an interval "
+                                   "below the stable step sets the step: model_info's dt_limited_by says so)")
+    max_recording_bytes: float = Field(
+        2.0 * 1024**3, gt=0, description="largest recording of channels a run may allocate, bytes (2 GiB): a longer "
+        "one is refused, naming output_interval, before anything is allocated"
+    )
     dt: float | None = Field(None, gt=0, description="time step, s; None: the stable estimate × dt_safety")
     dt_safety: float = Field(0.9, gt=0, le=1, description="fraction of the stable time step used, -")
     energy_limit: float = Field(

@@ -19,6 +19,9 @@ pub struct Scenario {
     pub end_time: f64,
     /// Interval between recorded samples, s.
     pub output_interval: f64,
+    /// Largest recording of channels a run may allocate, bytes.
+    #[serde(default = "default_max_recording_bytes")]
+    pub max_recording_bytes: f64,
     /// Time step, s (None: the stable estimate × dt_safety).
     pub dt: Option<f64>,
     /// Fraction of the stable time step used when dt is None.
@@ -442,6 +445,11 @@ pub fn default_extension_stop() -> AxialLaw {
 /// `CarEnd::face_half_width` of a file that does not give it, m (the schema's default).
 pub fn default_face_half_width() -> f64 {
     1.4
+}
+
+/// `Scenario::max_recording_bytes` of a file that does not give it: 2 GiB.
+pub fn default_max_recording_bytes() -> f64 {
+    2.0 * 1024.0 * 1024.0 * 1024.0
 }
 
 /// `CarEnd::tension_strength` when the scenario has no vehicle data, N (the schema's

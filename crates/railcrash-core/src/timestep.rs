@@ -25,6 +25,9 @@ pub struct Clock {
     /// Record the stored (and so the dissipated) energy at every sample; without it only
     /// the last sample has them (a batch keeps no channels: this saves a fifth of a run).
     pub stored_every_sample: bool,
+    /// The scenario's output interval (s) and the largest recording it may allocate (bytes).
+    pub output_interval: f64,
+    pub max_recording_bytes: f64,
 }
 
 impl Clock {
@@ -55,6 +58,16 @@ impl Clock {
             }
             None => interval / (interval / (critical * safety)).ceil(),
         };
+        // A sample interval shorter than the stable step sets the step: say so.
+        let limiter = if user.is_none() && interval < critical * safety {
+            format!(
+                "output_interval = {interval} s (one step per sample; the elements allow {:.3e} s)",
+                critical * safety
+            )
+        } else {
+            limiter
+        };
+        let max_recording_bytes = positive("max_recording_bytes", s.max_recording_bytes)?;
         Ok(Clock {
             dt,
             dt_critical: critical,
@@ -64,6 +77,8 @@ impl Clock {
             end_time,
             energy_limit,
             stored_every_sample: true,
+            output_interval: interval,
+            max_recording_bytes,
         })
     }
 
@@ -107,13 +122,30 @@ pub struct Recording {
 }
 
 impl Recording {
-    pub fn new(names: Vec<String>, n_samples: usize) -> Self {
+    /// The recording of `names` over the clock's samples, refused before it is allocated
+    /// when it would pass the scenario's `max_recording_bytes`.
+    pub fn new(names: Vec<String>, clock: &Clock) -> Result<Self> {
+        let n_samples = clock.n_samples();
+        let bytes = names.len() as f64 * n_samples as f64 * 8.0;
+        if bytes > clock.max_recording_bytes {
+            return Err(Error::invalid(
+                "output_interval",
+                clock.output_interval,
+                format!(
+                    "an interval that keeps the recording within max_recording_bytes = {:.3e} (here {} channels × {} samples × 8 bytes = {:.3e} bytes); lengthen output_interval, shorten end_time or raise max_recording_bytes",
+                    clock.max_recording_bytes,
+                    names.len(),
+                    n_samples,
+                    bytes
+                ),
+            ));
+        }
         let data = vec![0.0; names.len() * n_samples];
-        Recording {
+        Ok(Recording {
             names,
             n_samples,
             data,
-        }
+        })
     }
 
     pub fn channel(&self, name: &str) -> Option<&[f64]> {

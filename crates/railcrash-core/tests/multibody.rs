@@ -698,6 +698,8 @@ mod linearised {
                 end_time: 1e-5,
                 energy_limit: 1.0,
                 stored_every_sample: false,
+                output_interval: 1e-5,
+                max_recording_bytes: 1e9,
             },
         }
     }

@@ -363,7 +363,7 @@ fn check_finite(model: &Model, s: &State) -> Result<()> {
 /// Run the model to its end time. `cancel` is polled between samples.
 pub fn run(model: &Model, cancel: &AtomicBool) -> Result<Output> {
     let n_samples = model.clock.n_samples();
-    let mut rec = Recording::new(channel_names(model), n_samples);
+    let mut rec = Recording::new(channel_names(model), &model.clock)?;
     let buf = &mut rec.data;
     let mut s = State::new(model);
     let mut events = Events::new();

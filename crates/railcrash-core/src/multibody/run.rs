@@ -591,7 +591,7 @@ impl Output {
 /// Run the model to its end time. `cancel` is polled between samples.
 pub fn run(m: &Model, cancel: &AtomicBool) -> Result<Output> {
     let ns = m.clock.n_samples();
-    let mut rec = Recording::new(channel_names(m), ns);
+    let mut rec = Recording::new(channel_names(m), &m.clock)?;
     let buf = &mut rec.data;
     let mut s = State::new(m);
     let mut ev = Events::new();
