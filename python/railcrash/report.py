@@ -87,7 +87,8 @@ def _plots(results: dict[int, Any], test: dict[str, Any]) -> dict[str, bytes]:
     per_model("wheel_lift.png", "wheel lift", "lift, mm", lifts)
     per_model("energy.png", "energy", "MJ", energies)
     # The train from above at 0.3 s and 0.6 s.
-    fig, axes = plt.subplots(4, 1, figsize=(12, 9), sharex=True)
+    # One lateral scale for every model, so that a train in line looks in line.
+    fig, axes = plt.subplots(4, 1, figsize=(12, 9), sharex=True, sharey=True)
     for ax, (n, r) in zip(axes, results.items()):
         s = r.scenario
         length = s.vehicle.car_length
@@ -101,7 +102,7 @@ def _plots(results: dict[int, Any], test: dict[str, Any]) -> dict[str, bytes]:
                 ax.plot([x - dx, x + dx], [y - dy, y + dy], color=color, lw=4, alpha=0.7,
                         label=f"{t_view} s" if i == 0 else None)
         ax.set_title(f"Model {n} from above (lateral ×{LATERAL_SCALE:g})")
-        ax.set_ylabel("y ×20, m")
+        ax.set_ylabel(f"lateral ×{LATERAL_SCALE:g}, m")
         ax.legend(fontsize=7, loc="upper left")
     axes[-1].set_xlabel("x, m")
     fig.tight_layout()
@@ -223,6 +224,18 @@ def _findings(numbers: dict[int, Any], matching: Any, points: list[MapPoint], en
     )
     return out
 
+
+FIGURE_CAPTIONS = {
+    "coupler_forces.png": "Coupler forces against time, every interface, one panel per model.",
+    "wheel_lift.png": "EN 15227 wheel lift of every wheel while it is on its rail, one panel per model; the dashed "
+                      "line is the 21 mm limit (75 % of the flange height). A derailed wheel's lift stops counting.",
+    "plan_view.png": "The train from above at 0.3 s and 0.6 s, car bodies as bars; the lateral axis is magnified "
+                     f"{LATERAL_SCALE:g} times, the same for every model, so a train in line looks in line.",
+    "energy.png": "Kinetic, stored and dissipated energy of the whole train against time, one panel per model.",
+    "car_body_test.png": "The quasi-static car-body test of an intermediate car: load on the mounting base against "
+                         "the end's crush, each end, and which way it deflects.",
+}
+"""What each figure of the report shows (its caption)."""
 
 STABILITY_TIME = 0.35
 """When the report linearises each model, s: the couplers have reached their buckling loads
@@ -456,7 +469,9 @@ def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], fi
     parts.append("<h2>Figures</h2>")
     for name, png in figs.items():
         data = base64.b64encode(png).decode()
-        parts.append(f"<h3>{html.escape(name)}</h3><img style='max-width:100%' src='data:image/png;base64,{data}'>")
+        caption = FIGURE_CAPTIONS.get(name, "")
+        parts.append(f"<h3>{html.escape(name)}</h3><img style='max-width:100%' src='data:image/png;base64,{data}'>"
+                     f"<p><i>{html.escape(caption)}</i></p>")
     parts.append("</body></html>")
     return "\n".join(parts)
 

@@ -360,7 +360,7 @@ fn check_finite(model: &Model, s: &State) -> Result<()> {
     Ok(())
 }
 
-/// Run the model to its end time. `cancel` is polled between samples.
+/// Run the model to its end time. `cancel` is polled every step.
 pub fn run(model: &Model, cancel: &AtomicBool) -> Result<Output> {
     let n_samples = model.clock.n_samples();
     let mut rec = Recording::new(channel_names(model), &model.clock)?;
@@ -373,6 +373,11 @@ pub fn run(model: &Model, cancel: &AtomicBool) -> Result<Output> {
     for k in 1..n_samples {
         for _ in 0..model.clock.sample_every {
             step(model, &mut s, &mut events);
+            // Polled every step (one relaxed load), so that a long sample interval
+            // does not make Ctrl-C wait for it.
+            if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+                return Err(crate::Error::Cancelled);
+            }
         }
         check_finite(model, &s)?;
         let err = record(model, &s, e0, buf, n_samples, k);

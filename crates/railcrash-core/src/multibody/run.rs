@@ -609,6 +609,11 @@ pub fn run(m: &Model, cancel: &AtomicBool) -> Result<Output> {
     for k in 1..ns {
         for _ in 0..m.clock.sample_every {
             step(m, &mut s, &mut ev);
+            // Polled every step (one relaxed load), so that a long sample interval
+            // does not make Ctrl-C wait for it.
+            if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+                return Err(crate::Error::Cancelled);
+            }
         }
         check_finite(m, &s)?;
         let err = record(m, &s, &r0, buf, ns, k);
