@@ -138,3 +138,21 @@ def test_a_recording_too_large_is_refused_before_it_is_allocated():
         railcrash.run(s.replace(output_interval=1e-9))
     info = railcrash.model_info(s.replace(output_interval=1e-6))
     assert "output_interval" in info["dt_limited_by"], info["dt_limited_by"]
+
+
+def test_file_and_sweep_inputs_are_named_not_tracebacks(tmp_path):
+    from railcrash import dyna
+    from railcrash.sweep import design, sweep
+
+    with pytest.raises(railcrash.ScenarioError, match="no such file"):
+        dyna.curve_from_csv(tmp_path / "missing.csv")
+    (tmp_path / "empty.csv").write_text("")
+    with pytest.raises(railcrash.ScenarioError, match="no data rows"):
+        dyna.curve_from_csv(tmp_path / "empty.csv")
+    (tmp_path / "cut.k").write_text("*KEYWORD\n*DEFINE_CURVE\n1\n0.0, 0.0\n0.1, 1.0\n")
+    with pytest.raises(railcrash.ScenarioError, match=r"no \*END card.*truncated"):
+        dyna.read_curves(tmp_path / "cut.k")
+    with pytest.raises(railcrash.ScenarioError, match=r"vary\['speed'\] = \['fast'\]: expected numbers"):
+        design({"speed": ["fast"]})
+    with pytest.raises(railcrash.ScenarioError, match="threads = -1"):
+        sweep(railcrash.presets.get("single-absorber"), {"speed": [1.0]}, threads=-1)

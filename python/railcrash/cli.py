@@ -187,11 +187,13 @@ def _vary(items: list[str]) -> dict[str, Any]:
                 raise ValueError
             if ":" in spec:
                 start, stop, n = spec.split(":")
+                if int(n) < 1:
+                    raise ValueError
                 out[path] = np.linspace(float(start), float(stop), int(n))
             else:
                 out[path] = [float(v) for v in spec.split(",")]
         except ValueError:
-            raise ScenarioError(f"--vary {item!r}: expected PATH=START:STOP:N or PATH=V1,V2,...") from None
+            raise ScenarioError(f"--vary {item!r}: expected PATH=START:STOP:N (N at least 1) or PATH=V1,V2,...") from None
     return out
 
 

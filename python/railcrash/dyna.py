@@ -210,6 +210,18 @@ def _fields(card: str, width: int, n: int) -> list[str]:
     return (parts + [""] * n)[:n]
 
 
+def _read_text(path: Path, what: str) -> str:
+    """The text of ``path``, or a ScenarioError saying why it is not ``what``."""
+    if not path.exists():
+        raise ScenarioError(f"file = {str(path)!r}: no such file (expected {what})")
+    if path.is_dir():
+        raise ScenarioError(f"file = {str(path)!r}: a folder (expected {what})")
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ScenarioError(f"file = {str(path)!r}: not text (expected {what})") from None
+
+
 def _num(s: str, default: float = 0.0) -> float:
     return float(s) if s else default
 
@@ -217,9 +229,15 @@ def _num(s: str, default: float = 0.0) -> float:
 def read_curves(source: str | Path) -> dict[int, list[tuple[float, float]]]:
     """Every *DEFINE_CURVE of a keyword file (a path or text) by id, with its scale
     factors and offsets applied (in the deck's own units)."""
-    text = Path(source).read_text(encoding="utf-8") if isinstance(source, Path) or (
+    path = isinstance(source, Path) or (
         isinstance(source, str) and "\n" not in source and source.endswith((".k", ".key", ".dyn"))
-    ) else str(source)
+    )
+    text = _read_text(Path(source), "a keyword file") if path else str(source)
+    if not any(line.strip().upper().startswith("*END") for line in text.splitlines()):
+        # A deck ends with *END: without it the file was likely cut short, and what is left
+        # may be a curve with its last points missing.
+        raise ScenarioError(f"{source if path else 'deck'}: no *END card: the keyword file looks truncated "
+                            "(add *END if it is complete)")
     curves: dict[int, list[tuple[float, float]]] = {}
     for kw, cards in parse_keyword_file(text):
         if not kw.startswith("*DEFINE_CURVE"):
@@ -263,9 +281,15 @@ def curve_from_csv(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Displacement and force columns of a CSV table (by header name or column index), in
     SI from ``units`` (e.g. ``mm-ms-kg-kN``: mm and kN)."""
-    text = Path(source).read_text(encoding="utf-8") if Path(str(source)).exists() else str(source)
+    if isinstance(source, Path) or (isinstance(source, str) and "\n" not in source and "," not in source
+                                    and ";" not in source):
+        text = _read_text(Path(source), "a CSV table")
+    else:
+        text = str(source)
     dialect = delimiter or (";" if text.count(";") > text.count(",") else ",")
     rows = [r for r in csv.reader(io.StringIO(text), delimiter=dialect) if r and not r[0].startswith("#")]
+    if not rows:
+        raise ScenarioError(f"{source}: no data rows: expected a table of displacement and force")
     header: list[str] = []
     try:
         float(rows[0][0])

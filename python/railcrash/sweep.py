@@ -127,11 +127,21 @@ def design(
     names = list(vary)
     if not names:
         raise ScenarioError("vary = {}: expected at least one field to vary")
+
+    def numbers(n: str) -> np.ndarray:
+        try:
+            values = np.atleast_1d(np.asarray(vary[n], dtype=float))
+        except (TypeError, ValueError):
+            raise ScenarioError(f"vary[{n!r}] = {vary[n]!r}: expected numbers (SI)") from None
+        if values.size == 0:
+            raise ScenarioError(f"vary[{n!r}] = {vary[n]!r}: expected at least one value")
+        return values
+
     if method == "grid":
-        axes = [np.atleast_1d(np.asarray(vary[n], dtype=float)) for n in names]
+        axes = [numbers(n) for n in names]
         table = np.array(list(itertools.product(*axes)), dtype=float).reshape(-1, len(names))
     elif method == "list":
-        cols = [np.atleast_1d(np.asarray(vary[n], dtype=float)) for n in names]
+        cols = [numbers(n) for n in names]
         if len({len(c) for c in cols}) != 1:
             raise ScenarioError(f"vary = lists of lengths {[len(c) for c in cols]}: expected equal lengths (method='list')")
         table = np.column_stack(cols)
@@ -286,6 +296,8 @@ def sweep(
     kept_channels = list(channels or [])
     if channel_every < 1:
         raise ScenarioError(f"channel_every = {channel_every}: expected a positive number of samples")
+    if not isinstance(threads, int) or threads < 0:
+        raise ScenarioError(f"threads = {threads!r}: expected a number of workers, 0 (one per core) or more")
     n = len(values)
     size = chunk_size or (50 if scenario.model == "multibody" else 2000)
     chunks = [(c, c * size, min(n, (c + 1) * size)) for c in range((n + size - 1) // size)]
