@@ -111,8 +111,11 @@ def _acceptance_table(en: dict[str, Any]) -> list[str]:
     if "wheel_lift_limit" in en:
         rows.append(["wheel lift (largest)", f"{en['max_wheel_lift'] * 1e3:.1f} mm",
                      f"<= {en['wheel_lift_limit'] * 1e3:.1f} mm", ok(en["within_limit"])])
-    return ["", f"EN 15227-style acceptance: {'PASS' if en['passed'] else 'FAIL'}",
-            _table(["check", "value", "limit", "result"], rows)]
+    verdict = "PASS" if en["passed"] else "FAIL"
+    if not en.get("complete", True):
+        verdict += (" (not a verdict yet: the train and the obstacle are still in contact at end_time; "
+                    "run longer)")
+    return ["", f"EN 15227-style acceptance: {verdict}", _table(["check", "value", "limit", "result"], rows)]
 
 
 def _multibody_sections(s: dict[str, Any]) -> list[str]:
@@ -169,8 +172,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.out:
         folder = result.save(args.out)
         print(f"\nwrote {folder}/summary.json, channels.npz, scenario.toml")
-    if args.check and "en15227" in summary and not summary["en15227"]["passed"]:
-        print("railcrash: the EN 15227-style acceptance failed (--check)", file=sys.stderr)
+    if args.check and "en15227" in summary and not (summary["en15227"]["passed"] and summary["en15227"]["complete"]):
+        what = "failed" if not summary["en15227"]["passed"] else "is not over at end_time (still in contact)"
+        print(f"railcrash: the EN 15227-style acceptance {what} (--check)", file=sys.stderr)
         return EXIT_ACCEPTANCE
     return 0
 

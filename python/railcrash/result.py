@@ -107,7 +107,14 @@ class Result:
             for n, crush in ends
         ]
         passed = all(d["passed"] for d in decel) and all(i["passed"] for i in intrusion) and extra.get("within_limit", True)
-        return {"decelerations": decel, "survival_space": intrusion, **extra, "passed": bool(passed)}
+        # A verdict on a collision still going on at end_time is not a verdict: say so.
+        contact = [np.asarray(self.channels[f"force:{e['name']}"], dtype=float)
+                   for kind in ("front_device", "obstacle_device") for e in self.elements_of(kind)
+                   if f"force:{e['name']}" in self.channels]
+        peak = max((float(np.abs(f).max()) for f in contact), default=0.0)
+        complete = all(abs(float(f[-1])) <= 1e-6 * peak for f in contact)
+        return {"decelerations": decel, "survival_space": intrusion, **extra, "passed": bool(passed),
+                "complete": bool(complete)}
 
     def _run_info(self) -> dict[str, Any]:
         return {
