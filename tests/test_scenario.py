@@ -155,3 +155,10 @@ def test_cli_presets_lists_every_preset(capsys):
 def test_console_script_is_installed():
     r = subprocess.run([sys.executable, "-m", "railcrash.cli", "presets"], capture_output=True, text=True, check=True)
     assert "reference-1d" in r.stdout
+
+
+def test_toml_writes_a_curves_points_as_pairs_and_reads_back_the_same():
+    s = railcrash.presets.get("reference-3d")
+    text = s.to_toml()
+    assert "    [0.01, 4000000.0]," in text
+    assert railcrash.Scenario.from_toml(text) == s

@@ -8,6 +8,8 @@ neighbouring cars, devices on the front), its initial speed and an obstacle: a r
 
 from __future__ import annotations
 
+import re
+
 import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
@@ -214,7 +216,7 @@ class Scenario(Frozen):
     def to_toml(self, path: str | Path | None = None) -> str:
         """The scenario as TOML text (fields left at None are omitted); written to ``path``
         if given, atomically."""
-        text = tomli_w.dumps(_drop_none(self.model_dump(mode="python")))
+        text = _inline_pairs(tomli_w.dumps(_drop_none(self.model_dump(mode="python"))))
         if path is not None:
             from ._io import write_text_atomic
 
@@ -224,6 +226,16 @@ class Scenario(Frozen):
     def to_spec(self) -> dict[str, Any]:
         """The plain dict the Rust core reads."""
         return self.model_dump(mode="python")
+
+
+_NUMBER = r"[-+]?(?:\d+\.?\d*(?:[eE][-+]?\d+)?|inf|nan)"
+_PAIR = re.compile(rf"\[\n\s*({_NUMBER}),\n\s*({_NUMBER}),\n\s*\]")
+
+
+def _inline_pairs(text: str) -> str:
+    """A curve's (x, y) points one pair per line, ``[0.01, 4000000.0]``, not one number
+    per line as tomli_w writes nested arrays."""
+    return _PAIR.sub(r"[\1, \2]", text)
 
 
 def _drop_none(obj: Any) -> Any:
