@@ -58,7 +58,8 @@ def main() -> None:
             for gi, g in enumerate(GAPS):
                 for ki, k in enumerate(STIFFNESSES):
                     pt = at[(n, k, g, seed)]
-                    ax.text(ki, gi, f"{pt.lateral_buckling * 1e3:.0f}", ha="center", va="center", fontsize=6,
+                    label = "E" if pt.error else f"{pt.lateral_buckling * 1e3:.0f}"
+                    ax.text(ki, gi, label, ha="center", va="center", fontsize=6,
                             color="white" if pt.derailed > 0.6 * top else "black")
             # The kink check: the smallest spring whose kink load exceeds the check force.
             held = [ki for ki, k in enumerate(STIFFNESSES) if at[(n, k, GAPS[0], seed)].kink_load
@@ -72,11 +73,14 @@ def main() -> None:
             if j == 0:
                 ax.set_yticks(y, ["never" if g is None else f"{g:g}" for g in GAPS], fontsize=7)
                 ax.set_ylabel("end gap, m")
-    fig.colorbar(im, ax=axes, label="derailed wheelsets (cell text: largest lateral buckling, mm)", shrink=0.8)
+    fig.colorbar(im, ax=axes, label="derailed wheelsets (cell text: largest lateral buckling, mm; E: the run stopped)",
+                 shrink=0.8)
     fig.suptitle(f"What decides the lateral mode: {len(points)} multibody runs of the reference study's models")
     fig.savefig(args.out, dpi=110, bbox_inches="tight")
     derailing = sorted({pt.model for pt in points if pt.derailed})
-    print(f"{len(points)} runs; models that derail somewhere: {derailing or 'none'}; wrote {args.out}")
+    stopped = [pt for pt in points if pt.error]
+    print(f"{len(points)} runs; models that derail somewhere: {derailing or 'none'}; {len(stopped)} runs stopped"
+          + (f" (e.g. Model {stopped[0].model}: {stopped[0].error[:100]})" if stopped else "") + f"; wrote {args.out}")
     for n in models:
         for g in GAPS:
             both = [k for k in STIFFNESSES if all(at[(n, k, g, sd)].derailed for sd in seeds)]

@@ -170,3 +170,16 @@ def test_a_verdict_on_a_collision_still_going_on_says_so(tmp_path, capsys):
     short.to_toml(tmp_path / "short.toml")
     assert main(["run", str(tmp_path / "short.toml"), "--check"]) == EXIT_ACCEPTANCE
     assert "still in contact" in capsys.readouterr().out
+
+
+def test_a_crush_through_the_length_an_element_has_stops_the_run():
+    """At 110 m/s the leading car's front would crush tens of metres of a 25 m car: the run
+    stops naming the element, at the time it passes its law's length plus the allowance."""
+    s = railcrash.presets.get("reference-1d").replace(speed=110.0)
+    with pytest.raises(railcrash.SimulationDiverged, match=r"crush past the element's length") as e:
+        railcrash.run(s)
+    assert e.value.element and e.value.time < s.end_time
+    # The allowance is an input: a larger one lets it crush further before stopping.
+    with pytest.raises(railcrash.SimulationDiverged) as later:
+        railcrash.run(s.replace(crush_allowance=5.0))
+    assert later.value.time > e.value.time

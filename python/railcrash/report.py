@@ -367,8 +367,10 @@ def _map_findings(points: list[MapPoint]) -> list[str]:
                    f"springs {', '.join(f'{k / 1e6:g}' for k in study)} MN·m/rad" if study
                    else "no joint spring gives the study's split (Models 2 and 3 derail, 1 and 4 do not)")
                 + (f"; the outcome depends on the seed at {', '.join(f'{k / 1e6:g}' for k in split)} MN·m/rad" if split else "")
-                + f". Largest Y/Q {max(p.max_y_over_q for p in mine):.2f}, wheel lift "
-                f"{max(p.max_wheel_lift for p in mine) * 1e3:.0f} mm.")
+                + f". Largest Y/Q {max((p.max_y_over_q for p in mine if not p.error), default=math.nan):.2f}, wheel "
+                f"lift {max((p.max_wheel_lift for p in mine if not p.error), default=math.nan) * 1e3:.0f} mm"
+                + (f"; {sum(1 for p in mine if p.error)} runs stopped ({next(p.error for p in mine if p.error)[:120]})"
+                   if any(p.error for p in mine) else "") + ".")
         out.append(line)
     return out
 
@@ -387,6 +389,9 @@ def _map_tables(points: list[MapPoint]) -> list[str]:
                 cell = []
                 for sd in seeds:
                     p = at[(n, k, g, sd)]
+                    if p.error:
+                        cell.append("E")
+                        continue
                     cell.append(f"{p.lateral_buckling * 1e3:.0f}" + (" S" if p.sawtooth else "")
                                 + (f" D{p.derailed}" if p.derailed else ""))
                 row.append(" | ".join(cell) + (" K" if at[(n, k, g, seeds[0])].kink_load < at[(n, k, g, seeds[0])].check_force else ""))
@@ -461,7 +466,7 @@ def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], fi
         "of length L under compression P kinks between its joints once P passes 2k/L plus what the car ends' "
         "suspensions add) and the free gap at which neighbouring car bodies meet (their end faces then hold the ends "
         "together sideways). Each cell: largest lateral buckling of a car, mm, for a +1 mm and a −1 mm seed on the "
-        "second car; S: sawtooth; Dn: n wheelsets derailed; K: the coupler check's kink load is below the force "
+        "second car; S: sawtooth; Dn: n wheelsets derailed; E: the run stopped (its reason is in the findings); K: the coupler check's kink load is below the force "
         "it must carry. The presets use the calibrated joint spring and gap (presets.CALIBRATED).</p>"
     )
     parts.extend(_map_tables(points))

@@ -168,6 +168,11 @@ class Scenario(Frozen):
     end_time: float = Field(0.6, gt=0, description="simulated time, s")
     output_interval: float = Field(1e-3, gt=0, description="interval between recorded samples, s (an interval "
                                    "below the stable step sets the step: model_info's dt_limited_by says so)")
+    crush_allowance: float = Field(
+        1.0, ge=0, description="how far an element may crush past the deflection its law describes (a crush device's "
+        "stroke, a curve's last point, a coupler's maximum stroke) before the run stops: it has crushed through the "
+        "length it physically has, m"
+    )
     max_recording_bytes: float = Field(
         2.0 * 1024**3, gt=0, description="largest recording of channels a run may allocate, bytes (2 GiB): a longer "
         "one is refused, naming output_interval, before anything is allocated"

@@ -206,6 +206,8 @@ class MapPoint:
     check_force: float
     """The force the coupler check holds it against (the buckling load, or what the weaker
     end carries), N."""
+    error: str | None = None
+    """Why the run stopped, if it did (its metrics are then NaN; the others are kept)."""
 
     def as_dict(self) -> dict[str, Any]:
         from dataclasses import asdict
@@ -261,9 +263,16 @@ def joint_map(
         base = with_values(presets.get(f"reference-model-{n}"), values or {})
         variant = with_end_gap(with_joint_stiffness(base, k), gap)
         variant = variant.replace(imperfections=[Imperfection(car=variant.train.cars[1].name, lateral=seed)])
-        sm = run(variant).summary()
         checks = [c for c in check_coupler_matching(variant).couplers if c.kink is not None]
         worst = min(checks, key=lambda c: c.kink.critical_load)
+        try:
+            sm = run(variant).summary()
+        except RailcrashError as e:  # one failed run never loses the others
+            nan = math.nan
+            return MapPoint(model=n, joint_stiffness=k, end_gap=gap, seed=seed, lateral_buckling=nan, sawtooth=False,
+                            derailed=0, derailed_wheelsets=[], max_y_over_q=nan, max_wheel_lift=nan,
+                            kink_load=worst.kink.critical_load, check_force=float(worst.check_force),
+                            error=f"{type(e).__name__}: {e}")
         return MapPoint(
             model=n, joint_stiffness=k, end_gap=gap, seed=seed,
             lateral_buckling=max(c["lateral_buckling"] for c in sm["cars"]),

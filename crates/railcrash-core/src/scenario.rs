@@ -22,6 +22,10 @@ pub struct Scenario {
     /// Largest recording of channels a run may allocate, bytes.
     #[serde(default = "default_max_recording_bytes")]
     pub max_recording_bytes: f64,
+    /// How far an element may crush past the deflection its law describes before the run
+    /// stops (it has crushed through the length it physically has), m.
+    #[serde(default = "default_crush_allowance")]
+    pub crush_allowance: f64,
     /// Time step, s (None: the stable estimate × dt_safety).
     pub dt: Option<f64>,
     /// Fraction of the stable time step used when dt is None.
@@ -445,6 +449,11 @@ pub fn default_extension_stop() -> AxialLaw {
 /// `CarEnd::face_half_width` of a file that does not give it, m (the schema's default).
 pub fn default_face_half_width() -> f64 {
     1.4
+}
+
+/// `Scenario::crush_allowance` of a file that does not give it, m.
+pub fn default_crush_allowance() -> f64 {
+    1.0
 }
 
 /// `Scenario::max_recording_bytes` of a file that does not give it: 2 GiB.

@@ -3,7 +3,7 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use crate::error::{positive, Error, Result};
+use crate::error::{non_negative, positive, Error, Result};
 use crate::scenario::Scenario;
 
 /// How a model runs in time: its step, where that step comes from, its samples and its
@@ -28,6 +28,21 @@ pub struct Clock {
     /// The scenario's output interval (s) and the largest recording it may allocate (bytes).
     pub output_interval: f64,
     pub max_recording_bytes: f64,
+    /// How far past its law's length an element may crush, m.
+    pub crush_allowance: f64,
+}
+
+/// A crush past the length an element physically has: its law's length plus the
+/// scenario's allowance (`None`: within it, or a law without a length).
+pub fn crush_through(
+    law: &crate::laws::AxialLaw,
+    deflection: f64,
+    allowance: f64,
+) -> Option<String> {
+    let length = law.length()?;
+    (deflection > length + allowance).then(|| {
+        format!("crush past the element's length (its law describes {length} m, crush_allowance {allowance} m)")
+    })
 }
 
 impl Clock {
@@ -68,6 +83,7 @@ impl Clock {
             limiter
         };
         let max_recording_bytes = positive("max_recording_bytes", s.max_recording_bytes)?;
+        let crush_allowance = non_negative("crush_allowance", s.crush_allowance)?;
         Ok(Clock {
             dt,
             dt_critical: critical,
@@ -79,6 +95,7 @@ impl Clock {
             stored_every_sample: true,
             output_interval: interval,
             max_recording_bytes,
+            crush_allowance,
         })
     }
 

@@ -51,6 +51,7 @@ fn one_mass(mass: f64, speed: f64, force: f64) -> Scenario {
         dt_safety: 0.9,
         energy_limit: 0.05,
         max_recording_bytes: railcrash_core::scenario::default_max_recording_bytes(),
+        crush_allowance: 1.0,
         interface_mass: 200.0,
         vehicle: None,
         imperfections: vec![],

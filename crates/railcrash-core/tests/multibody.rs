@@ -700,6 +700,7 @@ mod linearised {
                 stored_every_sample: false,
                 output_interval: 1e-5,
                 max_recording_bytes: 1e9,
+                crush_allowance: 1.0,
             },
         }
     }

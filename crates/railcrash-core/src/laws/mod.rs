@@ -108,6 +108,18 @@ impl AxialLaw {
     }
 
     /// Steepest tangent stiffness the law can present, N/m (sets the stable time step).
+    /// The deflection the law describes, m: a crush device's stroke, a tabulated curve's
+    /// last point, a staged coupler's maximum stroke (None: a spring or a stop, unbounded).
+    /// Far past it the element has crushed through the length it physically has.
+    pub fn length(&self) -> Option<f64> {
+        match self {
+            AxialLaw::PiecewiseLinear(l) => l.params().points.last().map(|p| p[0]),
+            AxialLaw::StagedCoupler(l) => Some(l.max_stroke()),
+            AxialLaw::Crush(l) => Some(l.params().stroke),
+            AxialLaw::SpringDamper(_) | AxialLaw::BumpStop(_) => None,
+        }
+    }
+
     pub fn max_stiffness(&self) -> f64 {
         match self {
             AxialLaw::PiecewiseLinear(l) => l.max_stiffness(),

@@ -343,6 +343,19 @@ fn record(model: &Model, s: &State, e0: f64, buf: &mut [f64], n_samples: usize, 
 
 /// Check every node for a NaN or infinity; name the first bad one.
 fn check_finite(model: &Model, s: &State) -> Result<()> {
+    for (i, e) in model.elements.iter().enumerate() {
+        let d = s.element_deflection[i];
+        if let Some(what) = crate::timestep::crush_through(&e.law, d, model.clock.crush_allowance) {
+            return Err(Error::Diverged {
+                time: s.time,
+                step: s.step,
+                dt: model.clock.dt,
+                element: e.name.clone(),
+                quantity: what,
+                value: d,
+            });
+        }
+    }
     for (i, n) in model.nodes.iter().enumerate() {
         for (q, v) in [("velocity", s.v[i]), ("displacement", s.x[i])] {
             if !v.is_finite() {

@@ -548,6 +548,30 @@ fn record(m: &Model, s: &State, r0: &Reference, buf: &mut [f64], ns: usize, k: u
 }
 
 fn check_finite(m: &Model, s: &State) -> Result<()> {
+    let allowance = m.clock.crush_allowance;
+    let through = m
+        .axials
+        .iter()
+        .zip(&s.axials)
+        .map(|(e, st)| (&e.name, &e.law, st.d))
+        .chain(
+            m.couplers
+                .iter()
+                .zip(&s.couplers)
+                .map(|(c, st)| (&c.name, &c.law, st.d)),
+        );
+    for (name, law, d) in through {
+        if let Some(what) = crate::timestep::crush_through(law, d, allowance) {
+            return Err(Error::Diverged {
+                time: s.time,
+                step: s.step,
+                dt: m.clock.dt,
+                element: name.clone(),
+                quantity: what,
+                value: d,
+            });
+        }
+    }
     for (i, b) in m.bodies.iter().enumerate() {
         for (q, v) in [
             ("velocity", s.v[i].norm()),
