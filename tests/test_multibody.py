@@ -350,3 +350,13 @@ def test_a_car_body_pitches_under_steady_acceleration_as_its_suspension_statics_
     assert a > 1.0
     # Pushed forward, the running gear pulls back below the centre of mass: nose down (+).
     assert pitch == pytest.approx(expected, rel=0.03), (pitch, expected)
+
+
+@pytest.mark.slow
+def test_the_reference_train_runs_on_to_100_s_with_its_balance_closed():
+    """The reference train left to run on to 100 s: its energy balance stays within 1e-3 at
+    every sample. (It diverged at 91.3 s when issue 17 was filed; it no longer does, and this
+    keeps it so: which change fixed it is not isolated.)"""
+    s = reference().replace(end_time=100.0, output_interval=0.05)
+    sm = railcrash.run(s).summary()
+    assert abs(sm["energy"]["max_balance_error"]) < 1e-3
