@@ -45,6 +45,7 @@ def test_study_writes_the_report_figures_and_numbers(tmp_path, capsys):
     assert {t["preset"] for t in doc["prediction"]} == {"reference-model-1", "reference-model-2"}
     assert [e["model"] for e in doc["ensemble"]] == [1, 2, 3, 4] and all(e["runs"] == 8 for e in doc["ensemble"])
     assert set(doc["stability"]) == {"1", "2", "3", "4"} and "Linearised stability" in html
+    assert "published numbers beside railcrash" in html and "3,948 kN at 0.79° pitch" in html
     assert "Design recommendation" in capsys.readouterr().out
 
 

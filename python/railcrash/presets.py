@@ -297,12 +297,11 @@ def en15227_3(model: str = "longitudinal") -> Scenario:
 
 
 # --- the study's four coupler models ------------------------------------------------------
-STUDY_BUCKLING_POINTS = [
-    (math.radians(0.79), 3947.8e3),
-    (math.hypot(math.radians(1.71), math.radians(1.4)), 3802.9e3),
-    (math.radians(1.80), 3791.1e3),
-    (math.radians(1.84), 3365.7e3),
-]
+STUDY_ONSETS = {"M2-M3": (3947.8e3, 0.79, 0.0), "M1-M2": (3802.9e3, 1.71, 1.4), "M3-M4": (3791.1e3, 1.80, 0.0),
+                "M4-M5": (3365.7e3, 1.84, 0.0)}
+"""The refined coupler's buckling onsets per interface: load (N), pitch and yaw (deg; yaw
+given for M1–M2 only) (reference study)."""
+STUDY_BUCKLING_POINTS = [(math.hypot(math.radians(p), math.radians(y)), f) for f, p, y in STUDY_ONSETS.values()]
 """The refined coupler's actual buckling loads against its angle at onset (pitch, and yaw
 where given: M1–M2's 1.71° and 1.4° combine), N (reference study)."""
 DRAWBAR_PLASTIC_MOMENT = 3.5e5

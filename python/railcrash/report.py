@@ -328,6 +328,28 @@ def _calibration_html(calibrated: dict[str, Any], predicted: dict[str, Any], ens
     return parts
 
 
+def _study_beside(numbers: dict[int, Any], test: dict[str, Any]) -> list[str]:
+    """The study's published numbers beside railcrash's, row by row."""
+    rows = []
+    m1 = {c["name"]: c for c in numbers[1]["couplers"]}
+    for name, (load, pitch, yaw) in presets.STUDY_ONSETS.items():
+        c = m1.get(name)
+        got = c and c["onset"]
+        rows.append([f"Model 1 {name} buckling onset",
+                     f"{load / 1e3:,.0f} kN at {pitch:.2f}° pitch" + (f", {yaw:.1f}° yaw" if yaw else ""),
+                     "no onset" if not got else f"{got['force'] / 1e3:,.0f} kN at {abs(got['pitch_deg']):.2f}° pitch, "
+                                                f"{abs(got['yaw_deg']):.2f}° yaw"])
+    worst = max(m1.values(), key=lambda c: c["max_force"])
+    rows.append(["Model 1 largest coupler force", "3,803 kN (M1-M2's actual buckling load)",
+                 f"{worst['max_force'] / 1e3:,.0f} kN ({worst['name']})"])
+    for end, study in (("front", 8246e3), ("rear", 7643e3)):
+        if end in test:
+            rows.append([f"car-body test, {end} end's largest load", f"{study / 1e3:,.0f} kN",
+                         f"{test[end].max_load / 1e3:,.0f} kN (calibrated to it)"])
+    return ["<p><b>The study's published numbers beside railcrash's</b> (docs/REFERENCE_STUDY.md; the calibration's "
+            "targets are in the table above).</p>", _table(["quantity", "the study", "railcrash"], rows)]
+
+
 def _gap(g: float | None) -> str:
     return "never" if g is None else f"{g:g} m"
 
@@ -426,6 +448,7 @@ def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], fi
     ]
     if calibration is not None:
         parts.extend(_calibration_html(*calibration, matching))
+        parts.extend(_study_beside(numbers, test))
     for n, m in numbers.items():
         parts.append(f"<h2>Model {n}: {MODELS[n]}</h2>")
         parts.append(_table(
