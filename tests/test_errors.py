@@ -183,3 +183,13 @@ def test_a_crush_through_the_length_an_element_has_stops_the_run():
     with pytest.raises(railcrash.SimulationDiverged) as later:
         railcrash.run(s.replace(crush_allowance=5.0))
     assert later.value.time > e.value.time
+
+
+def test_a_strength_the_law_cannot_take_is_named_as_the_strength():
+    """rear_sides.right = 50 steepens the weak half's hardening past its unloading
+    stiffness: the error names rear_sides.right and its value, not the law's field."""
+    s = railcrash.presets.get("reference-3d")
+    c = s.train.cars[1]
+    bad = c.replace(rear_sides=c.rear_sides.replace(right=50.0))
+    with pytest.raises(railcrash.ScenarioError, match=r"train\.cars\[1\]\.rear_sides\.right = 50"):
+        railcrash.run(s.replace(train=s.train.replace(cars=[s.train.cars[0], bad, *s.train.cars[2:]])))

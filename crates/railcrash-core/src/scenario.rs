@@ -172,10 +172,25 @@ impl Sides {
     pub fn half(&self, law: &AxialLaw, strength: f64, path: &str) -> Result<(AxialLaw, f64)> {
         match (self.weakens, law) {
             (Weakening::Load, _) => Ok((law.clone(), strength)),
-            (Weakening::Hardening, AxialLaw::PiecewiseLinear(l)) if l.plastic_onset().is_some() => Ok((
-                AxialLaw::PiecewiseLinear(l.weakened_above_onset(strength).map_err(|e| e.at(path))?),
-                1.0,
-            )),
+            (Weakening::Hardening, AxialLaw::PiecewiseLinear(l)) if l.plastic_onset().is_some() => {
+                // A strength the weakened law cannot take is the strength's fault: name it,
+                // not the law's field it breaks.
+                let side = if strength == self.right {
+                    "right"
+                } else if strength == self.left {
+                    "left"
+                } else {
+                    "left and right (their mean)"
+                };
+                let weakened = l.weakened_above_onset(strength).map_err(|e| {
+                    Error::invalid(
+                        format!("{path}.{side}"),
+                        strength,
+                        format!("a strength the end structure's law still allows once its hardening is scaled by it ({e})"),
+                    )
+                })?;
+                Ok((AxialLaw::PiecewiseLinear(weakened), 1.0))
+            }
             (Weakening::Hardening, _) => Err(Error::invalid(
                 format!("{path}.weakens"),
                 "hardening",
