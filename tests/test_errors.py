@@ -135,7 +135,7 @@ def test_a_recording_too_large_is_refused_before_it_is_allocated():
     sets the step."""
     s = railcrash.presets.get("reference-1d")
     with pytest.raises(railcrash.ScenarioError, match=r"output_interval = 0.000000001: expected .*max_recording_bytes.*bytes"):
-        railcrash.run(s.replace(output_interval=1e-9))
+        railcrash.run(s.replace(output_interval=1e-9, max_element_steps=1e20))
     info = railcrash.model_info(s.replace(output_interval=1e-6))
     assert "output_interval" in info["dt_limited_by"], info["dt_limited_by"]
 
@@ -193,3 +193,22 @@ def test_a_strength_the_law_cannot_take_is_named_as_the_strength():
     bad = c.replace(rear_sides=c.rear_sides.replace(right=50.0))
     with pytest.raises(railcrash.ScenarioError, match=r"train\.cars\[1\]\.rear_sides\.right = 50"):
         railcrash.run(s.replace(train=s.train.replace(cars=[s.train.cars[0], bad, *s.train.cars[2:]])))
+
+
+def test_a_run_too_large_to_finish_is_refused_before_it_starts_and_a_long_one_announced(monkeypatch, capsys):
+    """dt = 1e-9 s on the reference train: hours of work; refused with its size and an
+    estimate of its time, naming end_time. A run past a few seconds is announced (here the
+    threshold is lowered so that a short run stands for a long one)."""
+    import railcrash.cli
+    from railcrash.cli import main
+
+    s = railcrash.presets.get("reference-1d")
+    with pytest.raises(railcrash.ScenarioError, match=r"end_time = 0.6: expected a run within max_element_steps.*about \d+ s"):
+        railcrash.model_info(s.replace(dt=1e-9))
+    info = railcrash.model_info(s)
+    assert info["element_steps"] == info["n_steps"] * (len(info["nodes"]) + len(info["elements"]))
+    assert 0 < info["estimated_seconds"] < 5
+    assert railcrash.model_info(s.replace(end_time=6.0))["estimated_seconds"] > 9 * info["estimated_seconds"]
+    monkeypatch.setattr(railcrash.cli, "LONG_RUN", 0.0)
+    assert main(["run", "reference-1d"]) == 0
+    assert "this run will take about" in capsys.readouterr().err

@@ -161,7 +161,13 @@ def _multibody_sections(s: dict[str, Any]) -> list[str]:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from .run import model_info
+
     scenario = _load(args.scenario or DEFAULT_PRESET)
+    estimate = model_info(scenario)["estimated_seconds"]
+    if estimate > LONG_RUN:
+        print(f"railcrash: this run will take about {estimate:.0f} s ({scenario.end_time:g} s simulated); "
+              "Ctrl-C stops it", file=sys.stderr)
     t0 = time.perf_counter()
     result = run(scenario)
     wall = time.perf_counter() - t0
@@ -391,6 +397,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("railcrash: interrupted", file=sys.stderr)
         return 130
 
+
+LONG_RUN = 5.0
+"""A run estimated to take longer than this (s) is announced before it starts."""
 
 EXIT_ACCEPTANCE = 5
 """Exit code of ``railcrash run --check`` when the acceptance fails."""

@@ -173,6 +173,10 @@ class Scenario(Frozen):
         "stroke, a curve's last point, a coupler's maximum stroke) before the run stops: it has crushed through the "
         "length it physically has, m"
     )
+    max_element_steps: float = Field(
+        2e10, gt=0, description="the largest run a scenario may start, steps × (bodies + force elements): about a quarter "
+        "of an hour of a multibody run on a 2-core machine; a larger one is refused before it starts, with its estimate"
+    )
     max_recording_bytes: float = Field(
         2.0 * 1024**3, gt=0, description="largest recording of channels a run may allocate, bytes (2 GiB): a longer "
         "one is refused, naming output_interval, before anything is allocated"

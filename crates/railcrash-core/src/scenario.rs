@@ -26,6 +26,9 @@ pub struct Scenario {
     /// stops (it has crushed through the length it physically has), m.
     #[serde(default = "default_crush_allowance")]
     pub crush_allowance: f64,
+    /// The largest run a scenario may start, steps × (bodies + force elements).
+    #[serde(default = "default_max_element_steps")]
+    pub max_element_steps: f64,
     /// Time step, s (None: the stable estimate × dt_safety).
     pub dt: Option<f64>,
     /// Fraction of the stable time step used when dt is None.
@@ -464,6 +467,12 @@ pub fn default_extension_stop() -> AxialLaw {
 /// `CarEnd::face_half_width` of a file that does not give it, m (the schema's default).
 pub fn default_face_half_width() -> f64 {
     1.4
+}
+
+/// `Scenario::max_element_steps` of a file that does not give it: 2e10, about a quarter of
+/// an hour of a multibody run on a 2-core machine.
+pub fn default_max_element_steps() -> f64 {
+    2e10
 }
 
 /// `Scenario::crush_allowance` of a file that does not give it, m.

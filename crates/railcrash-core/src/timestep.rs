@@ -30,6 +30,33 @@ pub struct Clock {
     pub max_recording_bytes: f64,
     /// How far past its law's length an element may crush, m.
     pub crush_allowance: f64,
+    /// The largest run a scenario may start: steps × (bodies + force elements).
+    pub max_element_steps: f64,
+}
+
+impl Clock {
+    /// The run's size, steps × (`parts`: bodies or nodes plus force elements): what it
+    /// costs. A run past `max_element_steps` is refused before it starts, naming what sets
+    /// its size and how long it would take at about `seconds_per` per element-step.
+    pub fn check_size(&self, parts: usize, seconds_per: f64) -> Result<f64> {
+        let size = self.n_steps as f64 * parts as f64;
+        if size > self.max_element_steps {
+            return Err(Error::invalid(
+                "end_time",
+                self.end_time,
+                format!(
+                    "a run within max_element_steps = {:.3e}: {} steps of {:.3e} s × {parts} bodies and elements = {size:.3e} \
+                     (about {:.0} s here); shorten end_time, leave dt to the stable estimate ({}), or raise max_element_steps",
+                    self.max_element_steps,
+                    self.n_steps,
+                    self.dt,
+                    size * seconds_per,
+                    self.dt_limited_by
+                ),
+            ));
+        }
+        Ok(size)
+    }
 }
 
 /// A crush past the length an element physically has: its law's length plus the
@@ -84,6 +111,7 @@ impl Clock {
         };
         let max_recording_bytes = positive("max_recording_bytes", s.max_recording_bytes)?;
         let crush_allowance = non_negative("crush_allowance", s.crush_allowance)?;
+        let max_element_steps = positive("max_element_steps", s.max_element_steps)?;
         Ok(Clock {
             dt,
             dt_critical: critical,
@@ -96,6 +124,7 @@ impl Clock {
             output_interval: interval,
             max_recording_bytes,
             crush_allowance,
+            max_element_steps,
         })
     }
 

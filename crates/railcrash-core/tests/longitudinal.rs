@@ -52,6 +52,7 @@ fn one_mass(mass: f64, speed: f64, force: f64) -> Scenario {
         energy_limit: 0.05,
         max_recording_bytes: railcrash_core::scenario::default_max_recording_bytes(),
         crush_allowance: 1.0,
+        max_element_steps: 1e12,
         interface_mass: 200.0,
         vehicle: None,
         imperfections: vec![],

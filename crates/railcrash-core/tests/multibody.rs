@@ -701,6 +701,7 @@ mod linearised {
                 output_interval: 1e-5,
                 max_recording_bytes: 1e9,
                 crush_allowance: 1.0,
+                max_element_steps: 1e12,
             },
         }
     }

@@ -271,6 +271,12 @@ fn model_dict<'py>(py: Python<'py>, m: &longitudinal::Model) -> PyResult<Bound<'
     d.set_item("dt_critical", m.clock.dt_critical)?;
     d.set_item("dt_limited_by", &m.clock.dt_limited_by)?;
     d.set_item("n_steps", m.clock.n_steps)?;
+    let size = m.clock.n_steps as f64 * (m.nodes.len() + m.elements.len()) as f64;
+    d.set_item("element_steps", size)?;
+    d.set_item(
+        "estimated_seconds",
+        size * longitudinal::model::SECONDS_PER_ELEMENT_STEP,
+    )?;
     let nodes = PyList::empty(py);
     for n in &m.nodes {
         let nd = PyDict::new(py);

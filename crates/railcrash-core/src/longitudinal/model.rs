@@ -510,6 +510,7 @@ impl Model {
         }
         let (dt_crit, limiter) = stable_time_step(&b.nodes, &b.elements, &b.brakes);
         let clock = Clock::new(s, dt_crit, limiter)?;
+        clock.check_size(b.nodes.len() + b.elements.len(), SECONDS_PER_ELEMENT_STEP)?;
         Ok(Model {
             name: s.name.clone(),
             nodes: b.nodes,
@@ -520,6 +521,10 @@ impl Model {
         })
     }
 }
+
+/// What an element-step of this engine costs, s (measured: `reference-1d` on a 2-core
+/// machine, about 2e-8 s): for the size check's estimate only.
+pub const SECONDS_PER_ELEMENT_STEP: f64 = 2e-8;
 
 /// Stable step of the central-difference scheme, 2/ω_max, with ω_max bounded by
 /// Gershgorin's theorem on M⁻¹K (row sums of the tangent stiffness) and reduced for

@@ -918,6 +918,9 @@ impl Model {
         };
         let (dt_crit, limiter) = stable_time_step(&b);
         let clock = Clock::new(s, dt_crit, limiter)?;
+        let parts =
+            b.bodies.len() + b.bushings.len() + b.axials.len() + b.couplers.len() + b.wheels.len();
+        clock.check_size(parts, SECONDS_PER_ELEMENT_STEP)?;
         Ok(Model {
             name: s.name.clone(),
             bodies: b.bodies,
@@ -968,6 +971,10 @@ impl Rows {
 }
 
 /// Stable step of the explicit scheme, 2/ω (reduced for damping), with ω bounded by
+/// What an element-step of this engine costs, s (measured: `reference-3d` on a 2-core
+/// machine, about 4.5e-8 s): for the size check's estimate only.
+pub const SECONDS_PER_ELEMENT_STEP: f64 = 4.5e-8;
+
 /// Gershgorin row sums of M⁻¹K over every translational and rotational degree of freedom.
 fn stable_time_step(b: &Builder) -> (f64, String) {
     let nb = b.bodies.len();
