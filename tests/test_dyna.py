@@ -126,3 +126,28 @@ def test_cli_export_and_fit(tmp_path, capsys):
     out2 = tmp_path / "law.k"
     assert main(["export", "dyna", str(law_toml), "--out", str(out2)]) == 0
     assert len(cards(out2.read_text(), "*MAT_GENERAL_NONLINEAR_6DOF_DISCRETE_BEAM")) == 1
+
+
+def test_fit_takes_the_buffer_stage_it_is_given_and_says_which(tmp_path, capsys):
+    """Data from a coupler with a 0.04 m / 600 kN buffer: fitted with the defaults'
+    0.07 m / 1000 kN buffer the tube's stroke and k3 come out wrong; given the buffer, the
+    fit recovers the law the data came from; the output says which buffer it used."""
+    from railcrash.cli import main
+
+    truth = laws.StagedCoupler(buffer_stroke=0.04, buffer_force=6e5, buckling_force=4.994e6)
+    x = np.linspace(0.0, 0.75, 3001)
+    f = truth.envelope(x)
+    path = tmp_path / "curve.csv"
+    path.write_text("x,f\n" + "\n".join(f"{a},{b}" for a, b in zip(x, f)))
+    out = tmp_path / "law.toml"
+    x2 = truth.buffer_stroke + (truth.tube_force - truth.buffer_force) / truth.unloading_stiffness + truth.tube_stroke
+    assert main(["fit", str(path), "--max-stroke", str(x2), "--buffer-stroke", "0.04", "--buffer-force", "6e5",
+                 "--out", str(out)]) == 0
+    assert "buffer stage 0.04 m / 600000 N: given" in capsys.readouterr().out
+    import tomllib
+
+    fitted = tomllib.loads(out.read_text())
+    assert fitted["tube_stroke"] == pytest.approx(truth.tube_stroke, rel=1e-3)
+    assert fitted["rigid_stiffness"] == pytest.approx(truth.rigid_stiffness, rel=1e-2)
+    assert main(["fit", str(path), "--max-stroke", str(x2)]) == 0
+    assert "the StagedCoupler defaults, not fitted" in capsys.readouterr().out

@@ -274,8 +274,16 @@ def cmd_fit(args: argparse.Namespace) -> int:
         x, f = np.array([p[0] for p in law.points]), np.array([p[1] for p in law.points])
     else:
         x, f = curve_from_csv(Path(args.file), args.x, args.y, units=args.units)
-    fitted = fit_staged(x, f, args.max_stroke)
+    from .laws import StagedCoupler
+
+    base = StagedCoupler()
+    buffer = {k: v for k, v in (("buffer_stroke", args.buffer_stroke), ("buffer_force", args.buffer_force)) if v is not None}
+    base = base.replace(**buffer) if buffer else base
+    fitted = fit_staged(x, f, args.max_stroke, base)
     print(f"fitted four-stage coupler law (SI) from {len(x)} points of {args.file}:")
+    print(f"  (buffer stage {base.buffer_stroke:g} m / {base.buffer_force:g} N: "
+          + ("given" if buffer else "the StagedCoupler defaults, not fitted: --buffer-stroke and --buffer-force set it")
+          + ")")
     for k, v in fitted.model_dump().items():
         print(f"  {k} = {v}")
     if args.out:
@@ -364,6 +372,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     ft.add_argument("--curve", type=int, default=None, metavar="LCID", help="read *DEFINE_CURVE LCID from a .k file")
     ft.add_argument("--units", default="SI", choices=["SI", "mm-ms-kg-kN"], help="units of the file")
     ft.add_argument("--out", metavar="LAW.toml", help="write the fitted law as TOML")
+    ft.add_argument("--buffer-stroke", type=float, default=None, metavar="M",
+                    help="the buffer stage's stroke, m (default: the StagedCoupler default, 0.07 m)")
+    ft.add_argument("--buffer-force", type=float, default=None, metavar="N",
+                    help="the force at the buffer's end, N (default: the StagedCoupler default, 1000 kN)")
     ft.set_defaults(func=cmd_fit)
     st = sub.add_parser("study", help="run and report a published study")
     st.add_argument("which", choices=["reference"], help="reference: the 8-car EMU's four coupler models")

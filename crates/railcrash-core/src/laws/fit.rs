@@ -52,12 +52,18 @@ pub fn fit_staged(
     // moving average (about 1 % of the points, at least 5). The window narrows towards the
     // ends so that it stays centred: a one-sided window would pull a curve that ends at
     // its peak down by half a window of its rise.
+    // Prefix sums make each window's mean O(1): the fit is linear in the number of points.
     let half = (x.len() / 200).max(2);
+    let mut prefix = Vec::with_capacity(f.len() + 1);
+    prefix.push(0.0);
+    for v in f {
+        prefix.push(prefix.last().unwrap() + v);
+    }
     let smooth: Vec<f64> = (0..f.len())
         .map(|i| {
             let h = half.min(i).min(f.len() - 1 - i);
             let (a, b) = (i - h, i + h + 1);
-            f[a..b].iter().sum::<f64>() / (b - a) as f64
+            (prefix[b] - prefix[a]) / (b - a) as f64
         })
         .collect();
     let f_max = smooth.iter().copied().fold(f64::NEG_INFINITY, f64::max);
