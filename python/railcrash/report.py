@@ -467,12 +467,17 @@ def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], fi
              for c in m["cars"]],
         ))
         limit = m["wheel_lift_limit"]
-        parts.append(_table(
-            ["bogie", "largest wheel lift mm", f"limit {limit * 1e3:.0f} mm"],
-            [[b, f"{v * 1e3:.2f}", "exceeded" if v > limit else "within"] for b, v in m["bogie_lift"].items()],
-        ))
-        lat = m["wheelset_lateral"]
-        parts.append(_table(["wheelset", "largest lateral mm"], [[w, f"{v * 1e3:.2f}"] for w, v in lat.items()]))
+        # Rows that are all zero to the table's precision are folded into one line.
+        lifts = {b: v for b, v in m["bogie_lift"].items() if round(v * 1e3, 2) != 0}
+        rows = [[b, f"{v * 1e3:.2f}", "exceeded" if v > limit else "within"] for b, v in lifts.items()]
+        if len(lifts) < len(m["bogie_lift"]):
+            rows.append([f"{len(m['bogie_lift']) - len(lifts)} other bogies", "0.00", "within"])
+        parts.append(_table(["bogie", "largest wheel lift mm", f"limit {limit * 1e3:.0f} mm"], rows))
+        lat = {w: v for w, v in m["wheelset_lateral"].items() if round(v * 1e3, 2) != 0}
+        rows = [[w, f"{v * 1e3:.2f}"] for w, v in lat.items()]
+        if len(lat) < len(m["wheelset_lateral"]):
+            rows.append([f"{len(m['wheelset_lateral']) - len(lat)} other wheelsets", "0.00"])
+        parts.append(_table(["wheelset", "largest lateral mm"], rows))
         parts.append(f"<p>Derailed wheelsets: {html.escape(', '.join(m['derailed']) or 'none')}. "
                      f"Sawtooth: {'yes' if m['sawtooth']['detected'] else 'no'}. "
                      f"Energy balance error {m['energy_balance_error'] * 100:.4f} %.</p>")
