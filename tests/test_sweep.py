@@ -188,3 +188,11 @@ def test_channels_are_kept_downsampled_and_stored(tmp_path):
     np.testing.assert_array_equal(np.asarray(df["channel:time"][1]), single.time[::10])
     bad = railcrash.sweep(s, {"speed": [5.0]}, channels=["force:nowhere"], progress=False)
     assert bad["status"][0] == "invalid" and "channels" in bad["message"][0]
+
+
+def test_a_sweep_frame_names_its_units_and_the_stage_names():
+    df = railcrash.sweep(railcrash.presets.get("single-absorber"), {"speed": [5.0, 6.0]})
+    units = df.attrs["units"]
+    assert units["front.max_force"] == "N" and units["front.crush"] == "m"
+    assert all(units[c] == "m/s²" for c in df.columns if c.endswith("max_deceleration"))
+    assert df.attrs["stages"][4] == "buckling"

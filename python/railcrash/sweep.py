@@ -341,12 +341,28 @@ def sweep(
     finally:
         bar(None)
     if db is not None:
-        return db.read()
+        return _with_units(db.read())
     import pandas as pd
 
     if not frames:
         return pd.DataFrame()
-    return pd.concat(frames, ignore_index=True).sort_values("run", ignore_index=True)
+    return _with_units(pd.concat(frames, ignore_index=True).sort_values("run", ignore_index=True))
+
+
+_UNITS = {"max_force": "N", "max_stroke": "m", "crush": "m", "max_deceleration": "m/s²", "mean_deceleration": "m/s²",
+          "max_lift": "m", "max_lateral": "m", "lateral_buckling": "m", "final_kinetic": "J", "dissipated": "J",
+          "balance_error": "- (fraction of the initial energy)", "stage_reached": "stage number (see attrs['stages'])"}
+
+
+def _with_units(df: Any) -> Any:
+    """``df`` with ``attrs['units']`` naming each metric column's unit (by its last name
+    component; the varied inputs are SI) and ``attrs['stages']`` the coupler stage names
+    the CLI and the summaries use for the numbers in ``*.stage_reached``."""
+    from .result import COUPLER_STAGES
+
+    df.attrs["units"] = {c: _UNITS[c.rsplit(".", 1)[-1]] for c in df.columns if c.rsplit(".", 1)[-1] in _UNITS}
+    df.attrs["stages"] = dict(COUPLER_STAGES)
+    return df
 
 
 def _progress(n_chunks: int, n_runs: int, show: bool | None) -> Callable[[int | None], None]:
