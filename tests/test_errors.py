@@ -212,3 +212,25 @@ def test_a_run_too_large_to_finish_is_refused_before_it_starts_and_a_long_one_an
     monkeypatch.setattr(railcrash.cli, "LONG_RUN", 0.0)
     assert main(["run", "reference-1d"]) == 0
     assert "this run will take about" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, code", [
+    (["run", "single-absorber", "--summary-json", "{blocked}/s.json"], 4),
+    (["fit", "{binary}", "--max-stroke", "0.475"], 2),
+    (["fit", "{missing}", "--max-stroke", "0.475"], 2),
+    (["sweep", "single-absorber", "--vary", "speed=3:9:0"], 2),
+])
+def test_cli_failures_through_a_real_process_are_one_stderr_line(tmp_path, argv, code):
+    """As a user meets them: the command's exit code, one line on stderr, no traceback."""
+    import subprocess
+    import sys
+
+    blocked = tmp_path / "a_file"
+    blocked.write_text("x")
+    binary = tmp_path / "b.csv"
+    binary.write_bytes(bytes(range(256)))
+    subs = {"blocked": str(blocked), "binary": str(binary), "missing": str(tmp_path / "missing.csv")}
+    args = [a.format(**subs) for a in argv]
+    p = subprocess.run([sys.executable, "-m", "railcrash.cli", *args], capture_output=True, text=True, timeout=120)
+    assert p.returncode == code, p.stderr
+    assert p.stderr.count("\n") == 1 and p.stderr.startswith("railcrash: ") and "Traceback" not in p.stderr
