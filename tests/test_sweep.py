@@ -196,3 +196,31 @@ def test_a_sweep_frame_names_its_units_and_the_stage_names():
     assert units["front.max_force"] == "N" and units["front.crush"] == "m"
     assert all(units[c] == "m/s²" for c in df.columns if c.endswith("max_deceleration"))
     assert df.attrs["stages"][4] == "buckling"
+
+
+def test_a_resumed_sweeps_progress_starts_at_the_runs_already_done(tmp_path, monkeypatch):
+    """Resumed with half its chunks in the store, the bar starts at that half and ends at
+    the whole (it ended at the share that was left)."""
+    import importlib
+
+    sw = importlib.import_module("railcrash.sweep")  # the module: railcrash.sweep is the function
+    seen = {}
+
+    def spy(n_chunks, n_runs, show, done=0):
+        seen.update(n_runs=n_runs, done=done, added=0)
+
+        def update(k):
+            if k is not None:
+                seen["added"] += k
+        return update
+
+    s = railcrash.presets.get("single-absorber")
+    vary = {"speed": np.linspace(1.0, 8.0, 8)}
+    store = tmp_path / "store"
+    railcrash.sweep(s, vary, store=store, chunk_size=2)
+    parts = sorted(store.glob("part-*.parquet"))
+    for p in parts[2:]:
+        p.unlink()
+    monkeypatch.setattr(sw, "_progress", spy)
+    railcrash.sweep(s, vary, store=store, chunk_size=2)
+    assert seen["done"] == 4 and seen["done"] + seen["added"] == seen["n_runs"] == 8

@@ -310,7 +310,7 @@ def sweep(
         done = db.done()
         chunks = [c for c in chunks if c[0] not in done]
     frames: list[Any] = []
-    bar = _progress(len(chunks), n, progress)
+    bar = _progress(len(chunks), n, progress, done=n - sum(b - a for _, a, b in chunks))
 
     def finish(chunk: tuple[int, int, int], out: dict[str, Any]) -> None:
         c, a, b = chunk
@@ -365,15 +365,16 @@ def _with_units(df: Any) -> Any:
     return df
 
 
-def _progress(n_chunks: int, n_runs: int, show: bool | None) -> Callable[[int | None], None]:
-    """A tqdm bar over runs (shown for long sweeps unless ``show`` is False)."""
+def _progress(n_chunks: int, n_runs: int, show: bool | None, done: int = 0) -> Callable[[int | None], None]:
+    """A tqdm bar over runs (shown for long sweeps unless ``show`` is False), starting at
+    the ``done`` runs a resumed store already holds."""
     if show is False or (show is None and n_chunks < 2):
         return lambda k: None
     try:
         from tqdm.auto import tqdm
     except ImportError:  # pragma: no cover - tqdm comes with the sweep extra
         return lambda k: None
-    bar = tqdm(total=n_runs, unit="run", desc="railcrash sweep")
+    bar = tqdm(total=n_runs, initial=done, unit="run", desc="railcrash sweep")
 
     def update(k: int | None) -> None:
         if k is None:
