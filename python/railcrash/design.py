@@ -287,13 +287,25 @@ def critical_load(k: float, length: float, k_bogie: float, bogie_half_spacing: f
     return float(1.0 / (L * g @ np.linalg.solve(K, g)))
 
 
+def _kink_geometry(scenario: Scenario, i: int, plane: str) -> tuple[float, float, float, float, float]:
+    """Interface ``i``'s joint spring in ``plane`` (N·m/rad), coupler length (m), one bogie's
+    stiffness in that plane (N/m), the bogies' half-spacing and the joint's distance from
+    the car's centre (m)."""
+    veh = scenario.vehicle
+    c = scenario.train.interfaces[i].coupler
+    if plane == "yaw":
+        k, kb = (c.yaw_hinge or veh.yaw_hinge).initial_stiffness, bogie_lateral_stiffness(veh)
+    elif plane == "pitch":
+        k, kb = (c.pitch_hinge or veh.pitch_hinge).initial_stiffness, bogie_vertical_stiffness(veh)
+    else:
+        raise ValueError(f"plane = {plane!r}: expected 'yaw' or 'pitch'")
+    return k, c.length, kb, 0.5 * veh.bogie_spacing, 0.5 * (veh.car_length - c.length)
+
+
 def _joint_stiffness_for(scenario: Scenario, i: int, load: float, plane: str = "yaw") -> float:
     """The joint spring at which interface ``i``'s kink load in ``plane`` reaches ``load``,
     N·m/rad."""
-    veh = scenario.vehicle
-    L = scenario.train.interfaces[i].coupler.length
-    kb = bogie_lateral_stiffness(veh) if plane == "yaw" else bogie_vertical_stiffness(veh)
-    s, a = 0.5 * veh.bogie_spacing, 0.5 * (veh.car_length - L)
+    _, L, kb, s, a = _kink_geometry(scenario, i, plane)
     lo, hi = 0.0, load * L  # 2k/L alone reaches the load at k = load·L/2
     for _ in range(60):
         mid = 0.5 * (lo + hi)
@@ -306,22 +318,12 @@ def kink_check(scenario: Scenario, i: int, plane: str = "yaw") -> KinkCheck:
     (``plane="yaw"``: the yaw joints against the bogies' lateral suspension) or up and down
     (``"pitch"``: the pitch joints against their vertical suspension, the bodies heaving
     and pitching where they slide and yaw sideways)."""
-    veh = scenario.vehicle
-    c = scenario.train.interfaces[i].coupler
-    if plane == "yaw":
-        k = (c.yaw_hinge or veh.yaw_hinge).initial_stiffness
-        kb = bogie_lateral_stiffness(veh)
-    elif plane == "pitch":
-        k = (c.pitch_hinge or veh.pitch_hinge).initial_stiffness
-        kb = bogie_vertical_stiffness(veh)
-    else:
-        raise ValueError(f"plane = {plane!r}: expected 'yaw' or 'pitch'")
-    s, a = 0.5 * veh.bogie_spacing, 0.5 * (veh.car_length - c.length)
+    k, L, kb, s, a = _kink_geometry(scenario, i, plane)
     end = 2.0 * kb / (1.0 + (a / s) ** 2)  # a force at the end slides and turns the body
     return KinkCheck(
-        joint_stiffness=k, length=c.length, end_stiffness=end,
-        held_load=2.0 * k / c.length + 0.5 * 2.0 * kb * c.length,
-        critical_load=critical_load(k, c.length, kb, s, a),
+        joint_stiffness=k, length=L, end_stiffness=end,
+        held_load=2.0 * k / L + 0.5 * 2.0 * kb * L,
+        critical_load=critical_load(k, L, kb, s, a),
     )
 
 

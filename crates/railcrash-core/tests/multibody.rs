@@ -10,46 +10,63 @@ fn hinge(limit: f64, stop: f64) -> Hinge {
     Hinge::linear(0.0, limit, stop).unwrap()
 }
 
-/// Forces and torques on base a (index 0) and base b (index 1) with b at `pitch` below a.
-fn loads(pitch: f64, limit: f64, stop: f64) -> (f64, [V3; 2], [V3; 2]) {
-    let (len, k, squeeze) = (2.0, 1e8, 0.01);
-    let coupler = Coupler {
+/// A coupler from base 0 to base 1 on an axial spring of stiffness `ka`, with `joint` at
+/// both ends in both planes.
+fn coupler(
+    len: f64,
+    ka: f64,
+    joint: Hinge,
+    buckling: Option<railcrash_core::laws::BucklingModel>,
+) -> Coupler {
+    Coupler {
         name: "c".into(),
         a: 0,
         b: 1,
         law: AxialLaw::SpringDamper(SpringDamper {
-            stiffness: k,
+            stiffness: ka,
             damping: 0.0,
         }),
         length: len,
-        pitch: hinge(limit, stop),
-        yaw: hinge(limit, stop),
-        buckling: None,
-    };
-    let l = len - squeeze;
-    let x = [
-        V3::zeros(),
-        V3::new(-l * pitch.cos(), 0.0, -l * pitch.sin()),
-    ];
+        pitch: joint.clone(),
+        yaw: joint,
+        buckling,
+    }
+}
+
+/// Apply `c` with the two bases at `x`, moving at `v`, unturned: the forces and torques on
+/// each base.
+fn apply(c: &Coupler, s: &mut CouplerState, x: [V3; 2], v: [V3; 2]) -> ([V3; 2], [V3; 2]) {
     let r = [Matrix3::identity(); 2];
-    let v = [V3::zeros(); 2];
+    let w = [V3::zeros(); 2];
     let kin = Kinematics {
         x: &x,
         r: &r,
         v: &v,
-        w: &v,
+        w: &w,
     };
     let mut f = [V3::zeros(); 2];
     let mut t = [V3::zeros(); 2];
-    let mut s = CouplerState::default();
-    coupler.apply(
+    c.apply(
         &kin,
-        &mut s,
+        s,
         &mut Loads {
             f: &mut f,
             t: &mut t,
         },
     );
+    (f, t)
+}
+
+/// Forces and torques on base a (index 0) and base b (index 1) with b at `pitch` below a.
+fn loads(pitch: f64, limit: f64, stop: f64) -> (f64, [V3; 2], [V3; 2]) {
+    let (len, k, squeeze) = (2.0, 1e8, 0.01);
+    let c = coupler(len, k, hinge(limit, stop), None);
+    let l = len - squeeze;
+    let x = [
+        V3::zeros(),
+        V3::new(-l * pitch.cos(), 0.0, -l * pitch.sin()),
+    ];
+    let (f, t) = apply(&c, &mut CouplerState::default(), x, [V3::zeros(); 2]);
     (k * squeeze, f, t)
 }
 
@@ -106,39 +123,9 @@ fn on_b(
     v: (f64, f64),
     s: &mut CouplerState,
 ) -> (V3, f64) {
-    let coupler = Coupler {
-        name: "c".into(),
-        a: 0,
-        b: 1,
-        law: AxialLaw::SpringDamper(SpringDamper {
-            stiffness: ka,
-            damping: 0.0,
-        }),
-        length: len,
-        pitch: joint.clone(),
-        yaw: joint.clone(),
-        buckling: None,
-    };
+    let c = coupler(len, ka, joint.clone(), None);
     let x = [V3::zeros(), V3::new(-(len - squeeze) + dx, y, 0.0)];
-    let r = [Matrix3::identity(); 2];
-    let v = [V3::zeros(), V3::new(v.0, v.1, 0.0)];
-    let w = [V3::zeros(); 2];
-    let kin = Kinematics {
-        x: &x,
-        r: &r,
-        v: &v,
-        w: &w,
-    };
-    let mut f = [V3::zeros(); 2];
-    let mut t = [V3::zeros(); 2];
-    coupler.apply(
-        &kin,
-        s,
-        &mut Loads {
-            f: &mut f,
-            t: &mut t,
-        },
-    );
+    let (f, _) = apply(&c, s, x, [V3::zeros(), V3::new(v.0, v.1, 0.0)]);
     (f[1], s.ends[0].yaw.angle)
 }
 
@@ -255,24 +242,7 @@ fn squeezed(c: &Coupler, s: &mut CouplerState, squeeze: f64, pitch: f64) -> f64 
         V3::zeros(),
         V3::new(-l * pitch.cos(), 0.0, -l * pitch.sin()),
     ];
-    let r = [Matrix3::identity(); 2];
-    let v = [V3::zeros(); 2];
-    let kin = Kinematics {
-        x: &x,
-        r: &r,
-        v: &v,
-        w: &v,
-    };
-    let mut f = [V3::zeros(); 2];
-    let mut t = [V3::zeros(); 2];
-    c.apply(
-        &kin,
-        s,
-        &mut Loads {
-            f: &mut f,
-            t: &mut t,
-        },
-    );
+    apply(c, s, x, [V3::zeros(); 2]);
     s.f
 }
 
@@ -286,19 +256,7 @@ fn a_buckled_drawbar_reloaded_at_a_smaller_angle_stays_at_or_below_its_buckled_c
         eccentricity_per_radian: 2.0,
     })
     .unwrap();
-    let c = Coupler {
-        name: "c".into(),
-        a: 0,
-        b: 1,
-        law: AxialLaw::SpringDamper(SpringDamper {
-            stiffness: 1e9,
-            damping: 0.0,
-        }),
-        length: 2.0,
-        pitch: hinge(0.5, 1e8),
-        yaw: hinge(0.5, 1e8),
-        buckling: Some(buckling.clone()),
-    };
+    let c = coupler(2.0, 1e9, hinge(0.5, 1e8), Some(buckling.clone()));
     let (big, small) = (3f64.to_radians(), 0.5f64.to_radians());
     let mut s = CouplerState::default();
     squeezed(&c, &mut s, 0.0, big); // the joints take up the angle
