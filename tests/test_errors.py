@@ -144,8 +144,10 @@ def test_file_and_sweep_inputs_are_named_not_tracebacks(tmp_path):
     from railcrash import dyna
     from railcrash.sweep import design, sweep
 
-    with pytest.raises(railcrash.ScenarioError, match="no such file"):
+    # A file that cannot be read is a FileAccessError (an OSError too) naming the path.
+    with pytest.raises(railcrash.FileAccessError, match=r"missing\.csv: No such file") as e:
         dyna.curve_from_csv(tmp_path / "missing.csv")
+    assert isinstance(e.value, OSError) and e.value.filename == str(tmp_path / "missing.csv")
     (tmp_path / "empty.csv").write_text("")
     with pytest.raises(railcrash.ScenarioError, match="no data rows"):
         dyna.curve_from_csv(tmp_path / "empty.csv")
@@ -217,8 +219,17 @@ def test_a_run_too_large_to_finish_is_refused_before_it_starts_and_a_long_one_an
 @pytest.mark.parametrize("argv, code", [
     (["run", "single-absorber", "--summary-json", "{blocked}/s.json"], 4),
     (["fit", "{binary}", "--max-stroke", "0.475"], 2),
-    (["fit", "{missing}", "--max-stroke", "0.475"], 2),
+    (["fit", "{missing}", "--max-stroke", "0.475"], 4),
     (["sweep", "single-absorber", "--vary", "speed=3:9:0"], 2),
+    (["run", "single-absorber", "--out", "{blocked}"], 4),
+    (["run", "{missing}.toml"], 4),
+    (["export", "dyna", "single-absorber", "--out", "{folder}"], 4),
+    (["sweep", "single-absorber", "--vary", "speed=3:9:2", "--threads", "-1"], 2),
+    (["sweep", "single-absorber", "--vary", "speed=3:9:2", "--store", "{blocked}"], 4),
+    (["sweep", "single-absorber", "--vary", "speed=fast"], 2),
+    (["fit", "{empty}", "--max-stroke", "0.475"], 2),
+    (["fit", "{truncated}", "--curve", "1", "--max-stroke", "0.475"], 2),
+    (["study", "reference", "--ensemble", "0", "--out", "{blocked}/report"], 4),
 ])
 def test_cli_failures_through_a_real_process_are_one_stderr_line(tmp_path, argv, code):
     """As a user meets them: the command's exit code, one line on stderr, no traceback."""
@@ -229,8 +240,69 @@ def test_cli_failures_through_a_real_process_are_one_stderr_line(tmp_path, argv,
     blocked.write_text("x")
     binary = tmp_path / "b.csv"
     binary.write_bytes(bytes(range(256)))
-    subs = {"blocked": str(blocked), "binary": str(binary), "missing": str(tmp_path / "missing.csv")}
+    (tmp_path / "empty.csv").write_text("")
+    (tmp_path / "cut.k").write_text("*KEYWORD\n*DEFINE_CURVE\n1\n0.0, 0.0\n0.1, 1.0\n")
+    subs = {"blocked": str(blocked), "binary": str(binary), "missing": str(tmp_path / "missing.csv"),
+            "folder": str(tmp_path), "empty": str(tmp_path / "empty.csv"), "truncated": str(tmp_path / "cut.k")}
     args = [a.format(**subs) for a in argv]
     p = subprocess.run([sys.executable, "-m", "railcrash.cli", *args], capture_output=True, text=True, timeout=120)
     assert p.returncode == code, p.stderr
     assert p.stderr.count("\n") == 1 and p.stderr.startswith("railcrash: ") and "Traceback" not in p.stderr
+    assert ".tmp" not in p.stderr  # the path the user gave, not a temporary file's
+
+
+def test_a_warning_on_the_cli_is_one_line_and_the_run_still_succeeds(tmp_path):
+    """A scenario whose curve is too short for its crash: exit 0, and the warning is one
+    "railcrash: warning:" line naming the device, without Python's source line."""
+    import subprocess
+    import sys
+
+    from railcrash import Car, Device, Train
+    from railcrash.laws import PiecewiseLinear
+
+    end = railcrash.presets.car_body_end(8e6)
+    car = Car(name="C", mass=40_000.0, front_structure=end, rear_structure=end)
+    curve = PiecewiseLinear(points=[(0.0, 0.0), (0.01, 1e6), (0.2, 1e6)])
+    s = railcrash.Scenario(name="short curve", speed=4.47, end_time=0.5,
+                           train=Train(cars=[car], front=[Device(name="block", law=curve)]))
+    s.to_toml(tmp_path / "short.toml")
+    p = subprocess.run([sys.executable, "-m", "railcrash.cli", "run", str(tmp_path / "short.toml")],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    lines = p.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("railcrash: warning: front.block"), p.stderr
+
+
+def test_a_crush_far_past_a_curve_s_last_point_warns_and_one_within_it_does_not():
+    """A measured curve ends where the test ended: past its last point the law's force is
+    its last segment extrapolated. A single car into a wall on a 0.2 m curve: the energy
+    ½mv² sets the crush, past 0.22 m it warns naming the device; well inside, no warning."""
+    from railcrash import Car, Device, Train
+    from railcrash.laws import PiecewiseLinear
+
+    mass = 40_000.0
+    curve = PiecewiseLinear(points=[(0.0, 0.0), (0.01, 1e6), (0.2, 1e6)])
+    car = Car(name="C", mass=mass, front_structure=railcrash.presets.car_body_end(8e6),
+              rear_structure=railcrash.presets.car_body_end(8e6))
+    def crash(speed: float) -> railcrash.Scenario:
+        return railcrash.Scenario(name="short curve", speed=speed, end_time=0.5,
+                                  train=Train(cars=[car], front=[Device(name="block", law=curve)]))
+    # ½mv² = 1 MN × crush: 0.1 m at 2.24 m/s (inside), 0.4 m at 4.47 m/s (twice the range).
+    railcrash.run(crash(2.24))  # pytest turns any warning into an error
+    with pytest.warns(railcrash.RailcrashWarning, match=r"front\.block .*last point of its force curve"):
+        r = railcrash.run(crash(4.47))
+    assert r.warnings and "front.block" in r.warnings[0]
+
+
+def test_a_field_of_another_law_is_not_suggested_as_itself():
+    """Crush(force=1e6) used to answer "unknown field (did you mean 'force'?)": the hint came
+    from every model's fields, this one's included. Now it names the law's own fields and
+    whose field the name is; a misspelling still gets the close name."""
+    with pytest.raises(railcrash.ScenarioError) as e:
+        laws.Crush(force=1e6, plateau_force=1e6, stroke=0.3)
+    assert "did you mean 'force'" not in str(e.value)
+    assert "Crush has" in str(e.value) and "plateau_force" in str(e.value)
+    with pytest.raises(railcrash.ScenarioError, match="did you mean 'plateau_force'"):
+        laws.Crush(plateau_forc=1e6, stroke=0.3)
+    with pytest.raises(railcrash.ScenarioError, match=r"stroke = \(missing\): Field required"):
+        laws.Crush(plateau_force=1e6)

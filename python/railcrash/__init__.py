@@ -11,7 +11,15 @@ from __future__ import annotations
 from . import laws, presets
 from .calibration import calibrate
 from ._core import __version__
-from .errors import RailcrashError, ScenarioError, SimulationDiverged, StoreMismatch, UnstableTimeStep
+from .errors import (
+    FileAccessError,
+    RailcrashError,
+    RailcrashWarning,
+    ScenarioError,
+    SimulationDiverged,
+    StoreMismatch,
+    UnstableTimeStep,
+)
 from .multibody_result import MultibodyResult
 from .result import Event, Result
 from .run import model_info, run
@@ -41,6 +49,8 @@ __all__ = [
     "TrainObstacle",
     "FreeMass",
     "RailcrashError",
+    "FileAccessError",
+    "RailcrashWarning",
     "ScenarioError",
     "SimulationDiverged",
     "UnstableTimeStep",

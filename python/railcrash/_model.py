@@ -37,19 +37,37 @@ def register_tag(tag: str) -> None:
     _TAGS.add(tag)
 
 
-def _field_names() -> list[str]:
-    """Every field name of every railcrash input model (for "did you mean" hints)."""
-    names: set[str] = set()
+def _field_owners() -> dict[str, set[str]]:
+    """Every field name of every railcrash input model, with the models that have it (for
+    "did you mean" hints)."""
+    owners: dict[str, set[str]] = {}
     todo: list[type] = [Frozen]
     while todo:
         cls = todo.pop()
-        names.update(getattr(cls, "model_fields", {}))
+        for name in getattr(cls, "model_fields", {}):
+            owners.setdefault(name, set()).add(cls.__name__)
         todo.extend(cls.__subclasses__())
-    return sorted(names)
+    return owners
 
 
-def scenario_error(err: ValidationError, prefix: str = "") -> ScenarioError:
-    """One ScenarioError listing every problem as `path = value: expected ...`."""
+def _unknown_field(name: str, model: type | None) -> str:
+    """The hint for a field a model does not have: the model's own close names first; a
+    name that is a field of other models says whose (never "did you mean" itself)."""
+    own = list(getattr(model, "model_fields", {})) if model is not None else []
+    close = difflib.get_close_matches(name, own, n=1, cutoff=0.7)
+    if close:
+        return f"unknown field (did you mean {close[0]!r}?)"
+    owners = _field_owners()
+    if name in owners:
+        where = f"{model.__name__} has " + ", ".join(own) if own else "not here"
+        return f"unknown field here ({where}; {name!r} is a field of {', '.join(sorted(owners[name]))})"
+    close = difflib.get_close_matches(name, sorted(owners), n=1, cutoff=0.7)
+    return "unknown field" + (f" (did you mean {close[0]!r}?)" if close else "")
+
+
+def scenario_error(err: ValidationError, prefix: str = "", model: type | None = None) -> ScenarioError:
+    """One ScenarioError listing every problem as `path = value: expected ...`; `model` is
+    the class validated, when known (its fields are the ones to suggest at the top level)."""
     problems: list[dict[str, Any]] = []
     lines: list[str] = []
     for e in err.errors(include_url=False):
@@ -66,13 +84,12 @@ def scenario_error(err: ValidationError, prefix: str = "") -> ScenarioError:
             problems.append({"field": field, "value": value, "expected": expected})
             continue
         value = e.get("input")
-        shown = repr(value) if not isinstance(value, dict) else "{...}"
+        shown = "(missing)" if e["type"] == "missing" else repr(value) if not isinstance(value, dict) else "{...}"
         if len(shown) > 80:
             shown = shown[:77] + "..."
         msg = msg.removeprefix("Value error, ")
         if e["type"] == "extra_forbidden" and e["loc"]:
-            close = difflib.get_close_matches(str(e["loc"][-1]), _field_names(), n=1, cutoff=0.7)
-            msg = "unknown field" + (f" (did you mean {close[0]!r}?)" if close else "")
+            msg = _unknown_field(str(e["loc"][-1]), model if len(e["loc"]) == 1 else None)
         lines.append(f"{path or '(top level)'} = {shown}: {msg}")
         problems.append({"field": path, "value": value, "expected": msg})
     head = "invalid input" if len(lines) != 1 else "invalid input:"
@@ -90,7 +107,7 @@ class _ConvertErrors(type(BaseModel)):  # type: ignore[misc]
         try:
             return super().__call__(*args, **kwargs)
         except ValidationError as e:
-            raise scenario_error(e) from None
+            raise scenario_error(e, model=cls) from None
 
 
 class Frozen(BaseModel, metaclass=_ConvertErrors):
@@ -110,7 +127,7 @@ class Frozen(BaseModel, metaclass=_ConvertErrors):
         try:
             return cls.model_validate(data)
         except ValidationError as e:
-            raise scenario_error(e) from None
+            raise scenario_error(e, model=cls) from None
 
     def replace(self, **changes: Any) -> Any:
         """A copy with some fields changed, validated again."""

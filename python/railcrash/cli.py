@@ -17,13 +17,14 @@ import json
 import math
 import sys
 import time
+import warnings
 from pathlib import Path
 from typing import Any, Sequence
 
 from . import presets
 from ._core import __version__
 from ._io import write_text_atomic
-from .errors import RailcrashError, ScenarioError, SimulationDiverged
+from .errors import FileAccessError, RailcrashError, RailcrashWarning, ScenarioError, SimulationDiverged
 from .run import run
 from .scenario import Scenario
 
@@ -397,7 +398,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         args = p.parse_args([*(["--debug"] if args.debug else []), "run", *[a for a in (argv or []) if a != "--debug"]])
     try:
-        return int(args.func(args))
+        with warnings.catch_warnings():
+            # A RailcrashWarning is one line, like a failure, without Python's source line.
+            warnings.simplefilter("always", RailcrashWarning)
+            warnings.showwarning = _show_warning
+            return int(args.func(args))
     except Exception as e:
         if args.debug:
             raise
@@ -410,6 +415,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
+def _show_warning(message: Warning | str, category: type[Warning], *args: Any, **kwargs: Any) -> None:
+    if issubclass(category, RailcrashWarning):
+        print(f"railcrash: warning: {message}", file=sys.stderr)
+    else:
+        _python_showwarning(message, category, *args, **kwargs)
+
+
+_python_showwarning = warnings.showwarning
+
 LONG_RUN = 5.0
 """A run estimated to take longer than this (s) is announced before it starts."""
 
@@ -419,6 +433,8 @@ EXIT_ACCEPTANCE = 5
 
 def _failure(e: Exception) -> tuple[int, str]:
     """The exit code and the one-line message of a failure (``--debug`` shows its traceback)."""
+    if isinstance(e, FileAccessError):
+        return 4, str(e)
     if isinstance(e, ScenarioError):
         return 2, f"invalid input: {e}"
     if isinstance(e, SimulationDiverged):

@@ -21,6 +21,7 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from . import _core
+from ._io import read_text
 from .errors import ScenarioError
 from .laws import (
     AxialLaw,
@@ -212,12 +213,8 @@ def _fields(card: str, width: int, n: int) -> list[str]:
 
 def _read_text(path: Path, what: str) -> str:
     """The text of ``path``, or a ScenarioError saying why it is not ``what``."""
-    if not path.exists():
-        raise ScenarioError(f"file = {str(path)!r}: no such file (expected {what})")
-    if path.is_dir():
-        raise ScenarioError(f"file = {str(path)!r}: a folder (expected {what})")
     try:
-        return path.read_text(encoding="utf-8")
+        return read_text(path)
     except UnicodeDecodeError:
         raise ScenarioError(f"file = {str(path)!r}: not text (expected {what})") from None
 

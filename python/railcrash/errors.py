@@ -75,3 +75,17 @@ class SimulationDiverged(RailcrashError):
 
 class StoreMismatch(RailcrashError):
     """A result store was written by a different sweep definition."""
+
+
+class FileAccessError(RailcrashError, OSError):
+    """A file or folder railcrash was asked to read or write cannot be: missing, a folder
+    where a file belongs (or the reverse), not permitted, or a full disk. It is an
+    :class:`OSError` too, with ``errno``, ``strerror`` and ``filename``."""
+
+    def __str__(self) -> str:
+        return f"cannot use {self.filename}: {self.strerror}"
+
+
+class RailcrashWarning(UserWarning):
+    """A run finished, but part of its answer rests on something to check: an element
+    deflected past the range its law tabulates, so its force there is extrapolated."""

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from . import presets
-from ._io import write_bytes_atomic, write_text_atomic
+from ._io import make_dir, write_bytes_atomic, write_text_atomic
 from .design import check_coupler_matching
 from .run import run
 from .calibration import PREDICTION_METRICS, SEEDS, evaluate
@@ -518,7 +518,7 @@ def reference_study(out_dir: str | Path, values: dict[str, float] | None = None,
     values = dict(values or {})
     models = {n: with_values(presets.get(f"reference-model-{n}"), values) for n in MODELS}
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    make_dir(out)
     t0 = time.perf_counter()
     results = {n: run(s) for n, s in models.items()}
     test = car_body_test(models[3])

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ._io import write_text_atomic
+from ._io import make_dir, write_text_atomic
 from .scenario import Scenario
 
 __all__ = ["Event", "Result"]
@@ -63,6 +63,17 @@ class Result:
         """Time step used, s."""
         self.dt_critical: float = float(raw["dt_critical"])
         """Stable time-step estimate before the safety factor, s."""
+
+    @property
+    def warnings(self) -> list[str]:
+        """What to check in this answer, one sentence each (see :class:`RailcrashWarning`)."""
+        return [
+            f"{e.where} deflected more than 10 % past the last point of its force curve at "
+            f"t = {e.time:.4g} s; its force there is the last segment extrapolated "
+            "(extend the curve to the crush the run reaches)"
+            for e in self.events
+            if e.kind == "past_law_range"
+        ]
 
     def __repr__(self) -> str:
         return f"<Result {self.scenario.name!r}: {len(self.time)} samples, {len(self.events)} events>"
@@ -242,7 +253,7 @@ class Result:
         """Write ``summary.json``, ``channels.npz`` and ``scenario.toml`` into ``out_dir``
         (atomically each); returns the folder."""
         out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
+        make_dir(out)
         write_text_atomic(out / "summary.json", json.dumps(self.summary(), indent=2))
         self.scenario.to_toml(out / "scenario.toml")
         import io

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 from . import _core
-from .errors import ScenarioError
+from .errors import RailcrashWarning, ScenarioError
 from .multibody_result import MultibodyResult
 from .result import Result
 from .scenario import Scenario
@@ -27,12 +28,18 @@ def run(scenario: Scenario) -> Result:
 
     Raises :class:`~railcrash.errors.ScenarioError` for inputs the core rejects (including
     :class:`~railcrash.errors.UnstableTimeStep`) and
-    :class:`~railcrash.errors.SimulationDiverged` for a numerical blow-up.
+    :class:`~railcrash.errors.SimulationDiverged` for a numerical blow-up. Warns with
+    :class:`~railcrash.errors.RailcrashWarning` when an element deflects past the range its
+    law tabulates (``Result.warnings`` lists them).
     """
     s = _checked(scenario)
     if s.model == "multibody":
-        return MultibodyResult(s, _core.run_multibody(s.to_spec()))
-    return Result(s, _core.run_longitudinal(s.to_spec()))
+        result: Result = MultibodyResult(s, _core.run_multibody(s.to_spec()))
+    else:
+        result = Result(s, _core.run_longitudinal(s.to_spec()))
+    for message in result.warnings:
+        warnings.warn(message, RailcrashWarning, stacklevel=2)
+    return result
 
 
 def model_info(scenario: Scenario) -> dict[str, Any]:

@@ -18,6 +18,7 @@ import tomli_w
 from pydantic import Field, model_validator
 
 from ._model import Frozen, register_tag
+from ._io import read_text
 from .errors import ScenarioError
 from .laws import AxialLaw, BucklingModel, Hinge, StagedCoupler
 from .vehicle import Acceptance, Criteria, Imperfection, Push, Sides, Vehicle
@@ -213,9 +214,9 @@ class Scenario(Frozen):
         if isinstance(source, Path) or (isinstance(source, str) and "\n" not in source and source.endswith(".toml")):
             path = Path(source)
             try:
-                text = path.read_text(encoding="utf-8")
-            except OSError as e:
-                raise ScenarioError(f"{path}: cannot read the scenario file ({e.strerror})") from None
+                text = read_text(path)
+            except UnicodeDecodeError:
+                raise ScenarioError(f"{path}: not a text file (expected a scenario TOML file)") from None
         try:
             data = tomllib.loads(str(text))
         except tomllib.TOMLDecodeError as e:

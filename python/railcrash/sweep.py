@@ -28,6 +28,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from . import _core
+from ._io import access, make_dir, read_text, write_text_atomic
 from .errors import ScenarioError, StoreMismatch
 from .scenario import Scenario
 
@@ -218,18 +219,18 @@ class _Store:
         self.key = hashlib.sha256(json.dumps(definition, sort_keys=True).encode()).hexdigest()
         meta = self.dir / "sweep.json"
         if meta.exists():
-            old = json.loads(meta.read_text(encoding="utf-8"))
+            old = json.loads(read_text(meta))
             if old.get("key") != self.key:
                 raise StoreMismatch(
                     f"store = {str(self.dir)!r}: it holds a different sweep (another scenario, inputs, metrics or "
                     "chunking); use a new store or delete this one"
                 )
         else:
-            if self.dir.exists() and any(self.dir.iterdir()):
+            with access(self.dir):
+                used = self.dir.exists() and any(self.dir.iterdir())
+            if used:
                 raise StoreMismatch(f"store = {str(self.dir)!r}: expected a new folder or one made by railcrash.sweep")
-            self.dir.mkdir(parents=True, exist_ok=True)
-            from ._io import write_text_atomic
-
+            make_dir(self.dir)
             write_text_atomic(meta, json.dumps({"key": self.key, "definition": definition}, indent=1))
 
     def done(self) -> set[int]:
@@ -238,8 +239,9 @@ class _Store:
     def write(self, chunk: int, frame: Any) -> None:
         final = self.dir / f"part-{chunk:06d}.parquet"
         tmp = self.dir / f".part-{chunk:06d}.{os.getpid()}.tmp"
-        frame.to_parquet(tmp, index=False)
-        os.replace(tmp, final)
+        with access(final):
+            frame.to_parquet(tmp, index=False)
+            os.replace(tmp, final)
 
     def read(self) -> Any:
         import pandas as pd

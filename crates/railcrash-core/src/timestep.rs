@@ -59,6 +59,23 @@ impl Clock {
     }
 }
 
+/// Event kind for an element whose deflection first passes the range its tabulated curve
+/// covers by more than `PAST_RANGE_MARGIN` of it: its force there is the last segment
+/// extrapolated, which no test measured, so the run warns (and stops past the allowance).
+/// Devices and couplers describe their bottoming themselves and never warn.
+pub const PAST_LAW_RANGE: &str = "past_law_range";
+pub const PAST_RANGE_MARGIN: f64 = 0.1;
+
+/// Whether `deflection` lies far past the range a tabulated curve covers.
+pub fn past_law_range(law: &crate::laws::AxialLaw, deflection: f64) -> bool {
+    match law {
+        crate::laws::AxialLaw::PiecewiseLinear(_) => law
+            .length()
+            .is_some_and(|l| l > 0.0 && deflection > l * (1.0 + PAST_RANGE_MARGIN)),
+        _ => false,
+    }
+}
+
 /// A crush past the length an element physically has: its law's length plus the
 /// scenario's allowance (`None`: within it, or a law without a length).
 pub fn crush_through(

@@ -247,6 +247,20 @@ impl Events {
     }
 }
 
+impl Events {
+    /// Push an event unless this element already has one of this kind (rare events,
+    /// checked at samples, not in the step).
+    pub(crate) fn push_once(&mut self, time: f64, kind: &'static str, element: usize) {
+        if !self
+            .list
+            .iter()
+            .any(|e| e.kind == kind && e.element == element)
+        {
+            self.push(time, kind, element);
+        }
+    }
+}
+
 impl Default for Events {
     fn default() -> Self {
         Self::new()
@@ -342,9 +356,12 @@ fn record(model: &Model, s: &State, e0: f64, buf: &mut [f64], n_samples: usize, 
 }
 
 /// Check every node for a NaN or infinity; name the first bad one.
-fn check_finite(model: &Model, s: &State) -> Result<()> {
+fn check_finite(model: &Model, s: &State, events: &mut Events) -> Result<()> {
     for (i, e) in model.elements.iter().enumerate() {
         let d = s.element_deflection[i];
+        if crate::timestep::past_law_range(&e.law, d) {
+            events.push_once(s.time, crate::timestep::PAST_LAW_RANGE, i);
+        }
         if let Some(what) = crate::timestep::crush_through(&e.law, d, model.clock.crush_allowance) {
             return Err(Error::Diverged {
                 time: s.time,
@@ -392,7 +409,7 @@ pub fn run(model: &Model, cancel: &AtomicBool) -> Result<Output> {
                 return Err(crate::Error::Cancelled);
             }
         }
-        check_finite(model, &s)?;
+        check_finite(model, &s, &mut events)?;
         let err = record(model, &s, e0, buf, n_samples, k);
         crate::timestep::check_sample(
             err,

@@ -547,7 +547,7 @@ fn record(m: &Model, s: &State, r0: &Reference, buf: &mut [f64], ns: usize, k: u
     err
 }
 
-fn check_finite(m: &Model, s: &State) -> Result<()> {
+fn check_finite(m: &Model, s: &State, ev: &mut Events) -> Result<()> {
     let allowance = m.clock.crush_allowance;
     let through = m
         .axials
@@ -560,7 +560,12 @@ fn check_finite(m: &Model, s: &State) -> Result<()> {
                 .zip(&s.couplers)
                 .map(|(c, st)| (&c.name, &c.law, st.d)),
         );
-    for (name, law, d) in through {
+    // Event indices: couplers first, then axial elements (see `element_name`).
+    let index = (m.couplers.len()..m.couplers.len() + m.axials.len()).chain(0..m.couplers.len());
+    for ((name, law, d), i) in through.zip(index) {
+        if crate::timestep::past_law_range(law, d) {
+            ev.push_once(s.time, crate::timestep::PAST_LAW_RANGE, i);
+        }
         if let Some(what) = crate::timestep::crush_through(law, d, allowance) {
             return Err(Error::Diverged {
                 time: s.time,
@@ -639,7 +644,7 @@ pub fn run(m: &Model, cancel: &AtomicBool) -> Result<Output> {
                 return Err(crate::Error::Cancelled);
             }
         }
-        check_finite(m, &s)?;
+        check_finite(m, &s, &mut ev)?;
         let err = record(m, &s, &r0, buf, ns, k);
         crate::timestep::check_sample(
             err.abs().max(r0.whole_step_error(m, &s).abs()),
