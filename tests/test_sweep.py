@@ -224,3 +224,21 @@ def test_a_resumed_sweeps_progress_starts_at_the_runs_already_done(tmp_path, mon
     monkeypatch.setattr(sw, "_progress", spy)
     railcrash.sweep(s, vary, store=store, chunk_size=2)
     assert seen["done"] == 4 and seen["done"] + seen["added"] == seen["n_runs"] == 8
+
+
+def test_the_progress_of_a_default_sweep_moves_in_steps_of_about_one_percent(monkeypatch):
+    """A 1000-run 1D sweep ran as one 2000-run chunk, so its bar jumped from 0 to 100 %.
+    Chunks are now about a hundredth of the sweep within bounds: 10 chunks of 100 here."""
+    import importlib
+
+    sw = importlib.import_module("railcrash.sweep")
+    steps: list[int] = []
+
+    def spy(n_chunks, n_runs, show, done=0):
+        return lambda k: steps.append(k) if k is not None else None
+
+    monkeypatch.setattr(sw, "_progress", spy)
+    railcrash.sweep(railcrash.presets.get("single-absorber"), {"speed": np.linspace(1.0, 8.0, 1000)})
+    assert len(steps) == 10 and sum(steps) == 1000
+    assert sw.default_chunk_size(10**6, "longitudinal") == 2000  # a lost chunk stays cheap
+    assert sw.default_chunk_size(1000, "multibody") == 10

@@ -73,9 +73,9 @@ def format_summary(s: dict[str, Any], wall_time: float | None = None) -> str:
         out.append("")
     out.append("Cars")
     out.append(_table(
-        ["car", "peak decel g", "mean decel g", "final speed m/s"],
-        [[c["name"], f"{c['max_deceleration'] / 9.80665:.2f}", f"{c['mean_deceleration'] / 9.80665:.2f}", f"{c['final_velocity']:.3f}"]
-         for c in s["cars"]],
+        ["car", "peak decel m/s² (g)", "mean decel m/s² (g)", "final speed m/s"],
+        [[c["name"], _deceleration(c["max_deceleration"]), _deceleration(c["mean_deceleration"]),
+          f"{c['final_velocity']:.3f}"] for c in s["cars"]],
     ))
     e = s["energy"]
     out += [
@@ -100,10 +100,19 @@ def format_summary(s: dict[str, Any], wall_time: float | None = None) -> str:
     return "\n".join(out)
 
 
+STANDARD_GRAVITY = 9.80665
+"""g, m/s²: decelerations are m/s² everywhere (summaries, sweeps); the CLI adds g beside
+them because EN 15227 states its limits in g."""
+
+
+def _deceleration(a: float) -> str:
+    return f"{a:.1f} ({a / STANDARD_GRAVITY:.2f} g)"
+
+
 def _acceptance_table(en: dict[str, Any]) -> list[str]:
     ok = lambda p: "pass" if p else "FAIL"  # noqa: E731
-    rows = [[f"{d['name']} mean deceleration", f"{d['mean_deceleration'] / 9.80665:.2f} g",
-             f"<= {d['limit'] / 9.80665:.2f} g", ok(d["passed"])] for d in en["decelerations"]]
+    rows = [[f"{d['name']} mean deceleration", _deceleration(d["mean_deceleration"]),
+             f"<= {_deceleration(d['limit'])}", ok(d["passed"])] for d in en["decelerations"]]
     worst = max(en["survival_space"], key=lambda i: i["crush"], default=None)
     if worst is not None:
         bad = [i for i in en["survival_space"] if not i["passed"]]

@@ -301,7 +301,7 @@ def sweep(
     if not isinstance(threads, int) or threads < 0:
         raise ScenarioError(f"threads = {threads!r}: expected a number of workers, 0 (one per core) or more")
     n = len(values)
-    size = chunk_size or (50 if scenario.model == "multibody" else 2000)
+    size = chunk_size or default_chunk_size(n, scenario.model)
     chunks = [(c, c * size, min(n, (c + 1) * size)) for c in range((n + size - 1) // size)]
     db = None
     if store is not None:
@@ -365,6 +365,15 @@ def _with_units(df: Any) -> Any:
     df.attrs["units"] = {c: _UNITS[c.rsplit(".", 1)[-1]] for c in df.columns if c.rsplit(".", 1)[-1] in _UNITS}
     df.attrs["stages"] = dict(COUPLER_STAGES)
     return df
+
+
+def default_chunk_size(n_runs: int, model: str) -> int:
+    """Runs per chunk: about a hundredth of the sweep, so that the progress bar and the
+    store move in steps of about 1 %, within bounds that keep each chunk worth a batch
+    (at least 100 1D runs, about 0.3 s; at least 4 3D runs) and a lost chunk cheap (at most
+    2000 1D runs or 50 3D runs). The size depends only on the sweep, so a rerun resumes."""
+    low, high = (4, 50) if model == "multibody" else (100, 2000)
+    return max(low, min(high, -(-n_runs // 100)))
 
 
 def _progress(n_chunks: int, n_runs: int, show: bool | None, done: int = 0) -> Callable[[int | None], None]:
