@@ -10,10 +10,11 @@ the cost per body-step (nodes × steps).
 from __future__ import annotations
 
 import argparse
-import railcrash
-from railcrash import presets
 
 from _timing import bench
+
+import railcrash
+from railcrash import presets
 
 
 def main() -> None:

@@ -11,10 +11,11 @@ general-purpose rigid-body engine.
 from __future__ import annotations
 
 import argparse
-import railcrash
-from railcrash import presets
 
 from _timing import bench
+
+import railcrash
+from railcrash import presets
 
 
 def main() -> None:

@@ -38,8 +38,10 @@ def main() -> None:
         s = railcrash.presets.get(name)
         one = rate(s, max(n // 4, 10), 1)
         many = rate(s, n, 0)
-        print(f"{name}: {one:10,.0f} runs/min on 1 thread, {many:10,.0f} runs/min on {cores} threads "
-              f"(speed-up {many / one:.2f}, parallel efficiency {many / one / cores:.0%})")
+        print(
+            f"{name}: {one:10,.0f} runs/min on 1 thread, {many:10,.0f} runs/min on {cores} threads "
+            f"(speed-up {many / one:.2f}, parallel efficiency {many / one / cores:.0%})"
+        )
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak resident memory of this process: {peak:,.0f} MiB")
 

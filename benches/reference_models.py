@@ -27,13 +27,16 @@ def row(n: int, end_time: float, values: dict[str, float]) -> str:
     lift = max(max(w["max_lift"]) for w in ws)
     onsets = [
         f"{c['name']} {c['buckling_onset']['pitch_deg']:+.2f}/{c['buckling_onset']['yaw_deg']:+.2f}"
-        for c in out["couplers"] if c["buckling_onset"]
+        for c in out["couplers"]
+        if c["buckling_onset"]
     ]
     derailed = out["derailed_wheelsets"]
-    return (f"Model {n}: M2 buckling {m2['lateral_buckling'] * 1e3:7.2f} mm | wheelset lateral {lat * 1e3:6.2f} mm | "
-            f"lift {lift * 1e3:6.2f} mm | derailed {len(derailed):2d} {','.join(derailed)[:60]} | "
-            f"balance {out['energy']['balance_error']:+.1e} | {wall:.2f} s\n"
-            f"         onset pitch/yaw deg: {'; '.join(onsets) or 'none'}")
+    return (
+        f"Model {n}: M2 buckling {m2['lateral_buckling'] * 1e3:7.2f} mm | wheelset lateral {lat * 1e3:6.2f} mm | "
+        f"lift {lift * 1e3:6.2f} mm | derailed {len(derailed):2d} {','.join(derailed)[:60]} | "
+        f"balance {out['energy']['balance_error']:+.1e} | {wall:.2f} s\n"
+        f"         onset pitch/yaw deg: {'; '.join(onsets) or 'none'}"
+    )
 
 
 def main() -> None:

@@ -22,8 +22,14 @@ import numpy as np
 import railcrash
 
 CASES = {
-    "reference-1d": {"couplers.buckling_force": np.linspace(3.5e6, 6e6, 100).tolist(), "speed": np.linspace(3, 10, 100).tolist()},
-    "reference-3d": {"couplers.buckling_force": np.linspace(3.5e6, 6e6, 25).tolist(), "speed": np.linspace(3, 10, 40).tolist()},
+    "reference-1d": {
+        "couplers.buckling_force": np.linspace(3.5e6, 6e6, 100).tolist(),
+        "speed": np.linspace(3, 10, 100).tolist(),
+    },
+    "reference-3d": {
+        "couplers.buckling_force": np.linspace(3.5e6, 6e6, 25).tolist(),
+        "speed": np.linspace(3, 10, 40).tolist(),
+    },
 }
 
 
@@ -59,7 +65,10 @@ def main() -> None:
         results[name] = railcrash.sweep(railcrash.presets.get(name), CASES[name], store=store, progress=False)
     from distributed import Client, LocalCluster
 
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, Client(cluster) as client:
+    with (
+        LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
         for name in CASES:
             t0 = time.perf_counter()
             df = railcrash.sweep(railcrash.presets.get(name), CASES[name], executor=client, threads=1, progress=False)
@@ -67,7 +76,9 @@ def main() -> None:
             ref = results[name]
             cols = [c for c in ref.columns if c not in ("status", "message")]
             same = np.array_equal(ref[cols].to_numpy(), df[cols].to_numpy(), equal_nan=True)
-            print(f"{name} on a 2-worker Dask LocalCluster: {len(df)} rows in {wall:.1f} s, identical to the local store: {same}")
+            print(
+                f"{name} on a 2-worker Dask LocalCluster: {len(df)} rows in {wall:.1f} s, identical to the local store: {same}"
+            )
     print(f"stores in {root}")
 
 

@@ -30,8 +30,9 @@ def main() -> None:
         # hardening only); REAR_RIGHT_STRENGTH gives the study's 7643 kN rear end.
         "cars.rear_sides.right": [1.0, 0.85, REAR_RIGHT_STRENGTH, 0.5],
     }
-    df = railcrash.sweep(s, vary, store=args.store,
-                         metrics=["derailed_wheelsets", "max_lateral_buckling", "max_wheel_lift"])
+    df = railcrash.sweep(
+        s, vary, store=args.store, metrics=["derailed_wheelsets", "max_lateral_buckling", "max_wheel_lift"]
+    )
     import matplotlib
 
     matplotlib.use("Agg")
@@ -41,16 +42,25 @@ def main() -> None:
     fig, axes = plt.subplots(2, len(strengths), figsize=(4 * len(strengths), 7), sharex=True, sharey=True)
     for j, k in enumerate(strengths):
         sub = df[np.isclose(df["cars.rear_sides.right"], k)]
-        for i, (metric, label, cmap) in enumerate([
-            ("max_lateral_buckling", "largest lateral buckling, mm", "viridis"),
-            ("derailed_wheelsets", "derailed wheelsets", "Reds"),
-        ]):
+        for i, (metric, label, cmap) in enumerate(
+            [
+                ("max_lateral_buckling", "largest lateral buckling, mm", "viridis"),
+                ("derailed_wheelsets", "derailed wheelsets", "Reds"),
+            ]
+        ):
             grid = sub.pivot(index="speed", columns="couplers.buckling_force", values=metric)
             scale = 1e3 if metric == "max_lateral_buckling" else 1
             ax = axes[i, j]
             top = max(float(df[metric].max()) * scale, 1.0)
-            im = ax.pcolormesh(grid.columns / 1e6, grid.index * 3.6, grid.to_numpy() * scale, cmap=cmap,
-                               shading="nearest", vmin=0.0, vmax=top)
+            im = ax.pcolormesh(
+                grid.columns / 1e6,
+                grid.index * 3.6,
+                grid.to_numpy() * scale,
+                cmap=cmap,
+                shading="nearest",
+                vmin=0.0,
+                vmax=top,
+            )
             fig.colorbar(im, ax=ax, label=label)
             if i == 0:
                 ax.set_title(f"rear right half: {k:.0%} of the hardening")

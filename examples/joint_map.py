@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+
 import numpy as np
 
 from railcrash.study import joint_map
@@ -46,8 +47,9 @@ def main() -> None:
     seeds = sorted({pt.seed for pt in points}, reverse=True)
     at = {(pt.model, pt.joint_stiffness, pt.end_gap, pt.seed): pt for pt in points}
     top = max(pt.derailed for pt in points) or 1
-    fig, axes = plt.subplots(len(seeds), len(models), figsize=(4.2 * len(models), 3.6 * len(seeds)),
-                             sharex=True, sharey=True, squeeze=False)
+    fig, axes = plt.subplots(
+        len(seeds), len(models), figsize=(4.2 * len(models), 3.6 * len(seeds)), sharex=True, sharey=True, squeeze=False
+    )
     x = np.arange(len(STIFFNESSES))
     y = np.arange(len(GAPS))
     for i, seed in enumerate(seeds):
@@ -59,11 +61,21 @@ def main() -> None:
                 for ki, k in enumerate(STIFFNESSES):
                     pt = at[(n, k, g, seed)]
                     label = "E" if pt.error else f"{pt.lateral_buckling * 1e3:.0f}"
-                    ax.text(ki, gi, label, ha="center", va="center", fontsize=6,
-                            color="white" if pt.derailed > 0.6 * top else "black")
+                    ax.text(
+                        ki,
+                        gi,
+                        label,
+                        ha="center",
+                        va="center",
+                        fontsize=6,
+                        color="white" if pt.derailed > 0.6 * top else "black",
+                    )
             # The kink check: the smallest spring whose kink load exceeds the check force.
-            held = [ki for ki, k in enumerate(STIFFNESSES) if at[(n, k, GAPS[0], seed)].kink_load
-                    > at[(n, k, GAPS[0], seed)].check_force]
+            held = [
+                ki
+                for ki, k in enumerate(STIFFNESSES)
+                if at[(n, k, GAPS[0], seed)].kink_load > at[(n, k, GAPS[0], seed)].check_force
+            ]
             if held:
                 ax.axvline(held[0] - 0.5, color="k", ls="--", lw=1)
             ax.set_title(f"Model {n}, seed {seed * 1e3:+.0f} mm", fontsize=10)
@@ -73,22 +85,32 @@ def main() -> None:
             if j == 0:
                 ax.set_yticks(y, ["never" if g is None else f"{g:g}" for g in GAPS], fontsize=7)
                 ax.set_ylabel("end gap, m")
-    fig.colorbar(im, ax=axes, label="derailed wheelsets (cell text: largest lateral buckling, mm; E: the run stopped)",
-                 shrink=0.8)
+    fig.colorbar(
+        im,
+        ax=axes,
+        label="derailed wheelsets (cell text: largest lateral buckling, mm; E: the run stopped)",
+        shrink=0.8,
+    )
     fig.suptitle(f"What decides the lateral mode: {len(points)} multibody runs of the reference study's models")
     fig.savefig(args.out, dpi=110, bbox_inches="tight")
     derailing = sorted({pt.model for pt in points if pt.derailed})
     stopped = [pt for pt in points if pt.error]
-    print(f"{len(points)} runs; models that derail somewhere: {derailing or 'none'}; {len(stopped)} runs stopped"
-          + (f" (e.g. Model {stopped[0].model}: {stopped[0].error[:100]})" if stopped else "") + f"; wrote {args.out}")
+    print(
+        f"{len(points)} runs; models that derail somewhere: {derailing or 'none'}; {len(stopped)} runs stopped"
+        + (f" (e.g. Model {stopped[0].model}: {stopped[0].error[:100]})" if stopped else "")
+        + f"; wrote {args.out}"
+    )
     for n in models:
         for g in GAPS:
             both = [k for k in STIFFNESSES if all(at[(n, k, g, sd)].derailed for sd in seeds)]
             split = [k for k in STIFFNESSES if len({at[(n, k, g, sd)].derailed > 0 for sd in seeds}) > 1]
             label = "never" if g is None else f"{g:g} m"
             mn = lambda ks: ", ".join(f"{k / 1e6:g}" for k in ks) or "none"  # noqa: E731
-            print(f"  Model {n}, end gap {label}: derails for both seeds at {mn(both)} MN·m/rad; "
-                  f"for one seed only at {mn(split)}")
+            print(
+                f"  Model {n}, end gap {label}: derails for both seeds at {mn(both)} MN·m/rad; "
+                f"for one seed only at {mn(split)}"
+            )
+
 
 if __name__ == "__main__":
     main()

@@ -57,8 +57,11 @@ def test_predicted_model_2_derails_and_model_1_stays_on_the_rails(predicted):
 
 def test_predicted_model_2_buckles_m2_further_than_model_3(calibrated, predicted):
     """The study: Model 2 (the three-stage law) is the worst."""
-    m3 = next(t["obtained"] for t in calibrated["targets"]
-              if t["preset"] == "reference-model-3" and t["metric"] == "cars[M2].lateral_buckling")
+    m3 = next(
+        t["obtained"]
+        for t in calibrated["targets"]
+        if t["preset"] == "reference-model-3" and t["metric"] == "cars[M2].lateral_buckling"
+    )
     m2 = predicted[("reference-model-2", "cars[M2].lateral_buckling")]
     assert np.mean(m2) > np.mean(m3)
 
@@ -131,8 +134,11 @@ def test_the_linearised_sawtooth_rate_matches_the_growth_of_m2_in_the_run(n):
     t = r.time
     off = np.abs(r.channels["base_y:M2.front"] - r.channels["base_y:M2.rear"])
     a = float(t[np.argmax(off > s.vehicle.secondary.lateral_stop.gap)])
-    b = min(e.time for e in r.events if e.kind == "contact_closed" and e.where.split(".")[0] in ("M1-M2", "M2-M3")
-            and ".ends" in e.where)
+    b = min(
+        e.time
+        for e in r.events
+        if e.kind == "contact_closed" and e.where.split(".")[0] in ("M1-M2", "M2-M3") and ".ends" in e.where
+    )
     assert b - a > 0.02
     run_rate = math.log(off[np.searchsorted(t, b)] / off[np.searchsorted(t, a)]) / (b - a)
     linear = [stability(s, float(x)).sawtooth_rate for x in np.linspace(a, b, 5)]

@@ -14,7 +14,9 @@ from railcrash.vehicle import Sides
 
 
 def with_buckling(s, fb):
-    itfs = [i.replace(coupler=i.coupler.replace(law=i.coupler.law.replace(buckling_force=fb))) for i in s.train.interfaces]
+    itfs = [
+        i.replace(coupler=i.coupler.replace(law=i.coupler.law.replace(buckling_force=fb))) for i in s.train.interfaces
+    ]
     return s.replace(train=s.train.replace(interfaces=itfs))
 
 
@@ -41,8 +43,10 @@ def test_reference_models_are_judged_by_the_study_rules():
     # to hold the bar straight at it (2k/L = 6 MN) passes.
     sym = s.replace(train=s.train.replace(cars=[c.replace(rear_sides=Sides()) for c in s.train.cars]))
     spring = [(0.0, 0.0), (1.0, 6e6)]
-    v = sym.vehicle.replace(yaw_hinge=sym.vehicle.yaw_hinge.replace(spring=spring),
-                            pitch_hinge=sym.vehicle.pitch_hinge.replace(spring=spring))
+    v = sym.vehicle.replace(
+        yaw_hinge=sym.vehicle.yaw_hinge.replace(spring=spring),
+        pitch_hinge=sym.vehicle.pitch_hinge.replace(spring=spring),
+    )
     ok = check_coupler_matching(with_buckling(sym.replace(vehicle=v), 3.9e6))
     assert ok.ok and "ok" in str(ok)
     assert ok.as_dict()["ok"] is True
@@ -99,8 +103,9 @@ def test_end_swing_matches_the_multibody_car_body_test():
     car = s.train.cars[1]
     rear = car_body_test(s)["rear"]
     for force in (3e6, 4.5e6, 6e6):
-        sw = end_swing(car.rear_structure, car.rear_sides, s.vehicle.car_end.half_spacing,
-                       s.vehicle.car_end.lateral_pivot, force)
+        sw = end_swing(
+            car.rear_structure, car.rear_sides, s.vehicle.car_end.half_spacing, s.vehicle.car_end.lateral_pivot, force
+        )
         got = rear.at(force)
         assert got["crush_left"] == pytest.approx(sw.crush_left, rel=0.02)
         assert got["crush_right"] == pytest.approx(sw.crush_right, rel=0.02)
@@ -136,11 +141,13 @@ def test_kink_load_is_where_the_two_cars_energy_stops_being_a_minimum():
         H = np.zeros((4, 4))
         for i in range(4):
             for j in range(4):
-                def at(di, dj):
+
+                def at(di, dj, i=i, j=j):
                     q = np.zeros(4)
                     q[i] += di
                     q[j] += dj
                     return energy(q, p)
+
                 H[i, j] = (at(h, h) - at(h, -h) - at(-h, h) + at(-h, -h)) / (4 * h * h)
         # Scale the rotations so both kinds of coordinate weigh alike.
         D = np.diag([1.0, 1.0 / a, 1.0, 1.0 / a])

@@ -15,10 +15,13 @@ LAWS = {
     "three-stage": laws.StagedCoupler(),
     "crush": laws.Crush(plateau_force=1.05e6, stroke=0.385, peak_force=1.3e6, peak_width=0.02),
     "piecewise-stiffness": railcrash.presets.car_body_end(8.246e6),
-    "piecewise-quadratic": laws.PiecewiseLinear(points=[(0, 0), (0.1, 1e6), (0.3, 2e6)],
-                                                unloading=laws.QuadraticUnloading(offset=0.3)),
-    "piecewise-curve": laws.PiecewiseLinear(points=[(0, 0), (0.1, 1e6), (0.3, 2e6)],
-                                            unloading=laws.CurveUnloading(points=[(0.0, 0.0), (0.3, 1e6)], stiffness=1e8)),
+    "piecewise-quadratic": laws.PiecewiseLinear(
+        points=[(0, 0), (0.1, 1e6), (0.3, 2e6)], unloading=laws.QuadraticUnloading(offset=0.3)
+    ),
+    "piecewise-curve": laws.PiecewiseLinear(
+        points=[(0, 0), (0.1, 1e6), (0.3, 2e6)],
+        unloading=laws.CurveUnloading(points=[(0.0, 0.0), (0.3, 1e6)], stiffness=1e8),
+    ),
     "spring": laws.SpringDamper(stiffness=2e7),
     "bump": laws.BumpStop(gap=0.03, ramp=0.01, stiffness=1e7),
 }
@@ -116,10 +119,14 @@ def test_cli_export_and_fit(tmp_path, capsys):
     assert main(["export", "dyna", "reference-1d", "--out", str(out), "--units", "mm-ms-kg-kN"]) == 0
     deck = out.read_text()
     assert deck.startswith("*KEYWORD") and deck.rstrip().endswith("*END")
-    assert len(cards(deck, "*MAT_GENERAL_NONLINEAR_6DOF_DISCRETE_BEAM")) == len(dyna.scenario_laws(railcrash.presets.get("reference-1d")))
+    assert len(cards(deck, "*MAT_GENERAL_NONLINEAR_6DOF_DISCRETE_BEAM")) == len(
+        dyna.scenario_laws(railcrash.presets.get("reference-1d"))
+    )
     csv = tmp_path / "c.csv"
     x = np.linspace(0, 0.7, 200)
-    csv.write_text("x,f\n" + "\n".join(f"{a},{b}" for a, b in zip(x, laws.StagedCoupler(buckling_force=5e6).envelope(x))))
+    csv.write_text(
+        "x,f\n" + "\n".join(f"{a},{b}" for a, b in zip(x, laws.StagedCoupler(buckling_force=5e6).envelope(x)))
+    )
     law_toml = tmp_path / "law.toml"
     assert main(["fit", str(csv), "--max-stroke", "0.475", "--x", "x", "--y", "f", "--out", str(law_toml)]) == 0
     assert "buckling_force" in capsys.readouterr().out
@@ -141,8 +148,23 @@ def test_fit_takes_the_buffer_stage_it_is_given_and_says_which(tmp_path, capsys)
     path.write_text("x,f\n" + "\n".join(f"{a},{b}" for a, b in zip(x, f)))
     out = tmp_path / "law.toml"
     x2 = truth.buffer_stroke + (truth.tube_force - truth.buffer_force) / truth.unloading_stiffness + truth.tube_stroke
-    assert main(["fit", str(path), "--max-stroke", str(x2), "--buffer-stroke", "0.04", "--buffer-force", "6e5",
-                 "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "fit",
+                str(path),
+                "--max-stroke",
+                str(x2),
+                "--buffer-stroke",
+                "0.04",
+                "--buffer-force",
+                "6e5",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert "buffer stage 0.04 m / 600000 N: given" in capsys.readouterr().out
     import tomllib
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -14,7 +12,9 @@ from railcrash.vehicle import Acceptance
 G = 9.80665
 
 
-@pytest.mark.parametrize("name", ["en15227-1", "en15227-2", "en15227-3", "en15227-1-3d", "en15227-2-3d", "en15227-3-3d"])
+@pytest.mark.parametrize(
+    "name", ["en15227-1", "en15227-2", "en15227-3", "en15227-1-3d", "en15227-2-3d", "en15227-3-3d"]
+)
 def test_every_scenario_runs_and_is_judged(name):
     s = railcrash.presets.get(name)
     sm = railcrash.run(s).summary()
@@ -35,7 +35,9 @@ def test_every_scenario_runs_and_is_judged(name):
 def test_limits_are_inputs():
     s = railcrash.presets.get("en15227-2")
     strict = railcrash.run(s.replace(acceptance=Acceptance(max_mean_deceleration=0.1 * G))).summary()["en15227"]
-    loose = railcrash.run(s.replace(acceptance=Acceptance(max_mean_deceleration=100 * G, crush_zone=10.0))).summary()["en15227"]
+    loose = railcrash.run(s.replace(acceptance=Acceptance(max_mean_deceleration=100 * G, crush_zone=10.0))).summary()[
+        "en15227"
+    ]
     assert not strict["passed"] and not strict["decelerations"][0]["passed"]
     assert loose["passed"]
     assert railcrash.presets.get("en15227-3").acceptance.max_mean_deceleration == pytest.approx(7.5 * G)

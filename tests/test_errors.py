@@ -45,7 +45,9 @@ def test_errors_pickle_with_their_fields():
         (lambda: laws.StagedCoupler(buckling_force=1.0e6), ["buckling_force", "1000000", "tube_force"]),
         (lambda: laws.StagedCoupler(unloading_stiffness=1e6), ["unloading_stiffness", "steepest"]),
         (
-            lambda: laws.PiecewiseLinear(points=[(0, 0), (0.01, 1e6)], unloading=laws.StiffnessUnloading(stiffness=1e7)),
+            lambda: laws.PiecewiseLinear(
+                points=[(0, 0), (0.01, 1e6)], unloading=laws.StiffnessUnloading(stiffness=1e7)
+            ),
             ["unloading.stiffness", "steepest"],
         ),
         (lambda: laws.StagedCoupler(tube_forse=1.0), ["tube_forse"]),
@@ -134,7 +136,9 @@ def test_a_recording_too_large_is_refused_before_it_is_allocated():
     the field and the size, not a native abort; an interval below the stable step says it
     sets the step."""
     s = railcrash.presets.get("reference-1d")
-    with pytest.raises(railcrash.ScenarioError, match=r"output_interval = 0.000000001: expected .*max_recording_bytes.*bytes"):
+    with pytest.raises(
+        railcrash.ScenarioError, match=r"output_interval = 0.000000001: expected .*max_recording_bytes.*bytes"
+    ):
         railcrash.run(s.replace(output_interval=1e-9, max_element_steps=1e20))
     info = railcrash.model_info(s.replace(output_interval=1e-6))
     assert "output_interval" in info["dt_limited_by"], info["dt_limited_by"]
@@ -205,7 +209,9 @@ def test_a_run_too_large_to_finish_is_refused_before_it_starts_and_a_long_one_an
     from railcrash.cli import main
 
     s = railcrash.presets.get("reference-1d")
-    with pytest.raises(railcrash.ScenarioError, match=r"end_time = 0.6: expected a run within max_element_steps.*about \d+ s"):
+    with pytest.raises(
+        railcrash.ScenarioError, match=r"end_time = 0.6: expected a run within max_element_steps.*about \d+ s"
+    ):
         railcrash.model_info(s.replace(dt=1e-9))
     info = railcrash.model_info(s)
     assert info["element_steps"] == info["n_steps"] * (len(info["nodes"]) + len(info["elements"]))
@@ -216,21 +222,24 @@ def test_a_run_too_large_to_finish_is_refused_before_it_starts_and_a_long_one_an
     assert "this run will take about" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("argv, code", [
-    (["run", "single-absorber", "--summary-json", "{blocked}/s.json"], 4),
-    (["fit", "{binary}", "--max-stroke", "0.475"], 2),
-    (["fit", "{missing}", "--max-stroke", "0.475"], 4),
-    (["sweep", "single-absorber", "--vary", "speed=3:9:0"], 2),
-    (["run", "single-absorber", "--out", "{blocked}"], 4),
-    (["run", "{missing}.toml"], 4),
-    (["export", "dyna", "single-absorber", "--out", "{folder}"], 4),
-    (["sweep", "single-absorber", "--vary", "speed=3:9:2", "--threads", "-1"], 2),
-    (["sweep", "single-absorber", "--vary", "speed=3:9:2", "--store", "{blocked}"], 4),
-    (["sweep", "single-absorber", "--vary", "speed=fast"], 2),
-    (["fit", "{empty}", "--max-stroke", "0.475"], 2),
-    (["fit", "{truncated}", "--curve", "1", "--max-stroke", "0.475"], 2),
-    (["study", "reference", "--ensemble", "0", "--out", "{blocked}/report"], 4),
-])
+@pytest.mark.parametrize(
+    "argv, code",
+    [
+        (["run", "single-absorber", "--summary-json", "{blocked}/s.json"], 4),
+        (["fit", "{binary}", "--max-stroke", "0.475"], 2),
+        (["fit", "{missing}", "--max-stroke", "0.475"], 4),
+        (["sweep", "single-absorber", "--vary", "speed=3:9:0"], 2),
+        (["run", "single-absorber", "--out", "{blocked}"], 4),
+        (["run", "{missing}.toml"], 4),
+        (["export", "dyna", "single-absorber", "--out", "{folder}"], 4),
+        (["sweep", "single-absorber", "--vary", "speed=3:9:2", "--threads", "-1"], 2),
+        (["sweep", "single-absorber", "--vary", "speed=3:9:2", "--store", "{blocked}"], 4),
+        (["sweep", "single-absorber", "--vary", "speed=fast"], 2),
+        (["fit", "{empty}", "--max-stroke", "0.475"], 2),
+        (["fit", "{truncated}", "--curve", "1", "--max-stroke", "0.475"], 2),
+        (["study", "reference", "--ensemble", "0", "--out", "{blocked}/report"], 4),
+    ],
+)
 def test_cli_failures_through_a_real_process_are_one_stderr_line(tmp_path, argv, code):
     """As a user meets them: the command's exit code, one line on stderr, no traceback."""
     import subprocess
@@ -242,8 +251,14 @@ def test_cli_failures_through_a_real_process_are_one_stderr_line(tmp_path, argv,
     binary.write_bytes(bytes(range(256)))
     (tmp_path / "empty.csv").write_text("")
     (tmp_path / "cut.k").write_text("*KEYWORD\n*DEFINE_CURVE\n1\n0.0, 0.0\n0.1, 1.0\n")
-    subs = {"blocked": str(blocked), "binary": str(binary), "missing": str(tmp_path / "missing.csv"),
-            "folder": str(tmp_path), "empty": str(tmp_path / "empty.csv"), "truncated": str(tmp_path / "cut.k")}
+    subs = {
+        "blocked": str(blocked),
+        "binary": str(binary),
+        "missing": str(tmp_path / "missing.csv"),
+        "folder": str(tmp_path),
+        "empty": str(tmp_path / "empty.csv"),
+        "truncated": str(tmp_path / "cut.k"),
+    }
     args = [a.format(**subs) for a in argv]
     p = subprocess.run([sys.executable, "-m", "railcrash.cli", *args], capture_output=True, text=True, timeout=120)
     assert p.returncode == code, p.stderr
@@ -263,11 +278,16 @@ def test_a_warning_on_the_cli_is_one_line_and_the_run_still_succeeds(tmp_path):
     end = railcrash.presets.car_body_end(8e6)
     car = Car(name="C", mass=40_000.0, front_structure=end, rear_structure=end)
     curve = PiecewiseLinear(points=[(0.0, 0.0), (0.01, 1e6), (0.2, 1e6)])
-    s = railcrash.Scenario(name="short curve", speed=4.47, end_time=0.5,
-                           train=Train(cars=[car], front=[Device(name="block", law=curve)]))
+    s = railcrash.Scenario(
+        name="short curve", speed=4.47, end_time=0.5, train=Train(cars=[car], front=[Device(name="block", law=curve)])
+    )
     s.to_toml(tmp_path / "short.toml")
-    p = subprocess.run([sys.executable, "-m", "railcrash.cli", "run", str(tmp_path / "short.toml")],
-                       capture_output=True, text=True, timeout=120)
+    p = subprocess.run(
+        [sys.executable, "-m", "railcrash.cli", "run", str(tmp_path / "short.toml")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert p.returncode == 0, p.stderr
     lines = p.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith("railcrash: warning: front.block"), p.stderr
@@ -282,11 +302,21 @@ def test_a_crush_far_past_a_curve_s_last_point_warns_and_one_within_it_does_not(
 
     mass = 40_000.0
     curve = PiecewiseLinear(points=[(0.0, 0.0), (0.01, 1e6), (0.2, 1e6)])
-    car = Car(name="C", mass=mass, front_structure=railcrash.presets.car_body_end(8e6),
-              rear_structure=railcrash.presets.car_body_end(8e6))
+    car = Car(
+        name="C",
+        mass=mass,
+        front_structure=railcrash.presets.car_body_end(8e6),
+        rear_structure=railcrash.presets.car_body_end(8e6),
+    )
+
     def crash(speed: float) -> railcrash.Scenario:
-        return railcrash.Scenario(name="short curve", speed=speed, end_time=0.5,
-                                  train=Train(cars=[car], front=[Device(name="block", law=curve)]))
+        return railcrash.Scenario(
+            name="short curve",
+            speed=speed,
+            end_time=0.5,
+            train=Train(cars=[car], front=[Device(name="block", law=curve)]),
+        )
+
     # ½mv² = 1 MN × crush: 0.1 m at 2.24 m/s (inside), 0.4 m at 4.47 m/s (twice the range).
     railcrash.run(crash(2.24))  # pytest turns any warning into an error
     with pytest.warns(railcrash.RailcrashWarning, match=r"front\.block .*last point of its force curve"):

@@ -68,14 +68,18 @@ def scenarios(draw) -> Scenario:
             mass=draw(st.floats(3e4, 7e4)),
             front_structure=draw(end_structure()),
             rear_structure=draw(end_structure()),
-            rear_sides=Sides(left=1.0, right=draw(st.floats(0.7, 1.0)), weakens=draw(st.sampled_from(["load", "hardening"]))),
+            rear_sides=Sides(
+                left=1.0, right=draw(st.floats(0.7, 1.0)), weakens=draw(st.sampled_from(["load", "hardening"]))
+            ),
         )
         for i in range(n)
     ]
     interfaces = [
         Interface(coupler=Coupler(law=draw(staged()), mass=draw(st.floats(100.0, 800.0)))) for _ in range(n - 1)
     ]
-    front = [Device(name=f"d{k}", law=draw(crush()), y=draw(st.floats(-0.7, 0.7))) for k in range(draw(st.integers(1, 2)))]
+    front = [
+        Device(name=f"d{k}", law=draw(crush()), y=draw(st.floats(-0.7, 0.7))) for k in range(draw(st.integers(1, 2)))
+    ]
     obstacle = draw(
         st.one_of(
             st.just(RigidWall()),
@@ -167,4 +171,4 @@ def test_unknown_fields_suggest_the_closest_name():
 
 def test_malformed_toml_says_line_and_column():
     with pytest.raises(railcrash.ScenarioError, match=r"line 2, column \d+"):
-        Scenario.from_toml('speed = 5.0\nend_time = = 1\n')
+        Scenario.from_toml("speed = 5.0\nend_time = = 1\n")

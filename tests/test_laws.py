@@ -126,7 +126,11 @@ def crush_laws(draw) -> laws.Crush:
     stroke = start + draw(fl(0.01, 1.0))
     kd = draw(fl(1e5, 1e10))
     base = laws.Crush(
-        plateau_force=fp, peak_force=fpk, peak_width=w, stroke=stroke, initial_stiffness=k0,
+        plateau_force=fp,
+        peak_force=fpk,
+        peak_width=w,
+        stroke=stroke,
+        initial_stiffness=k0,
         densification_stiffness=kd,
     )
     if draw(st.booleans()):
@@ -361,9 +365,7 @@ def test_staged_envelopes(kw):
     assert x3 == pytest.approx(four.max_stroke + (fmax - kw["tube_force"]) / kw["rigid_stiffness"], rel=1e-12)
     # both match the documented closed form
     np.testing.assert_allclose(f4, staged_reference_envelope(kw, d), rtol=1e-9, atol=tol)
-    np.testing.assert_allclose(
-        f3, staged_reference_envelope({**kw, "buckling_force": None}, d), rtol=1e-9, atol=tol
-    )
+    np.testing.assert_allclose(f3, staged_reference_envelope({**kw, "buckling_force": None}, d), rtol=1e-9, atol=tol)
 
 
 @given(staged_kwargs())
@@ -472,14 +474,6 @@ def test_work_is_the_integral_of_the_force(name, strategy, data):
     )
 
 
-
-
-
-
-
-
-
-
 def test_crush_damping_work_is_counted():
     """Crush damping (documented: viscous, acting while the element is in contact and not
     crushing) adds c·v to the force below the envelope; the damper's work c·v·Δd must then
@@ -494,13 +488,11 @@ def test_crush_damping_work_is_counted():
     plain = law.response(path)
     # force: the rate-independent force plus c·v while unloading elastically (it stays > 0)
     np.testing.assert_allclose(damped.force[: up.size], plain.force[: up.size], rtol=1e-12)
-    np.testing.assert_allclose(damped.force[up.size:], plain.force[up.size:] + c * v, rtol=1e-9)
+    np.testing.assert_allclose(damped.force[up.size :], plain.force[up.size :] + c * v, rtol=1e-9)
     # energy: 50 steps of c·v·(v·dt) = 5 J more dissipated, and work = integral of the force
     viscous = c * v * v * dt * down.size
     assert damped.dissipated[-1] - plain.dissipated[-1] == pytest.approx(viscous, rel=1e-6)
     assert damped.work[-1] - plain.work[-1] == pytest.approx(viscous, rel=1e-6)
-
-
 
 
 @given(piecewise_laws("elastic"), st.data())
@@ -523,7 +515,9 @@ def test_elastic_unloading_dissipates_nothing(law, data):
 
 
 @given(
-    st.one_of(staged_laws, crush_laws(), piecewise_laws("elastic"), piecewise_laws("stiffness"), piecewise_laws("curve")),
+    st.one_of(
+        staged_laws, crush_laws(), piecewise_laws("elastic"), piecewise_laws("stiffness"), piecewise_laws("curve")
+    ),
     st.data(),
 )
 def test_response_force_never_above_envelope(law, data):
@@ -534,7 +528,9 @@ def test_response_force_never_above_envelope(law, data):
     env = law.envelope(path)
     scale = max(float(np.max(np.abs(env))), 1.0)
     assert np.all(r.force <= env + 1e-9 * scale)
-    if not isinstance(law, laws.StagedCoupler) and not isinstance(getattr(law, "unloading", None), laws.ElasticUnloading):
+    if not isinstance(law, laws.StagedCoupler) and not isinstance(
+        getattr(law, "unloading", None), laws.ElasticUnloading
+    ):
         # compression-only elements: no tension, ever
         assert np.all(r.force >= -1e-9 * scale)
 
@@ -678,18 +674,23 @@ def test_fit_staged_exact_curve_without_solid_buffer_stage():
     # (tube_force == buffer_force: the fitted mean must not round below buffer_force and
     # make fit_staged reject its own result)
     truth = laws.StagedCoupler(
-        buffer_stroke=0.125, buffer_force=2.0e5, tube_force=2.0e5, tube_stroke=0.135,
-        rigid_stiffness=5.0e6, buckling_force=4.0e5, unloading_stiffness=1.0e7,
+        buffer_stroke=0.125,
+        buffer_force=2.0e5,
+        tube_force=2.0e5,
+        tube_stroke=0.135,
+        rigid_stiffness=5.0e6,
+        buckling_force=4.0e5,
+        unloading_stiffness=1.0e7,
     )
     x2, x3 = truth.max_stroke, truth.buckling_start
     x = np.unique(
-        np.concatenate([np.linspace(0.0, x2, 301)[:-1], np.linspace(x2, x3, 601), x3 + (x3 - x2) * np.array([0.005, 0.01])])
+        np.concatenate(
+            [np.linspace(0.0, x2, 301)[:-1], np.linspace(x2, x3, 601), x3 + (x3 - x2) * np.array([0.005, 0.01])]
+        )
     )
     fit = laws.fit_staged(x, truth.envelope(x), max_stroke=x2, base=truth)
     assert fit.tube_force == pytest.approx(truth.tube_force, rel=1e-6)
     assert fit.buckling_force == pytest.approx(truth.buckling_force, rel=1e-3)
-
-
 
 
 @st.composite
@@ -703,8 +704,13 @@ def fit_truths(draw) -> laws.StagedCoupler:
     lt = x_ts * draw(fl(1.0, 5.0)) + 0.01  # the tube is on its plateau over [x2/2, x2]
     fmax = fct * draw(fl(2.0, 4.0))
     return laws.StagedCoupler(
-        buffer_stroke=x1, buffer_force=f1, tube_force=fct, tube_stroke=lt, rigid_stiffness=k3,
-        unloading_stiffness=ku, buckling_force=fmax,
+        buffer_stroke=x1,
+        buffer_force=f1,
+        tube_force=fct,
+        tube_stroke=lt,
+        rigid_stiffness=k3,
+        unloading_stiffness=ku,
+        buckling_force=fmax,
     )
 
 
@@ -713,7 +719,9 @@ def test_fit_staged_recovers_any_four_stage_curve(truth, seed):
     x2, x3 = truth.max_stroke, truth.buckling_start
     # dense: 300 points up to x2, 600 on the rigid stage, a few past x3
     x = np.unique(
-        np.concatenate([np.linspace(0.0, x2, 301)[:-1], np.linspace(x2, x3, 601), x3 + (x3 - x2) * np.array([0.005, 0.01])])
+        np.concatenate(
+            [np.linspace(0.0, x2, 301)[:-1], np.linspace(x2, x3, 601), x3 + (x3 - x2) * np.array([0.005, 0.01])]
+        )
     )
     f_true = truth.envelope(x)
     # without noise: the third-stage method is exact up to the sampling
@@ -951,7 +959,9 @@ def test_quadratic_unloading_stays_finite_at_subnormal_deflections():
     """A parabola only 1e-315 m wide under 1e-309 N: its energy F·(x − s)³/(3·w²) must not
     underflow w² to zero (it returned NaN)."""
     tiny = 2.225073858507203e-309
-    law = laws.PiecewiseLinear(points=[(0.0, 0.0), (0.125, tiny), (0.25, tiny)], unloading=laws.QuadraticUnloading(offset=0.0))
+    law = laws.PiecewiseLinear(
+        points=[(0.0, 0.0), (0.125, tiny), (0.25, tiny)], unloading=laws.QuadraticUnloading(offset=0.0)
+    )
     path = np.array([0.0, *(1.67298786e-315 * np.arange(1, 30)), 0.0])
     r = law.response(path)
     for what in ("force", "work", "stored", "dissipated"):
@@ -1005,7 +1015,9 @@ def test_a_crushed_device_pulled_clear_carries_nothing_until_pushed_past_its_set
     crush = laws.Crush(plateau_force=1.05e6, stroke=0.3)
     f = crush.response([0, 0.1, 0, 0.05]).force
     assert list(f) == [0.0, 1.05e6, 0.0, 0.0]
-    end = laws.PiecewiseLinear(points=[(0, 0), (0.01, 1.5e6), (1, 1.5e6)], unloading=laws.StiffnessUnloading(stiffness=1e9))
+    end = laws.PiecewiseLinear(
+        points=[(0, 0), (0.01, 1.5e6), (1, 1.5e6)], unloading=laws.StiffnessUnloading(stiffness=1e9)
+    )
     f = end.response([0, 0.1, 0.09, 0.085, 0, 0.02, 0.05]).force
     # Set 0.1 − 1.5e6/1e9 = 0.0985 m: the elastic line carries 1.5e6 − 1e9·0.01 < 0 at 0.09.
     assert list(f[3:]) == [0.0, 0.0, 0.0, 0.0]
@@ -1043,8 +1055,16 @@ def test_the_vertical_bump_stop_holds_a_falling_body_and_frees_a_lifting_one():
 def test_a_hinge_written_with_centring_stiffness_reads_as_the_same_linear_joint():
     """Files from before the spring curve: centring_stiffness k is the spring [(0,0),(1,k)]
     and the friction it gave stays; both read give the same moments."""
-    old = laws.Hinge.model_validate({"kind": "hinge", "centring_stiffness": 5e4, "friction_arm": 0.01,
-                                     "friction_stiffness": 1e7, "limit_angle": 0.1, "stop_stiffness": 1e8})
+    old = laws.Hinge.model_validate(
+        {
+            "kind": "hinge",
+            "centring_stiffness": 5e4,
+            "friction_arm": 0.01,
+            "friction_stiffness": 1e7,
+            "limit_angle": 0.1,
+            "stop_stiffness": 1e8,
+        }
+    )
     assert old.spring == [(0.0, 0.0), (1.0, 5e4)] and old.friction_arm == 0.01
     a = np.linspace(-0.15, 0.15, 31)
     expected = 5e4 * a + np.clip(1e7 * a, -0.01 * 2e6, 0.01 * 2e6) + 1e8 * np.sign(a) * np.maximum(np.abs(a) - 0.1, 0)

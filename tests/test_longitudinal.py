@@ -251,7 +251,9 @@ def test_a_rebounding_chain_leaves_with_one_velocity():
 
     mass = 40_000.0
     cars = [
-        Car(name=f"C{i}", mass=mass, front_structure=presets.car_body_end(8e6), rear_structure=presets.car_body_end(8e6))
+        Car(
+            name=f"C{i}", mass=mass, front_structure=presets.car_body_end(8e6), rear_structure=presets.car_body_end(8e6)
+        )
         for i in range(4)
     ]
     itf = Interface(coupler=Coupler(law=SpringDamper(stiffness=2e7, damping=4e5), mass=0.0))

@@ -43,7 +43,10 @@ def lateral_channels(r: railcrash.Result) -> dict[str, np.ndarray]:
 
 def far_wall(s: Scenario) -> Scenario:
     """No obstacle within reach: a wall 100 m ahead of a crush front."""
-    return s.replace(obstacle=RigidWall(), train=s.train.replace(front=[Device(name="far", law=Crush(plateau_force=1e6, stroke=0.3), gap=100.0)]))
+    return s.replace(
+        obstacle=RigidWall(),
+        train=s.train.replace(front=[Device(name="far", law=Crush(plateau_force=1e6, stroke=0.3), gap=100.0)]),
+    )
 
 
 def test_at_rest_wheels_and_springs_carry_the_weight():
@@ -69,7 +72,9 @@ def test_at_rest_wheels_and_springs_carry_the_weight():
         assert springs[f"{car.name}-B1-W1.primary.L"][2] == pytest.approx(primary / veh.primary.kz, rel=5e-3)
         assert springs[f"{car.name}-B2.air_spring.R"][2] == pytest.approx(air / veh.secondary.kz, rel=5e-3)
     total = sum(w["final_load"] for w in wheels)
-    weight = sum(b["mass"] for b in r._raw["bodies"] if math.isfinite(b["mass"]) and b["name"] not in ("wall", "interface"))
+    weight = sum(
+        b["mass"] for b in r._raw["bodies"] if math.isfinite(b["mass"]) and b["name"] not in ("wall", "interface")
+    )
     assert total == pytest.approx(weight * G, rel=5e-3)
 
 
@@ -94,9 +99,7 @@ def test_symmetric_train_stays_symmetric():
 def test_weak_side_turns_the_end_toward_it_and_mirrors_exactly():
     right_weak = run_reference()
     s = reference()
-    left = s.replace(
-        train=s.train.replace(cars=[c.replace(rear_sides=c.rear_sides.mirrored()) for c in s.train.cars])
-    )
+    left = s.replace(train=s.train.replace(cars=[c.replace(rear_sides=c.rear_sides.mirrored()) for c in s.train.cars]))
     left_weak = railcrash.run(left)
     for name in ("M1", "M2", "M3", "M4"):
         crush_r = right_weak.channels[f"crush:{name}.rear.right"].max()
@@ -113,7 +116,9 @@ def test_weak_side_turns_the_end_toward_it_and_mirrors_exactly():
 def free_hinges(s: Scenario) -> Scenario:
     v = s.vehicle
     free = {"friction_arm": 0.0, "spring": [(0.0, 0.0), (1.0, 0.0)]}
-    return s.replace(vehicle=v.replace(pitch_hinge=v.pitch_hinge.replace(**free), yaw_hinge=v.yaw_hinge.replace(**free)))
+    return s.replace(
+        vehicle=v.replace(pitch_hinge=v.pitch_hinge.replace(**free), yaw_hinge=v.yaw_hinge.replace(**free))
+    )
 
 
 @pytest.mark.parametrize("hinges", ["restrained", "free"])
@@ -167,10 +172,23 @@ def test_summary_has_every_multibody_field():
     for c in sm["cars"]:
         assert {"lateral_buckling", "underframe_crush", "yaw_max"} <= set(c)
         assert set(c["underframe_crush"]) == {
-            "front_left", "front_right", "rear_left", "rear_right", "front_vertical", "rear_vertical"
+            "front_left",
+            "front_right",
+            "rear_left",
+            "rear_right",
+            "front_vertical",
+            "rear_vertical",
         }
     for c in sm["couplers"]:
-        assert {"buckling_onset", "pitch_max", "yaw_max", "drawbar_kink_deg", "max_force", "max_stroke", "stage_reached"} <= set(c)
+        assert {
+            "buckling_onset",
+            "pitch_max",
+            "yaw_max",
+            "drawbar_kink_deg",
+            "max_force",
+            "max_stroke",
+            "stage_reached",
+        } <= set(c)
     assert sm["en15227"]["wheel_lift_limit"] == pytest.approx(0.75 * 0.028)
     assert isinstance(sm["sawtooth"]["detected"], bool)
     import json
@@ -267,7 +285,9 @@ def test_lateral_stops_report_contact_on_either_side():
     # Bodies pushed 35 mm to the left and to the right both meet their bogies' lateral stops
     # (30 mm free gap): the event does not depend on the side.
     for side in (1, -1):
-        s = reference().replace(speed=0.0, end_time=0.02, imperfections=[Imperfection(car="M4", lateral=side * 0.035, body_only=True)])
+        s = reference().replace(
+            speed=0.0, end_time=0.02, imperfections=[Imperfection(car="M4", lateral=side * 0.035, body_only=True)]
+        )
         hits = {e.where for e in railcrash.run(s).events if e.kind == "lateral_stop_hit"}
         assert hits == {"M4-B1.lateral_stop", "M4-B2.lateral_stop"}, side
 
@@ -304,8 +324,13 @@ def test_car_ends_meeting_at_an_angle_carry_the_moment_their_two_edges_give():
     law = presets.car_body_end(presets.REAR_END_MAX)
     itfs = [i.replace(end_gap=0.0, end_contact=law) for i in s.train.interfaces]
     theta = 5e-4
-    s = s.replace(speed=0.0, end_time=4e-4, output_interval=2e-4, train=s.train.replace(interfaces=itfs),
-                  imperfections=[Imperfection(car="M2", lateral=0.0, yaw=theta)])
+    s = s.replace(
+        speed=0.0,
+        end_time=4e-4,
+        output_interval=2e-4,
+        train=s.train.replace(interfaces=itfs),
+        imperfections=[Imperfection(car="M2", lateral=0.0, yaw=theta)],
+    )
     r = railcrash.run(s)
     a, w = 0.5 * v.car_length, v.car_end.face_half_width
     closing = a * (math.cos(theta) - 1.0) + w * math.sin(theta)
@@ -331,20 +356,27 @@ def test_a_car_body_pitches_under_steady_acceleration_as_its_suspension_statics_
     s = reference()
     v = s.vehicle
     car = s.train.cars[0].replace(name="C1")
-    one = s.replace(train=railcrash.Train(cars=[car], interfaces=[], front=[]), speed=0.0, end_time=4.0,
-                    obstacle=RigidWall(devices=[Device(name="far", law=Crush(plateau_force=1e6, stroke=0.3), gap=100.0)]),
-                    push=Push(force=60e3, ramp_time=1.5), imperfections=[])
+    one = s.replace(
+        train=railcrash.Train(cars=[car], interfaces=[], front=[]),
+        speed=0.0,
+        end_time=4.0,
+        obstacle=RigidWall(devices=[Device(name="far", law=Crush(plateau_force=1e6, stroke=0.3), gap=100.0)]),
+        push=Push(force=60e3, ramp_time=1.5),
+        imperfections=[],
+    )
     r = railcrash.run(one)
     t = r.time
     late = t > 2.5
     a = float(np.polyfit(t[late], r.channels["velocity:C1"][late], 1)[0])
     pitch = float(np.mean(r.channels["pitch:C1"][late]))
     sec, ws, bog, ce = v.secondary, v.wheelset, v.bogie, v.car_end
-    running_gear = 2 * bog.mass + 4 * (ws.mass + ws.iyy / v.wheel_rail.wheel_radius ** 2)
+    running_gear = 2 * bog.mass + 4 * (ws.mass + ws.iyy / v.wheel_rail.wheel_radius**2)
     rod = sec.traction_stiffness / (sec.traction_stiffness + 2 * sec.kx)  # share through the rods
-    moment = a * (running_gear * (rod * (v.body_cog_height - v.bogie_cog_height)
-                                  + (1 - rod) * (v.body_cog_height - v.air_spring_height))
-                  + 2 * ce.base_mass * (v.body_cog_height - v.coupler_height))
+    moment = a * (
+        running_gear
+        * (rod * (v.body_cog_height - v.bogie_cog_height) + (1 - rod) * (v.body_cog_height - v.air_spring_height))
+        + 2 * ce.base_mass * (v.body_cog_height - v.coupler_height)
+    )
     k_bogie = 1 / (1 / (2 * sec.kz) + 1 / (4 * v.primary.kz))
     expected = moment / (2 * k_bogie * (0.5 * v.bogie_spacing) ** 2)
     assert a > 1.0

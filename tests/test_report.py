@@ -58,7 +58,10 @@ def test_study_set_changes_every_model_and_is_recorded(tmp_path):
     from railcrash.design import check_coupler_matching
 
     out = tmp_path / "report"
-    assert main(["study", "reference", "--out", str(out), "--ensemble", "0", "--set", "vehicle.car_end.lateral_pivot=1.0"]) == 0
+    assert (
+        main(["study", "reference", "--out", str(out), "--ensemble", "0", "--set", "vehicle.car_end.lateral_pivot=1.0"])
+        == 0
+    )
     doc = json.loads((out / "study.json").read_text())
     assert doc["inputs"] == {"vehicle.car_end.lateral_pivot": 1.0}
     at = doc["car_body_test"]["rear"]["at_4994_kN"]

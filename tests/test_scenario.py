@@ -34,7 +34,7 @@ def test_scenarios_and_results_pickle():
 
 def test_scenario_is_frozen():
     s = presets.single_absorber()
-    with pytest.raises(Exception):
+    with pytest.raises(ValueError, match="frozen"):
         s.speed = 1.0  # type: ignore[misc]
 
 
@@ -108,7 +108,9 @@ def test_summary_is_json_ready_and_complete():
     # with the kinetic energy the balance counts (of the half-step velocities; it differs
     # from the whole-step one by dt²·ΣF²/8m).
     e = s["energy"]
-    assert e["balance_kinetic"] + e["stored"] + e["dissipated"] == pytest.approx(e["initial"] * (1 + e["balance_error"]), rel=1e-9)
+    assert e["balance_kinetic"] + e["stored"] + e["dissipated"] == pytest.approx(
+        e["initial"] * (1 + e["balance_error"]), rel=1e-9
+    )
     assert e["balance_kinetic"] == pytest.approx(e["final_kinetic"], rel=1e-3)
 
 

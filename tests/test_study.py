@@ -22,7 +22,9 @@ def test_car_body_ends_carry_the_study_loads_and_the_rear_turns_to_its_weak_side
 
 def test_the_deflection_follows_the_weak_side_not_a_sign_convention():
     s = railcrash.presets.get("reference-3d")
-    left_weak = s.replace(train=s.train.replace(cars=[c.replace(rear_sides=c.rear_sides.mirrored()) for c in s.train.cars]))
+    left_weak = s.replace(
+        train=s.train.replace(cars=[c.replace(rear_sides=c.rear_sides.mirrored()) for c in s.train.cars])
+    )
     assert car_body_test(left_weak)["rear"].deflects_toward == "left"
     sym = s.replace(train=s.train.replace(cars=[c.replace(rear_sides=Sides()) for c in s.train.cars]))
     assert car_body_test(sym)["rear"].deflects_toward == "none"
@@ -38,7 +40,9 @@ def test_the_lateral_pivot_calibrates_against_a_measured_swing():
     s = railcrash.presets.get("reference-model-3")
     pivot = fit_lateral_pivot(s, 4.994e6, 0.020)
     fitted = s.replace(vehicle=s.vehicle.replace(car_end=s.vehicle.car_end.replace(lateral_pivot=pivot)))
-    assert car_body_test(fitted, platen_friction=0.0)["rear"].at(4.994e6)["hinge_swing"] == pytest.approx(0.020, rel=2e-3)
+    assert car_body_test(fitted, platen_friction=0.0)["rear"].at(4.994e6)["hinge_swing"] == pytest.approx(
+        0.020, rel=2e-3
+    )
     assert fit_lateral_pivot(s, 4.994e6, 0.030) > pivot
     sym = s.replace(train=s.train.replace(cars=[c.replace(rear_sides=Sides()) for c in s.train.cars]))
     with pytest.raises(ValueError, match="rear_sides"):
@@ -91,8 +95,10 @@ def test_buckling_direction_follows_the_weak_side_not_the_seed_sign(n):
 
     seed = 1e-3
     s = railcrash.presets.get(f"reference-model-{n}")
-    runs = [railcrash.run(s.replace(imperfections=[Imperfection(car="M2", lateral=sd)])).summary()["cars"][:5]
-            for sd in (seed, -seed)]
+    runs = [
+        railcrash.run(s.replace(imperfections=[Imperfection(car="M2", lateral=sd)])).summary()["cars"][:5]
+        for sd in (seed, -seed)
+    ]
     for cars in zip(*runs):
         mags = [c["lateral_buckling"] for c in cars]
         assert max(mags) - min(mags) <= 2 * seed + 0.2 * max(mags), (cars[0]["name"], mags)
@@ -116,7 +122,9 @@ def test_models_1_and_4_stay_on_the_rails_and_buckle_less_than_a_tenth_of_model_
     plastic onset (Model 1's buckling drawbar, Model 4's 4000 kN): no derailed wheelset,
     every wheel lift within EN 15227's 21 mm, and every car's lateral buckling below a tenth
     of the largest in Model 3."""
-    worst3 = max(c["lateral_buckling"] for c in railcrash.run(railcrash.presets.get("reference-model-3")).summary()["cars"])
+    worst3 = max(
+        c["lateral_buckling"] for c in railcrash.run(railcrash.presets.get("reference-model-3")).summary()["cars"]
+    )
     assert worst3 > 0
     for n in (1, 4):
         sm = railcrash.run(railcrash.presets.get(f"reference-model-{n}")).summary()

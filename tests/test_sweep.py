@@ -44,10 +44,19 @@ def test_batch_is_bit_identical_for_any_threads_and_chunking():
         same(railcrash.sweep(s, VARY, threads=threads, chunk_size=chunk, progress=False), ref)
     # ... and equal to a plain loop of single runs through railcrash.run.
     for _, row in ref.iterrows():
-        single = s.replace(speed=row["speed"], train=s.train.replace(interfaces=[
-            itf.replace(coupler=itf.coupler.replace(law=itf.coupler.law.replace(buckling_force=row["couplers.buckling_force"])))
-            for itf in s.train.interfaces
-        ]))
+        single = s.replace(
+            speed=row["speed"],
+            train=s.train.replace(
+                interfaces=[
+                    itf.replace(
+                        coupler=itf.coupler.replace(
+                            law=itf.coupler.law.replace(buckling_force=row["couplers.buckling_force"])
+                        )
+                    )
+                    for itf in s.train.interfaces
+                ]
+            ),
+        )
         sm = railcrash.run(single).summary()
         for c in sm["couplers"]:
             assert row[f"couplers.{c['name']}.max_force"] == c["max_force"]
@@ -78,7 +87,9 @@ def test_a_failed_variant_records_why_and_the_others_complete():
 def test_paths_resolve_and_bad_ones_are_named():
     spec = base().to_spec()
     assert resolve_path(spec, "couplers.buckling_force")[0] == "train.interfaces[0].coupler.law.buckling_force"
-    assert len(resolve_path(spec, "couplers.mass")) == 7 and resolve_path(spec, "couplers.mass")[0].endswith("coupler.mass")
+    assert len(resolve_path(spec, "couplers.mass")) == 7 and resolve_path(spec, "couplers.mass")[0].endswith(
+        "coupler.mass"
+    )
     assert resolve_path(spec, "cars[1].rear_sides.right") == ["train.cars[1].rear_sides.right"]
     with pytest.raises(ScenarioError, match="did you mean"):
         resolve_path(spec, "sped")
@@ -181,8 +192,14 @@ def test_run_table_pickles_its_inputs_and_outputs():
 
 def test_channels_are_kept_downsampled_and_stored(tmp_path):
     s = base()
-    df = railcrash.sweep(s, {"speed": [5.0, 6.0]}, channels=["time", "force:M1-M2"], channel_every=10,
-                         store=tmp_path / "ch.parquet", progress=False)
+    df = railcrash.sweep(
+        s,
+        {"speed": [5.0, 6.0]},
+        channels=["time", "force:M1-M2"],
+        channel_every=10,
+        store=tmp_path / "ch.parquet",
+        progress=False,
+    )
     single = railcrash.run(s.replace(speed=6.0))
     np.testing.assert_array_equal(np.asarray(df["channel:force:M1-M2"][1]), single.force("M1-M2")[::10])
     np.testing.assert_array_equal(np.asarray(df["channel:time"][1]), single.time[::10])
@@ -212,6 +229,7 @@ def test_a_resumed_sweeps_progress_starts_at_the_runs_already_done(tmp_path, mon
         def update(k):
             if k is not None:
                 seen["added"] += k
+
         return update
 
     s = railcrash.presets.get("single-absorber")

@@ -9,8 +9,8 @@
 from __future__ import annotations
 
 from . import laws, presets
-from .calibration import calibrate
 from ._core import __version__
+from .calibration import calibrate
 from .errors import (
     FileAccessError,
     RailcrashError,
@@ -23,9 +23,9 @@ from .errors import (
 from .multibody_result import MultibodyResult
 from .result import Event, Result
 from .run import model_info, run
+from .scenario import Car, Coupler, Device, FreeMass, Interface, RigidWall, Scenario, Train, TrainObstacle
 from .sweep import sweep
 from .vehicle import Vehicle
-from .scenario import Car, Coupler, Device, FreeMass, Interface, RigidWall, Scenario, Train, TrainObstacle
 
 __all__ = [
     "calibrate",

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import difflib
 import re
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
@@ -59,7 +59,7 @@ def _unknown_field(name: str, model: type | None) -> str:
         return f"unknown field (did you mean {close[0]!r}?)"
     owners = _field_owners()
     if name in owners:
-        where = f"{model.__name__} has " + ", ".join(own) if own else "not here"
+        where = f"{model.__name__} has " + ", ".join(own) if model is not None and own else "not here"
         return f"unknown field here ({where}; {name!r} is a field of {', '.join(sorted(owners[name]))})"
     close = difflib.get_close_matches(name, sorted(owners), n=1, cutoff=0.7)
     return "unknown field" + (f" (did you mean {close[0]!r}?)" if close else "")
@@ -97,7 +97,13 @@ def scenario_error(err: ValidationError, prefix: str = "", model: type | None = 
     return ScenarioError(text, problems)
 
 
-class _ConvertErrors(type(BaseModel)):  # type: ignore[misc]
+if TYPE_CHECKING:
+    from pydantic._internal._model_construction import ModelMetaclass
+else:
+    ModelMetaclass = type(BaseModel)
+
+
+class _ConvertErrors(ModelMetaclass):
     """Constructing a model directly (``Car(...)``) turns pydantic's ValidationError into a
     ScenarioError. It wraps the class call rather than ``__init__``: pydantic calls an
     overridden ``__init__`` for every nested model while validating, which would convert

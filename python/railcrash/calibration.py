@@ -23,10 +23,11 @@ from __future__ import annotations
 import math
 import os
 import time
+from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from functools import lru_cache
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -36,8 +37,18 @@ from .scenario import Scenario
 from .sweep import with_values
 from .vehicle import Imperfection
 
-__all__ = ["Unknown", "Target", "Calibration", "UNKNOWNS", "STUDY_TARGETS", "PREDICTION_METRICS", "SEEDS", "calibrate",
-           "evaluate", "summary_metric"]
+__all__ = [
+    "Unknown",
+    "Target",
+    "Calibration",
+    "UNKNOWNS",
+    "STUDY_TARGETS",
+    "PREDICTION_METRICS",
+    "SEEDS",
+    "calibrate",
+    "evaluate",
+    "summary_metric",
+]
 
 
 @dataclass(frozen=True)
@@ -66,25 +77,39 @@ class Target:
 
 UNKNOWNS = (
     Unknown(
-        "vehicle.yaw_hinge.spring[1][1]", 0.0, 4.0e6, "N·m/rad",
+        "vehicle.yaw_hinge.spring[1][1]",
+        0.0,
+        4.0e6,
+        "N·m/rad",
         "the yaw joints' linear spring (the moment at 1 rad): from a free joint up to 4 MN·m/rad, where 2k/L "
         "alone nearly holds a 2 m bar at 4.5 MN; an elastomer draft gear's conical stiffness is of order "
         "0.1–1 MN·m/rad",
     ),
     Unknown(
-        "interfaces.end_gap", 0.6, 1.0, "m",
+        "interfaces.end_gap",
+        0.6,
+        1.0,
+        "m",
         "free gap before neighbouring car bodies meet: at least the coupler's stroke to its buckling load "
         "(0.475 + 0.084 m), at most a wide gangway's 1 m between end walls",
     ),
 )
 
 STUDY_TARGETS = (
-    Target("reference-model-3", "cars[M2].lateral_buckling", 0.65071, "the study, Model 3: M2 lateral buckling 650.71 mm"),
-    Target("reference-model-3", "cars[M2].max_wheelset_lateral", 0.36238, "the study, Model 3: M2's wheelsets 362.38 mm"),
+    Target(
+        "reference-model-3", "cars[M2].lateral_buckling", 0.65071, "the study, Model 3: M2 lateral buckling 650.71 mm"
+    ),
+    Target(
+        "reference-model-3", "cars[M2].max_wheelset_lateral", 0.36238, "the study, Model 3: M2's wheelsets 362.38 mm"
+    ),
     Target("reference-model-3", "cars[M2].derailed", True, "the study, Model 3: M2's wheel lift beyond 21 mm"),
     Target("reference-model-3", "sawtooth.detected", True, "the study, Model 3: M1–M4 buckle in a sawtooth"),
-    Target("reference-model-4", "cars[M2].lateral_buckling", 0.05074, "the study, Model 4: M2 lateral buckling 50.74 mm"),
-    Target("reference-model-4", "cars[M2].max_wheelset_lateral", 0.01044, "the study, Model 4: M2's wheelsets 10.44 mm"),
+    Target(
+        "reference-model-4", "cars[M2].lateral_buckling", 0.05074, "the study, Model 4: M2 lateral buckling 50.74 mm"
+    ),
+    Target(
+        "reference-model-4", "cars[M2].max_wheelset_lateral", 0.01044, "the study, Model 4: M2's wheelsets 10.44 mm"
+    ),
     Target("reference-model-4", "cars[M2].derailed", False, "the study, Model 4: no wheel lift beyond 21 mm"),
     Target("reference-model-4", "sawtooth.detected", False, "the study, Model 4: no sawtooth"),
 )
@@ -95,8 +120,12 @@ it is not a target)."""
 PREDICTION_METRICS = tuple(
     Target(f"reference-model-{n}", m, v, "prediction: the study's result is the test")
     for n in (1, 2)
-    for m, v in (("cars[M2].lateral_buckling", 1.0), ("cars[M2].max_wheelset_lateral", 1.0),
-                 ("cars[M2].derailed", True), ("sawtooth.detected", True))
+    for m, v in (
+        ("cars[M2].lateral_buckling", 1.0),
+        ("cars[M2].max_wheelset_lateral", 1.0),
+        ("cars[M2].derailed", True),
+        ("sawtooth.detected", True),
+    )
 )
 """What the report predicts for Models 1 and 2 (the ``value`` only says the metric's kind:
 nothing is fitted to them, and their residuals mean nothing)."""
@@ -148,8 +177,12 @@ def _summary(preset: str, values: tuple[tuple[str, float], ...], seed: float, en
         return {"error": f"{type(e).__name__}: {e}"}
 
 
-def evaluate(values: dict[str, float], targets: Sequence[Target] = STUDY_TARGETS, seeds: Sequence[float] = SEEDS,
-             end_time: float | None = None) -> dict[str, Any]:
+def evaluate(
+    values: dict[str, float],
+    targets: Sequence[Target] = STUDY_TARGETS,
+    seeds: Sequence[float] = SEEDS,
+    end_time: float | None = None,
+) -> dict[str, Any]:
     """Every target's value for every seed with the unknowns at ``values``, the residuals
     and the objective. Runs go one per core (each releases the GIL)."""
     key = tuple(sorted((k, float(v)) for k, v in values.items()))
@@ -158,7 +191,7 @@ def evaluate(values: dict[str, float], targets: Sequence[Target] = STUDY_TARGETS
         done = dict(zip(jobs, pool.map(lambda j: _summary(j[0], key, j[1], end_time), jobs)))
     rows, cost, failed = [], 0.0, 0
     for t in targets:
-        got = []
+        got: list[Any] = []
         for s in seeds:
             sm = done[(t.preset, s)]
             if "error" in sm:
@@ -174,10 +207,20 @@ def evaluate(values: dict[str, float], targets: Sequence[Target] = STUDY_TARGETS
         else:
             logs = [math.log(max(float(g), FLOOR) / t.value) for g in ok]
             residual = float(np.mean(logs)) if logs else math.inf
-            cost += float(np.mean(np.square(logs))) + (len(got) - len(ok)) * MISMATCH_COST / len(got) if logs else math.inf
-        rows.append({"preset": t.preset, "metric": t.metric, "target": t.value, "obtained": got, "residual": residual,
-                     "kind": "share of seeds wrong" if isinstance(t.value, bool) else "mean log(obtained/target)",
-                     "source": t.source})
+            cost += (
+                float(np.mean(np.square(logs))) + (len(got) - len(ok)) * MISMATCH_COST / len(got) if logs else math.inf
+            )
+        rows.append(
+            {
+                "preset": t.preset,
+                "metric": t.metric,
+                "target": t.value,
+                "obtained": got,
+                "residual": residual,
+                "kind": "share of seeds wrong" if isinstance(t.value, bool) else "mean log(obtained/target)",
+                "source": t.source,
+            }
+        )
     return {"values": dict(values), "targets": rows, "objective": cost, "failed_runs": failed}
 
 
@@ -211,28 +254,47 @@ class Calibration:
         return asdict(self)
 
     def __str__(self) -> str:
-        lines = [f"calibrated on the study's Models 3 and 4 ({self.evaluations} evaluations, {self.wall_time:.0f} s); "
-                 f"objective {self.objective:.3f}"]
+        lines = [
+            f"calibrated on the study's Models 3 and 4 ({self.evaluations} evaluations, {self.wall_time:.0f} s); "
+            f"objective {self.objective:.3f}"
+        ]
         for u in self.unknowns:
             lo, hi = self.bands[u["path"]]
             dlo, dhi = self.derailment_bands[u["path"]]
-            lines.append(f"  {u['path']} = {self.values[u['path']]:.6g} {u['unit']} (every yes/no target holds over "
-                         f"{lo:.4g}–{hi:.4g}, the derailment targets over {dlo:.4g}–{dhi:.4g}; range "
-                         f"{u['low']:g}–{u['high']:g})")
-        lines.append(f"  sensitivity rank {self.rank} of {len(self.unknowns)} (singular values "
-                     + ", ".join(f"{s:.3g}" for s in self.singular_values) + ")")
+            lines.append(
+                f"  {u['path']} = {self.values[u['path']]:.6g} {u['unit']} (every yes/no target holds over "
+                f"{lo:.4g}–{hi:.4g}, the derailment targets over {dlo:.4g}–{dhi:.4g}; range "
+                f"{u['low']:g}–{u['high']:g})"
+            )
+        lines.append(
+            f"  sensitivity rank {self.rank} of {len(self.unknowns)} (singular values "
+            + ", ".join(f"{s:.3g}" for s in self.singular_values)
+            + ")"
+        )
         for t in self.targets:
-            got = ", ".join("failed" if g is None else (str(g) if isinstance(g, bool) else f"{g * 1e3:.1f} mm")
-                            for g in t["obtained"])
+            got = ", ".join(
+                "failed" if g is None else (str(g) if isinstance(g, bool) else f"{g * 1e3:.1f} mm")
+                for g in t["obtained"]
+            )
             want = str(t["target"]) if isinstance(t["target"], bool) else f"{t['target'] * 1e3:.2f} mm"
-            lines.append(f"  {t['preset']} {t['metric']}: target {want}, obtained {got} (seeds {', '.join(f'{s * 1e3:+g}' for s in SEEDS)} mm); "
-                         f"residual {t['residual']:+.3f} ({t['kind']})")
-        lines.append(f"  on to 0.8 s: {'every yes/no target holds' if self.robust['holds'] else 'changes: ' + '; '.join(self.robust['changed'])}")
+            lines.append(
+                f"  {t['preset']} {t['metric']}: target {want}, obtained {got} (seeds {', '.join(f'{s * 1e3:+g}' for s in SEEDS)} mm); "
+                f"residual {t['residual']:+.3f} ({t['kind']})"
+            )
+        lines.append(
+            f"  on to 0.8 s: {'every yes/no target holds' if self.robust['holds'] else 'changes: ' + '; '.join(self.robust['changed'])}"
+        )
         return "\n".join(lines)
 
 
-def calibrate(unknowns: Sequence[Unknown] = UNKNOWNS, targets: Sequence[Target] = STUDY_TARGETS,
-              maxiter: int = 6, popsize: int = 5, seed: int = 0, band_scan: tuple[int, int] = (11, 21)) -> Calibration:
+def calibrate(
+    unknowns: Sequence[Unknown] = UNKNOWNS,
+    targets: Sequence[Target] = STUDY_TARGETS,
+    maxiter: int = 6,
+    popsize: int = 5,
+    seed: int = 0,
+    band_scan: tuple[int, int] = (11, 21),
+) -> Calibration:
     """Fit ``unknowns`` to ``targets`` by differential evolution (scipy) over the unknowns'
     ranges, then measure how well the targets identify them (sensitivity and its rank, the
     band of each: a scan of ``band_scan[0]`` points over the range and ``band_scan[1]``
@@ -253,8 +315,17 @@ def calibrate(unknowns: Sequence[Unknown] = UNKNOWNS, targets: Sequence[Target] 
         evaluations += 1
         return evaluate(values_at(np.clip(x, 0.0, 1.0)), targets)["objective"]
 
-    res = differential_evolution(objective, [(0.0, 1.0)] * len(unknowns), seed=seed, maxiter=maxiter,
-                                 popsize=popsize, tol=0.0, polish=False, init="sobol", updating="immediate")
+    res = differential_evolution(
+        objective,
+        [(0.0, 1.0)] * len(unknowns),
+        seed=seed,
+        maxiter=maxiter,
+        popsize=popsize,
+        tol=0.0,
+        polish=False,
+        init="sobol",
+        updating="immediate",
+    )
     x = np.clip(res.x, 0.0, 1.0)
     best = evaluate(values_at(x), targets)
 
@@ -276,7 +347,9 @@ def calibrate(unknowns: Sequence[Unknown] = UNKNOWNS, targets: Sequence[Target] 
     for j, u in enumerate(unknowns):
         inside, derails = [], []
         coarse, fine = band_scan
-        for xi in sorted(set(np.linspace(0.0, 1.0, coarse)) | set(np.clip(x[j] + np.linspace(-0.1, 0.1, fine), 0.0, 1.0))):
+        for xi in sorted(
+            set(np.linspace(0.0, 1.0, coarse)) | set(np.clip(x[j] + np.linspace(-0.1, 0.1, fine), 0.0, 1.0))
+        ):
             xs = x.copy()
             xs[j] = xi
             ev = evaluate(values_at(xs), targets)
@@ -294,7 +367,16 @@ def calibrate(unknowns: Sequence[Unknown] = UNKNOWNS, targets: Sequence[Target] 
     late = evaluate(best["values"], yes_no, end_time=0.8)
     changed = [f"{t['preset']} {t['metric']}" for t in late["targets"] if t["residual"] != 0]
     return Calibration(
-        values=best["values"], objective=best["objective"], targets=best["targets"], sensitivity=sens.tolist(),
-        singular_values=sv.tolist(), rank=rank, bands=bands, derailment_bands=derailment_bands, robust={"holds": not changed, "changed": changed},
-        evaluations=evaluations, wall_time=time.perf_counter() - t0, unknowns=[asdict(u) for u in unknowns],
+        values=best["values"],
+        objective=best["objective"],
+        targets=best["targets"],
+        sensitivity=sens.tolist(),
+        singular_values=sv.tolist(),
+        rank=rank,
+        bands=bands,
+        derailment_bands=derailment_bands,
+        robust={"holds": not changed, "changed": changed},
+        evaluations=evaluations,
+        wall_time=time.perf_counter() - t0,
+        unknowns=[asdict(u) for u in unknowns],
     )

@@ -18,8 +18,9 @@ import math
 import sys
 import time
 import warnings
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from . import presets
 from ._core import __version__
@@ -54,11 +55,21 @@ def format_summary(s: dict[str, Any], wall_time: float | None = None) -> str:
     out += [head, f"stable step {s['dt_critical'] * 1e6:.2f} µs, set by {s['dt_limited_by']}", ""]
     if s["couplers"]:
         out.append("Couplers")
-        out.append(_table(
-            ["interface", "peak force kN", "at s", "stroke mm", "stage reached"],
-            [[c["name"], kn(c["max_force"]), f"{c['time_of_max_force']:.3f}", mm(c["max_stroke"]), c["stage_reached"] or "-"]
-             for c in s["couplers"]],
-        ))
+        out.append(
+            _table(
+                ["interface", "peak force kN", "at s", "stroke mm", "stage reached"],
+                [
+                    [
+                        c["name"],
+                        kn(c["max_force"]),
+                        f"{c['time_of_max_force']:.3f}",
+                        mm(c["max_stroke"]),
+                        c["stage_reached"] or "-",
+                    ]
+                    for c in s["couplers"]
+                ],
+            )
+        )
         out.append("")
     f = s["front"]
     out.append(f"Front: peak force {kn(f['max_force'])} kN, crush {mm(f['crush'])} mm")
@@ -69,22 +80,37 @@ def format_summary(s: dict[str, Any], wall_time: float | None = None) -> str:
     out.append("")
     if s.get("structures"):
         worst = sorted(s["structures"], key=lambda e: -e["max_force"])[:4]
-        out.append("Car-body ends (highest loads): " + ", ".join(f"{e['name']} {kn(e['max_force'])} kN / {mm(e['crush'])} mm" for e in worst))
+        out.append(
+            "Car-body ends (highest loads): "
+            + ", ".join(f"{e['name']} {kn(e['max_force'])} kN / {mm(e['crush'])} mm" for e in worst)
+        )
         out.append("")
     out.append("Cars")
-    out.append(_table(
-        ["car", "peak decel m/s² (g)", "mean decel m/s² (g)", "final speed m/s"],
-        [[c["name"], _deceleration(c["max_deceleration"]), _deceleration(c["mean_deceleration"]),
-          f"{c['final_velocity']:.3f}"] for c in s["cars"]],
-    ))
+    out.append(
+        _table(
+            ["car", "peak decel m/s² (g)", "mean decel m/s² (g)", "final speed m/s"],
+            [
+                [
+                    c["name"],
+                    _deceleration(c["max_deceleration"]),
+                    _deceleration(c["mean_deceleration"]),
+                    f"{c['final_velocity']:.3f}",
+                ]
+                for c in s["cars"]
+            ],
+        )
+    )
     e = s["energy"]
     out += [
         "",
         f"Energy: initial {e['initial'] / 1e6:.3f} MJ, final kinetic {e['final_kinetic'] / 1e6:.3f} MJ, "
         f"stored {e['stored'] / 1e6:.3f} MJ, dissipated {e['dissipated'] / 1e6:.3f} MJ",
-        "  " + ("dissipated by " if "dissipated_by_kind" in e else "work taken by ")
+        "  "
+        + ("dissipated by " if "dissipated_by_kind" in e else "work taken by ")
         + ", ".join(
-            f"{k} {v / 1e6:.3f} MJ" for k, v in e.get("dissipated_by_kind", e.get("work_by_kind", {})).items() if abs(v) > 0
+            f"{k} {v / 1e6:.3f} MJ"
+            for k, v in e.get("dissipated_by_kind", e.get("work_by_kind", {})).items()
+            if abs(v) > 0
         ),
         f"  balance error {e['balance_error'] * 100:.4f} % (worst {e['max_balance_error'] * 100:.4f} %)",
     ]
@@ -111,20 +137,38 @@ def _deceleration(a: float) -> str:
 
 def _acceptance_table(en: dict[str, Any]) -> list[str]:
     ok = lambda p: "pass" if p else "FAIL"  # noqa: E731
-    rows = [[f"{d['name']} mean deceleration", _deceleration(d["mean_deceleration"]),
-             f"<= {_deceleration(d['limit'])}", ok(d["passed"])] for d in en["decelerations"]]
+    rows = [
+        [
+            f"{d['name']} mean deceleration",
+            _deceleration(d["mean_deceleration"]),
+            f"<= {_deceleration(d['limit'])}",
+            ok(d["passed"]),
+        ]
+        for d in en["decelerations"]
+    ]
     worst = max(en["survival_space"], key=lambda i: i["crush"], default=None)
     if worst is not None:
         bad = [i for i in en["survival_space"] if not i["passed"]]
-        rows.append(["car-end crush (largest: " + worst["name"] + ")", f"{worst['crush'] * 1e3:.1f} mm",
-                     f"<= {worst['crush_zone'] * 1e3:.0f} mm", ok(not bad)])
+        rows.append(
+            [
+                "car-end crush (largest: " + worst["name"] + ")",
+                f"{worst['crush'] * 1e3:.1f} mm",
+                f"<= {worst['crush_zone'] * 1e3:.0f} mm",
+                ok(not bad),
+            ]
+        )
     if "wheel_lift_limit" in en:
-        rows.append(["wheel lift (largest)", f"{en['max_wheel_lift'] * 1e3:.1f} mm",
-                     f"<= {en['wheel_lift_limit'] * 1e3:.1f} mm", ok(en["within_limit"])])
+        rows.append(
+            [
+                "wheel lift (largest)",
+                f"{en['max_wheel_lift'] * 1e3:.1f} mm",
+                f"<= {en['wheel_lift_limit'] * 1e3:.1f} mm",
+                ok(en["within_limit"]),
+            ]
+        )
     verdict = "PASS" if en["passed"] else "FAIL"
     if not en.get("complete", True):
-        verdict += (" (not a verdict yet: the train and the obstacle are still in contact at end_time; "
-                    "run longer)")
+        verdict += " (not a verdict yet: the train and the obstacle are still in contact at end_time; run longer)"
     return ["", f"EN 15227-style acceptance: {verdict}", _table(["check", "value", "limit", "result"], rows)]
 
 
@@ -135,25 +179,43 @@ def _multibody_sections(s: dict[str, Any]) -> list[str]:
     rows = []
     for c in s["couplers"]:
         o = c["buckling_onset"]
-        onset = "-" if o is None else f"{o['time']:.3f} s, {o['force'] / 1e3:,.0f} kN, pitch {o['pitch_deg']:.2f}°, yaw {o['yaw_deg']:.2f}°"
+        onset = (
+            "-"
+            if o is None
+            else f"{o['time']:.3f} s, {o['force'] / 1e3:,.0f} kN, pitch {o['pitch_deg']:.2f}°, yaw {o['yaw_deg']:.2f}°"
+        )
         rows.append([c["name"], deg(c["pitch_max"]), deg(c["yaw_max"]), onset])
     out.append(_table(["interface", "pitch max °", "yaw max °", "buckling onset"], rows))
     out += ["", "Car bodies"]
     rows = []
     for c in s["cars"]:
         u = c["underframe_crush"]
-        rows.append([
-            c["name"], mm(c["lateral_buckling"]), deg(c["yaw_max"]),
-            f"{mm(u['front_left'])}/{mm(u['front_right'])}", f"{mm(u['rear_left'])}/{mm(u['rear_right'])}",
-            f"{mm(u['front_vertical'])}/{mm(u['rear_vertical'])}",
-        ])
-    out.append(_table(
-        ["car", "lateral buckling mm", "yaw max °", "front crush L/R mm", "rear crush L/R mm", "vertical F/R mm"], rows
-    ))
+        rows.append(
+            [
+                c["name"],
+                mm(c["lateral_buckling"]),
+                deg(c["yaw_max"]),
+                f"{mm(u['front_left'])}/{mm(u['front_right'])}",
+                f"{mm(u['rear_left'])}/{mm(u['rear_right'])}",
+                f"{mm(u['front_vertical'])}/{mm(u['rear_vertical'])}",
+            ]
+        )
+    out.append(
+        _table(
+            ["car", "lateral buckling mm", "yaw max °", "front crush L/R mm", "rear crush L/R mm", "vertical F/R mm"],
+            rows,
+        )
+    )
     out += ["", "Wheelsets"]
     rows = [
-        [w["name"], "/".join(mm(x) for x in w["max_lift"]), mm(w["max_lateral"]), f"{w['max_y_over_q']:.2f}",
-         "yes" if w["derailed"] else "no", "-" if w["derail_time"] is None else f"{w['derail_time']:.3f}"]
+        [
+            w["name"],
+            "/".join(mm(x) for x in w["max_lift"]),
+            mm(w["max_lateral"]),
+            f"{w['max_y_over_q']:.2f}",
+            "yes" if w["derailed"] else "no",
+            "-" if w["derail_time"] is None else f"{w['derail_time']:.3f}",
+        ]
         for w in s["wheelsets"]
     ]
     out.append(_table(["wheelset", "max lift L/R mm", "max lateral mm", "max Y/Q", "derailed", "at s"], rows))
@@ -176,8 +238,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     scenario = _load(args.scenario or DEFAULT_PRESET)
     estimate = model_info(scenario)["estimated_seconds"]
     if estimate > LONG_RUN:
-        print(f"railcrash: this run will take about {estimate:.0f} s ({scenario.end_time:g} s simulated); "
-              "Ctrl-C stops it", file=sys.stderr)
+        print(
+            f"railcrash: this run will take about {estimate:.0f} s ({scenario.end_time:g} s simulated); "
+            "Ctrl-C stops it",
+            file=sys.stderr,
+        )
     t0 = time.perf_counter()
     result = run(scenario)
     wall = time.perf_counter() - t0
@@ -213,7 +278,9 @@ def _vary(items: list[str]) -> dict[str, Any]:
             else:
                 out[path] = [float(v) for v in spec.split(",")]
         except ValueError:
-            raise ScenarioError(f"--vary {item!r}: expected PATH=START:STOP:N (N at least 1) or PATH=V1,V2,...") from None
+            raise ScenarioError(
+                f"--vary {item!r}: expected PATH=START:STOP:N (N at least 1) or PATH=V1,V2,..."
+            ) from None
     return out
 
 
@@ -222,8 +289,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     scenario = _load(args.scenario)
     t0 = time.perf_counter()
-    df = sweep(scenario, _vary(args.vary), method="grid", metrics=args.metrics or None, store=args.store,
-               threads=args.threads, progress=True)
+    df = sweep(
+        scenario,
+        _vary(args.vary),
+        method="grid",
+        metrics=args.metrics or None,
+        store=args.store,
+        threads=args.threads,
+        progress=True,
+    )
     wall = time.perf_counter() - t0
     ok = int((df["status"] == "ok").sum()) if len(df) else 0
     print(f"{len(df)} runs ({ok} ok) in {wall:.2f} s: {60 * len(df) / max(wall, 1e-9):,.0f} runs per minute")
@@ -248,7 +322,7 @@ def _law_or_scenario(what: str) -> list[tuple[str, Any]]:
 
     path = Path(what)
     if path.is_file():
-        import tomllib
+        from .scenario import tomllib
 
         try:
             data = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -287,17 +361,23 @@ def cmd_fit(args: argparse.Namespace) -> int:
     from .laws import StagedCoupler
 
     base = StagedCoupler()
-    buffer = {k: v for k, v in (("buffer_stroke", args.buffer_stroke), ("buffer_force", args.buffer_force)) if v is not None}
+    buffer = {
+        k: v for k, v in (("buffer_stroke", args.buffer_stroke), ("buffer_force", args.buffer_force)) if v is not None
+    }
     base = base.replace(**buffer) if buffer else base
     fitted = fit_staged(x, f, args.max_stroke, base)
     print(f"fitted four-stage coupler law (SI) from {len(x)} points of {args.file}:")
-    print(f"  (buffer stage {base.buffer_stroke:g} m / {base.buffer_force:g} N: "
-          + ("given" if buffer else "the StagedCoupler defaults, not fitted: --buffer-stroke and --buffer-force set it")
-          + ")")
+    print(
+        f"  (buffer stage {base.buffer_stroke:g} m / {base.buffer_force:g} N: "
+        + ("given" if buffer else "the StagedCoupler defaults, not fitted: --buffer-stroke and --buffer-force set it")
+        + ")"
+    )
     for k, v in fitted.model_dump().items():
         print(f"  {k} = {v}")
     if args.out:
-        write_text_atomic(Path(args.out), tomli_w.dumps({k: v for k, v in fitted.model_dump().items() if v is not None}))
+        write_text_atomic(
+            Path(args.out), tomli_w.dumps({k: v for k, v in fitted.model_dump().items() if v is not None})
+        )
         print(f"wrote {args.out}")
     return 0
 
@@ -311,11 +391,15 @@ def cmd_study(args: argparse.Namespace) -> int:
         try:
             values[path.strip()] = float(text)
         except ValueError:
-            raise ScenarioError(f"--set {item!r}: expected PATH=NUMBER (SI units), e.g. vehicle.car_end.lateral_pivot=1.0") from None
+            raise ScenarioError(
+                f"--set {item!r}: expected PATH=NUMBER (SI units), e.g. vehicle.car_end.lateral_pivot=1.0"
+            ) from None
     doc = reference_study(args.out, values, ensemble_runs=args.ensemble)
-    print(f"reference study: 4 models, the car-body test, the joint map ({len(doc['joint_map'])} runs), the "
-          f"calibration and predictions, and an ensemble of {args.ensemble} runs per model in {doc['wall_time']:.2f} s; "
-          f"wrote {args.out}/report.html")
+    print(
+        f"reference study: 4 models, the car-body test, the joint map ({len(doc['joint_map'])} runs), the "
+        f"calibration and predictions, and an ensemble of {args.ensemble} runs per model in {doc['wall_time']:.2f} s; "
+        f"wrote {args.out}/report.html"
+    )
     for f in doc["findings"]:
         print(f"  - {f}")
     return 0
@@ -325,8 +409,9 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     try:
         import scipy  # noqa: F401
     except ImportError:
-        raise ScenarioError("railcrash calibrate needs scipy: pip install 'railcrash[calibrate]' (or '.[calibrate]' "
-                            "in a checkout)") from None
+        raise ScenarioError(
+            "railcrash calibrate needs scipy: pip install 'railcrash[calibrate]' (or '.[calibrate]' in a checkout)"
+        ) from None
     from .calibration import calibrate
 
     c = calibrate(maxiter=args.maxiter, popsize=args.popsize)
@@ -345,10 +430,13 @@ def cmd_presets(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="railcrash", description="Train-collision simulation with a Rust core.",
-                                epilog="exit codes: 0 done; 1 a run that stopped (cancelled, no result); 2 invalid input; "
-                                       "3 a simulation that diverged; 4 a file that cannot be read or written; "
-                                       f"{EXIT_ACCEPTANCE} a failed acceptance (run --check); 130 interrupted")
+    p = argparse.ArgumentParser(
+        prog="railcrash",
+        description="Train-collision simulation with a Rust core.",
+        epilog="exit codes: 0 done; 1 a run that stopped (cancelled, no result); 2 invalid input; "
+        "3 a simulation that diverged; 4 a file that cannot be read or written; "
+        f"{EXIT_ACCEPTANCE} a failed acceptance (run --check); 130 interrupted",
+    )
     p.add_argument("--version", action="version", version=f"railcrash {__version__}")
     p.add_argument("--debug", action="store_true", help="show the traceback of a failure")
     sub = p.add_subparsers(dest="command")
@@ -356,13 +444,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     r.add_argument("scenario", nargs="?", help=f"a scenario TOML file or a preset name (default {DEFAULT_PRESET})")
     r.add_argument("--summary-json", metavar="FILE", help="write the summary as JSON")
     r.add_argument("--out", metavar="DIR", help="write summary, channels and scenario into DIR")
-    r.add_argument("--check", action="store_true",
-                   help=f"exit with code {EXIT_ACCEPTANCE} when the EN 15227-style acceptance fails")
+    r.add_argument(
+        "--check",
+        action="store_true",
+        help=f"exit with code {EXIT_ACCEPTANCE} when the EN 15227-style acceptance fails",
+    )
     r.set_defaults(func=cmd_run)
     sw = sub.add_parser("sweep", help="run a grid of variants of a scenario (Rust batches, resumable store)")
     sw.add_argument("scenario", help="a scenario TOML file or a preset name")
-    sw.add_argument("--vary", action="append", required=True, metavar="PATH=START:STOP:N",
-                    help="a field by its dotted path (e.g. couplers.buckling_force, speed, cars[1].rear_sides.right)")
+    sw.add_argument(
+        "--vary",
+        action="append",
+        required=True,
+        metavar="PATH=START:STOP:N",
+        help="a field by its dotted path (e.g. couplers.buckling_force, speed, cars[1].rear_sides.right)",
+    )
     sw.add_argument("--metrics", action="append", metavar="GLOB", help="metric names to keep (default all)")
     sw.add_argument("--store", metavar="DIR", help="resumable Parquet store (a folder of parts)")
     sw.add_argument("--out", metavar="FILE", help="write the table as one Parquet file (without --store)")
@@ -382,19 +478,38 @@ def main(argv: Sequence[str] | None = None) -> int:
     ft.add_argument("--curve", type=int, default=None, metavar="LCID", help="read *DEFINE_CURVE LCID from a .k file")
     ft.add_argument("--units", default="SI", choices=["SI", "mm-ms-kg-kN"], help="units of the file")
     ft.add_argument("--out", metavar="LAW.toml", help="write the fitted law as TOML")
-    ft.add_argument("--buffer-stroke", type=float, default=None, metavar="M",
-                    help="the buffer stage's stroke, m (default: the StagedCoupler default, 0.07 m)")
-    ft.add_argument("--buffer-force", type=float, default=None, metavar="N",
-                    help="the force at the buffer's end, N (default: the StagedCoupler default, 1000 kN)")
+    ft.add_argument(
+        "--buffer-stroke",
+        type=float,
+        default=None,
+        metavar="M",
+        help="the buffer stage's stroke, m (default: the StagedCoupler default, 0.07 m)",
+    )
+    ft.add_argument(
+        "--buffer-force",
+        type=float,
+        default=None,
+        metavar="N",
+        help="the force at the buffer's end, N (default: the StagedCoupler default, 1000 kN)",
+    )
     ft.set_defaults(func=cmd_fit)
     st = sub.add_parser("study", help="run and report a published study")
     st.add_argument("which", choices=["reference"], help="reference: the 8-car EMU's four coupler models")
     st.add_argument("--out", default="report", metavar="DIR", help="folder for report.html, figures and study.json")
-    st.add_argument("--ensemble", type=int, default=100, metavar="N",
-                    help="runs per model over the documented uncertainty (default 100; 0: none)")
-    st.add_argument("--set", action="append", metavar="PATH=VALUE",
-                    help="set a field of every model (SI), e.g. vehicle.car_end.lateral_pivot=1.0 or interfaces.end_gap=0.8; "
-                         "repeatable")
+    st.add_argument(
+        "--ensemble",
+        type=int,
+        default=100,
+        metavar="N",
+        help="runs per model over the documented uncertainty (default 100; 0: none)",
+    )
+    st.add_argument(
+        "--set",
+        action="append",
+        metavar="PATH=VALUE",
+        help="set a field of every model (SI), e.g. vehicle.car_end.lateral_pivot=1.0 or interfaces.end_gap=0.8; "
+        "repeatable",
+    )
     st.set_defaults(func=cmd_study)
     ca = sub.add_parser("calibrate", help="fit the joint spring and end gap to the study's Models 3 and 4 (scipy)")
     ca.add_argument("--out", default=None, metavar="FILE", help="also write the calibration as JSON here")

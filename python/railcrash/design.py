@@ -25,9 +25,21 @@ from .laws import AxialLaw, PiecewiseLinear, StagedCoupler
 from .scenario import Car, Scenario
 from .vehicle import Sides, Vehicle
 
-__all__ = ["EndCheck", "EndSwing", "KinkCheck", "CouplerCheck", "MatchingReport", "bogie_lateral_stiffness",
-           "bogie_vertical_stiffness",
-           "check_coupler_matching", "critical_load", "end_max_load", "end_swing", "kink_check", "plastic_onset"]
+__all__ = [
+    "EndCheck",
+    "EndSwing",
+    "KinkCheck",
+    "CouplerCheck",
+    "MatchingReport",
+    "bogie_lateral_stiffness",
+    "bogie_vertical_stiffness",
+    "check_coupler_matching",
+    "critical_load",
+    "end_max_load",
+    "end_swing",
+    "kink_check",
+    "plastic_onset",
+]
 
 
 def plastic_onset(law: AxialLaw | None, scale: float = 1.0) -> float | None:
@@ -184,8 +196,11 @@ class MatchingReport:
     def as_dict(self) -> dict[str, Any]:
         from dataclasses import asdict
 
-        return {"ok": self.ok, "couplers": [asdict(c) for c in self.couplers],
-                "derailment": None if self.derailment is None else self.derailment.as_dict()}
+        return {
+            "ok": self.ok,
+            "couplers": [asdict(c) for c in self.couplers],
+            "derailment": None if self.derailment is None else self.derailment.as_dict(),
+        }
 
     def __str__(self) -> str:
         lines = [f"coupler matching: {'ok' if self.ok else 'changes needed'}"]
@@ -193,8 +208,10 @@ class MatchingReport:
             fb = "none (three-stage)" if c.buckling_load is None else f"{c.buckling_load / 1e3:,.0f} kN"
             kink = ""
             if c.kink is not None and c.pitch_kink is not None and c.check_force is not None:
-                kink = (f"; kink load sideways {c.kink.critical_load / 1e3:,.0f} kN, up and down "
-                        f"{c.pitch_kink.critical_load / 1e3:,.0f} kN, against {c.check_force / 1e3:,.0f} kN")
+                kink = (
+                    f"; kink load sideways {c.kink.critical_load / 1e3:,.0f} kN, up and down "
+                    f"{c.pitch_kink.critical_load / 1e3:,.0f} kN, against {c.check_force / 1e3:,.0f} kN"
+                )
             if c.kink is not None and c.check_force:
                 kink += f" (margin {c.kink.critical_load / c.check_force:.2f})"
             lines.append(f"  {c.name}: buckling load {fb}{kink}")
@@ -202,8 +219,10 @@ class MatchingReport:
                 lines.append(f"    - {a}")
         if self.derailment is not None:
             e = self.derailment
-            lines.append(f"  P(derailment) {e.p_derailment:.2f} (95 % {e.ci95[0]:.2f}–{e.ci95[1]:.2f}) over {e.runs} runs "
-                         f"of the documented uncertainty ({e.failed} failed)")
+            lines.append(
+                f"  P(derailment) {e.p_derailment:.2f} (95 % {e.ci95[0]:.2f}–{e.ci95[1]:.2f}) over {e.runs} runs "
+                f"of the documented uncertainty ({e.failed} failed)"
+            )
         return "\n".join(lines)
 
 
@@ -259,8 +278,9 @@ def bogie_vertical_stiffness(vehicle: Vehicle) -> float:
     return 1.0 / (1.0 / (2.0 * vehicle.secondary.kz) + 1.0 / (4.0 * vehicle.primary.kz))
 
 
-def critical_load(k: float, length: float, k_bogie: float, bogie_half_spacing: float, end_distance: float,
-                  body_yaw: bool = True) -> float:
+def critical_load(
+    k: float, length: float, k_bogie: float, bogie_half_spacing: float, end_distance: float, body_yaw: bool = True
+) -> float:
     """Compression at which a coupler of ``length`` (m) with yaw joints of stiffness ``k``
     (N·m/rad) kinks between two car bodies, N.
 
@@ -321,7 +341,9 @@ def kink_check(scenario: Scenario, i: int, plane: str = "yaw") -> KinkCheck:
     k, L, kb, s, a = _kink_geometry(scenario, i, plane)
     end = 2.0 * kb / (1.0 + (a / s) ** 2)  # a force at the end slides and turns the body
     return KinkCheck(
-        joint_stiffness=k, length=L, end_stiffness=end,
+        joint_stiffness=k,
+        length=L,
+        end_stiffness=end,
         held_load=2.0 * k / L + 0.5 * 2.0 * kb * L,
         critical_load=critical_load(k, L, kb, s, a),
     )
@@ -342,7 +364,11 @@ def check_coupler_matching(scenario: Scenario, side_tolerance: float = 0.02, ens
         fb = law.buckling_force if isinstance(law, StagedCoupler) else None
         if itf.coupler.buckling is not None:
             # A drawbar whose buckling load falls as it turns: its straight load bounds it.
-            fb = float(itf.coupler.buckling.load([0.0])[0]) if fb is None else min(fb, float(itf.coupler.buckling.load([0.0])[0]))
+            fb = (
+                float(itf.coupler.buckling.load([0.0])[0])
+                if fb is None
+                else min(fb, float(itf.coupler.buckling.load([0.0])[0]))
+            )
         advice = []
         onsets = [e.plastic_onset for e in ends if e.plastic_onset is not None]
         weakest = min(onsets) if onsets else None
@@ -390,8 +416,19 @@ def check_coupler_matching(scenario: Scenario, side_tolerance: float = 0.02, ens
                     f"{e.car} {e.end} end: its sides differ by {e.side_difference:.1%}; make them equally strong "
                     "(the weaker side yields first and steers the coupler toward it)"
                 )
-        out.append(CouplerCheck(name=f"{a.name}-{b.name}", buckling_load=fb, ends=ends, ok=not advice, advice=advice,
-                                check_force=check, kink=kink, pitch_kink=pitch_kink, joint_offset=offset))
+        out.append(
+            CouplerCheck(
+                name=f"{a.name}-{b.name}",
+                buckling_load=fb,
+                ends=ends,
+                ok=not advice,
+                advice=advice,
+                check_force=check,
+                kink=kink,
+                pitch_kink=pitch_kink,
+                joint_offset=offset,
+            )
+        )
     derailment = None
     if ensemble_runs > 0:
         from .study import ensemble_of

@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -36,7 +37,15 @@ from .laws import (
     StiffnessUnloading,
 )
 
-__all__ = ["UNITS", "law_to_dyna", "laws_to_dyna", "read_curves", "curve_from_dyna", "curve_from_csv", "parse_keyword_file"]
+__all__ = [
+    "UNITS",
+    "law_to_dyna",
+    "laws_to_dyna",
+    "read_curves",
+    "curve_from_dyna",
+    "curve_from_csv",
+    "parse_keyword_file",
+]
 
 UNITS: dict[str, tuple[float, float]] = {
     "SI": (1.0, 1.0),
@@ -123,7 +132,11 @@ def _mat119(law: AxialLaw) -> _Mat119:
             return _Mat119(3, kmax, u.offset, load, None, "quadratic unloading to OFFSET × largest deflection")
     if isinstance(law, StagedCoupler):
         return _Mat119(
-            2, law.unloading_stiffness, 0.0, load, zero,
+            2,
+            law.unloading_stiffness,
+            0.0,
+            load,
+            zero,
             "staged coupler: unloading stiffness to the set (the buffer's hysteresis has no *MAT_119 equivalent)",
         )
     if isinstance(law, Crush):
@@ -162,8 +175,14 @@ def laws_to_dyna(laws: Sequence[tuple[str, AxialLaw]], units: str = "SI", first_
             "*MAT_GENERAL_NONLINEAR_6DOF_DISCRETE_BEAM",
             "$      MID        RO        KT        KR   UNLDOPT    OFFSET     DAMPF     IFLAG",
             # RO: a nominal 1 kg/m³ (a discrete beam's mass comes from its nodes).
-            _i10(mid) + _f10(1.0 / fl**3) + _f10(m.kt * ff / fl) + _f10(0.0) + _i10(m.unldopt)
-            + _f10(m.offset) + _f10(0.0) + _i10(0),
+            _i10(mid)
+            + _f10(1.0 / fl**3)
+            + _f10(m.kt * ff / fl)
+            + _f10(0.0)
+            + _i10(m.unldopt)
+            + _f10(m.offset)
+            + _f10(0.0)
+            + _i10(0),
             "$   LCIDTR    LCIDTS    LCIDTT    LCIDRR    LCIDRS    LCIDRT",
             _i10(load_id) + _i10(0) * 5,
             "$  LCIDTUR   LCIDTUS   LCIDTUT   LCIDRUR   LCIDRUS   LCIDRUT",
@@ -233,8 +252,9 @@ def read_curves(source: str | Path) -> dict[int, list[tuple[float, float]]]:
     if not any(line.strip().upper().startswith("*END") for line in text.splitlines()):
         # A deck ends with *END: without it the file was likely cut short, and what is left
         # may be a curve with its last points missing.
-        raise ScenarioError(f"{source if path else 'deck'}: no *END card: the keyword file looks truncated "
-                            "(add *END if it is complete)")
+        raise ScenarioError(
+            f"{source if path else 'deck'}: no *END card: the keyword file looks truncated (add *END if it is complete)"
+        )
     curves: dict[int, list[tuple[float, float]]] = {}
     for kw, cards in parse_keyword_file(text):
         if not kw.startswith("*DEFINE_CURVE"):
@@ -278,8 +298,9 @@ def curve_from_csv(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Displacement and force columns of a CSV table (by header name or column index), in
     SI from ``units`` (e.g. ``mm-ms-kg-kN``: mm and kN)."""
-    if isinstance(source, Path) or (isinstance(source, str) and "\n" not in source and "," not in source
-                                    and ";" not in source):
+    if isinstance(source, Path) or (
+        isinstance(source, str) and "\n" not in source and "," not in source and ";" not in source
+    ):
         text = _read_text(Path(source), "a CSV table")
     else:
         text = str(source)

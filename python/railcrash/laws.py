@@ -13,8 +13,9 @@ moment N·m, energy J. Axial deflection and force are positive in compression.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Annotated, Any, Literal, Sequence, Union
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -68,7 +69,7 @@ class _AxialLaw(Frozen):
     _info: dict[str, Any] = PrivateAttr(default_factory=dict)
 
     @model_validator(mode="after")
-    def _checked_in_rust(self) -> "_AxialLaw":
+    def _checked_in_rust(self) -> _AxialLaw:
         # The core re-checks what it relies on (slopes, stiffness order); its message
         # names the parameter.
         self._info = _core.axial_info(self.model_dump())
@@ -124,7 +125,7 @@ class QuadraticUnloading(Frozen):
 
 
 Unloading = Annotated[
-    Union[ElasticUnloading, CurveUnloading, StiffnessUnloading, QuadraticUnloading],
+    ElasticUnloading | CurveUnloading | StiffnessUnloading | QuadraticUnloading,
     Field(discriminator="rule"),
 ]
 
@@ -241,12 +242,21 @@ class BumpStop(_AxialLaw):
 
 
 AxialLaw = Annotated[
-    Union[PiecewiseLinear, StagedCoupler, Crush, SpringDamper, BumpStop],
+    PiecewiseLinear | StagedCoupler | Crush | SpringDamper | BumpStop,
     Field(discriminator="kind"),
 ]
 
-for _tag in ("piecewise_linear", "staged_coupler", "crush", "spring_damper", "bump_stop", "elastic", "curve",
-             "stiffness", "quadratic"):
+for _tag in (
+    "piecewise_linear",
+    "staged_coupler",
+    "crush",
+    "spring_damper",
+    "bump_stop",
+    "elastic",
+    "curve",
+    "stiffness",
+    "quadratic",
+):
     register_tag(_tag)
 
 
@@ -271,8 +281,12 @@ class Hinge(Frozen):
     limit_angle: float = Field(gt=0, description="angle at which the stop engages, rad")
     stop_stiffness: float = Field(ge=0, description="stiffness of the stop beyond the limit angle, N·m/rad")
     stop_damping: float = Field(0.0, ge=0, description="damping of the engaged stop, N·m·s/rad (it never pulls)")
-    friction_arm: float = Field(0.0, ge=0, description="slip moment per newton of axial compression, m (0: no friction)")
-    friction_stiffness: float = Field(1.0e7, gt=0, description="stick stiffness of the friction before it slips, N·m/rad")
+    friction_arm: float = Field(
+        0.0, ge=0, description="slip moment per newton of axial compression, m (0: no friction)"
+    )
+    friction_stiffness: float = Field(
+        1.0e7, gt=0, description="stick stiffness of the friction before it slips, N·m/rad"
+    )
 
     @model_validator(mode="before")
     @classmethod
@@ -286,12 +300,12 @@ class Hinge(Frozen):
         return data
 
     @model_validator(mode="after")
-    def _checked_in_rust(self) -> "Hinge":
+    def _checked_in_rust(self) -> Hinge:
         _core.hinge_envelope(self._params(), _f64([0.0]), 0.0)
         return self
 
     @classmethod
-    def linear(cls, stiffness: float, limit_angle: float, stop_stiffness: float, **kw: Any) -> "Hinge":
+    def linear(cls, stiffness: float, limit_angle: float, stop_stiffness: float, **kw: Any) -> Hinge:
         """A joint with a linear spring of ``stiffness`` (N·m/rad)."""
         return cls(spring=[(0.0, 0.0), (1.0, stiffness)], limit_angle=limit_angle, stop_stiffness=stop_stiffness, **kw)
 
@@ -379,8 +393,9 @@ def fit_buckling(
     a = np.array([abs(p[0]) for p in points], dtype=float)
     de = np.array([needed(p[1]) - e0 for p in points], dtype=float)
     slope = float(a @ de / (a @ a)) if a.any() else 0.0
-    return BucklingModel(plastic_moment=plastic_moment, squash_load=squash_load, eccentricity=e0,
-                         eccentricity_per_radian=max(slope, 0.0))
+    return BucklingModel(
+        plastic_moment=plastic_moment, squash_load=squash_load, eccentricity=e0, eccentricity_per_radian=max(slope, 0.0)
+    )
 
 
 def _same_length(a: np.ndarray, ref: np.ndarray, name: str, ref_name: str) -> None:

@@ -175,7 +175,10 @@ class MultibodyResult(Result):
             "en15227": self._acceptance(
                 cars,
                 [
-                    (f"{c['name']}.{end}", max(c["underframe_crush"][f"{end}_left"], c["underframe_crush"][f"{end}_right"]))
+                    (
+                        f"{c['name']}.{end}",
+                        max(c["underframe_crush"][f"{end}_left"], c["underframe_crush"][f"{end}_right"]),
+                    )
                     for c in cars
                     for end in ("front", "rear")
                 ],

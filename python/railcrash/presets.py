@@ -6,13 +6,14 @@ REFERENCE_STUDY.md) or a documented estimate; each says which.
 
 from __future__ import annotations
 
+import functools
 import math
-from typing import Callable
+from collections.abc import Callable
 
 from .errors import ScenarioError
 from .laws import Crush, PiecewiseLinear, StagedCoupler, StiffnessUnloading
-from .vehicle import Sides
 from .scenario import Car, Coupler, Device, FreeMass, Interface, RigidWall, Scenario, Train, TrainObstacle
+from .vehicle import Sides
 
 KMH = 1 / 3.6
 """One km/h in m/s."""
@@ -36,7 +37,9 @@ FRONT_END_MAX = 8.246e6
 """Maximum load of an intermediate car's front end, N (reference study)."""
 REAR_END_MAX = 7.643e6
 """Maximum load of its rear end (weaker: a hole in the underframe floor), N (reference study)."""
-REAR_RIGHT_STRENGTH = (2 * REAR_END_MAX - FRONT_END_MAX - CAR_BODY_PLASTIC_ONSET) / (FRONT_END_MAX - CAR_BODY_PLASTIC_ONSET)
+REAR_RIGHT_STRENGTH = (2 * REAR_END_MAX - FRONT_END_MAX - CAR_BODY_PLASTIC_ONSET) / (
+    FRONT_END_MAX - CAR_BODY_PLASTIC_ONSET
+)
 """Strength of the rear end's right half past its plastic onset (0.716, ``Sides.weakens =
 "hardening"``): the rear end is the front end's structure with the hole weakening its right
 side, so that the two halves together carry REAR_END_MAX (reference study: the rear end
@@ -52,8 +55,12 @@ def car_body_end(max_load: float) -> PiecewiseLinear:
     CAR_BODY_HARDENING, then a plateau; elastic unloading to the plastic set."""
     d_e = CAR_BODY_PLASTIC_ONSET / CAR_BODY_ELASTIC_STIFFNESS
     return PiecewiseLinear(
-        points=[(0.0, 0.0), (d_e, CAR_BODY_PLASTIC_ONSET), (d_e + CAR_BODY_HARDENING, max_load),
-                (d_e + CAR_BODY_HARDENING + 1.0, max_load)],
+        points=[
+            (0.0, 0.0),
+            (d_e, CAR_BODY_PLASTIC_ONSET),
+            (d_e + CAR_BODY_HARDENING, max_load),
+            (d_e + CAR_BODY_HARDENING + 1.0, max_load),
+        ],
         unloading=StiffnessUnloading(stiffness=CAR_BODY_ELASTIC_STIFFNESS),
     )
 
@@ -75,7 +82,9 @@ ANTI_CLIMBER_Y, ANTI_CLIMBER_Z = 0.5, 1.2
 def honeycomb_absorbers() -> list[Device]:
     """Two honeycomb absorbers, 2100 kN together, 385 mm stroke (reference study)."""
     law = Crush(plateau_force=1.05e6, stroke=0.385)
-    return [Device(name=f"absorber_{s}", law=law, y=y, z=ABSORBER_Z) for s, y in (("L", ABSORBER_Y), ("R", -ABSORBER_Y))]
+    return [
+        Device(name=f"absorber_{s}", law=law, y=y, z=ABSORBER_Z) for s, y in (("L", ABSORBER_Y), ("R", -ABSORBER_Y))
+    ]
 
 
 def anti_climbers() -> list[Device]:
@@ -142,15 +151,22 @@ m = 25 t, so that stress waves die out as the rigid–plastic model assumes (dam
 only while an element does not crush)."""
 
 
-def _rigid_plastic(force: float, stroke: float = 50.0, stiffness: float = ORACLE_STIFFNESS,
-                   damping: float = ORACLE_DAMPING) -> Crush:
+def _rigid_plastic(
+    force: float, stroke: float = 50.0, stiffness: float = ORACLE_STIFFNESS, damping: float = ORACLE_DAMPING
+) -> Crush:
     """A stiff, damped rigid–plastic element: plateau ``force`` over ``stroke``, then a
     hard stop of the same stiffness that unloads ten times stiffer, so that it keeps 90 %
     of what it takes when first struck (the oracle's locking is perfectly inelastic; a
     re-contact below the largest crush is elastic on the unloading line, less what the
     damping takes)."""
-    return Crush(plateau_force=force, stroke=stroke, initial_stiffness=stiffness, densification_stiffness=stiffness,
-                 unloading_stiffness=10 * stiffness, damping=damping)
+    return Crush(
+        plateau_force=force,
+        stroke=stroke,
+        initial_stiffness=stiffness,
+        densification_stiffness=stiffness,
+        unloading_stiffness=10 * stiffness,
+        damping=damping,
+    )
 
 
 def single_absorber(mass: float = 50_000.0, speed: float = 25 * KMH, force: float = 1.5e6) -> Scenario:
@@ -158,7 +174,9 @@ def single_absorber(mass: float = 50_000.0, speed: float = 25 * KMH, force: floa
     return Scenario(
         name="single-absorber",
         speed=speed,
-        train=Train(cars=[Car(name="M1", mass=mass)], front=[Device(name="absorber", law=_rigid_plastic(force, damping=0.0))]),
+        train=Train(
+            cars=[Car(name="M1", mass=mass)], front=[Device(name="absorber", law=_rigid_plastic(force, damping=0.0))]
+        ),
         end_time=1.2 * mass * speed / force,
         output_interval=1e-4,
     )
@@ -180,8 +198,14 @@ def spring_wall(mass: float = 50_000.0, speed: float = 25 * KMH, stiffness: floa
 
 
 def uniform_chain(
-    n_cars: int = 8, mass: float = 50_000.0, speed: float = 25 * KMH, front_force: float = 1.5e6,
-    coupler_force: float = 1.5e6, stroke: float = 50.0, end_time: float = 2.0, name: str = "equal-strength",
+    n_cars: int = 8,
+    mass: float = 50_000.0,
+    speed: float = 25 * KMH,
+    front_force: float = 1.5e6,
+    coupler_force: float = 1.5e6,
+    stroke: float = 50.0,
+    end_time: float = 2.0,
+    name: str = "equal-strength",
 ) -> Scenario:
     """N equal cars into a wall with rigid–plastic interfaces (a crush front of
     ``front_force`` and couplers of ``coupler_force``, each over ``stroke`` then a stiff
@@ -228,7 +252,9 @@ def wagon_with_buffers(speed: float = 25 * KMH) -> Scenario:
         name="wagon",
         speed=speed,
         train=reference_train(),
-        obstacle=FreeMass(name="wagon", mass=80_000.0, devices=[Device(name="buffers", law=_rigid_plastic(1.0e6, 0.2, 2e8))]),
+        obstacle=FreeMass(
+            name="wagon", mass=80_000.0, devices=[Device(name="buffers", law=_rigid_plastic(1.0e6, 0.2, 2e8))]
+        ),
         end_time=0.6,
     )
 
@@ -289,16 +315,23 @@ def en15227_3(model: str = "longitudinal") -> Scenario:
         model=model,
         speed=EN_SPEED_3,
         train=reference_train(4.994e6),
-        obstacle=FreeMass(name="obstacle", mass=15_000.0,
-                          devices=[Device(name="body", law=Crush(plateau_force=0.5e6, stroke=1.5), z=1.2)]),
+        obstacle=FreeMass(
+            name="obstacle",
+            mass=15_000.0,
+            devices=[Device(name="body", law=Crush(plateau_force=0.5e6, stroke=1.5), z=1.2)],
+        ),
         end_time=0.4,
         acceptance=Acceptance(max_mean_deceleration=7.5 * 9.80665),
     )
 
 
 # --- the study's four coupler models ------------------------------------------------------
-STUDY_ONSETS = {"M2-M3": (3947.8e3, 0.79, 0.0), "M1-M2": (3802.9e3, 1.71, 1.4), "M3-M4": (3791.1e3, 1.80, 0.0),
-                "M4-M5": (3365.7e3, 1.84, 0.0)}
+STUDY_ONSETS = {
+    "M2-M3": (3947.8e3, 0.79, 0.0),
+    "M1-M2": (3802.9e3, 1.71, 1.4),
+    "M3-M4": (3791.1e3, 1.80, 0.0),
+    "M4-M5": (3365.7e3, 1.84, 0.0),
+}
 """The refined coupler's buckling onsets per interface: load (N), pitch and yaw (deg; yaw
 given for M1–M2 only) (reference study)."""
 STUDY_BUCKLING_POINTS = [(math.hypot(math.radians(p), math.radians(y)), f) for f, p, y in STUDY_ONSETS.values()]
@@ -360,25 +393,60 @@ def _reference_model(n: int) -> Scenario:
 
 
 PRESETS: dict[str, tuple[str, Callable[[], Scenario]]] = {
-    "reference-1d": ("the reference study's 8-car EMU at 25 km/h into a rigid wall, four-stage couplers at 4994 kN", reference_1d),
-    "reference-3d": ("the same train in the multibody model: bogies, wheel–rail contact, 3D couplers, weak rear ends", reference_3d),
-    "reference-model-1": ("study Model 1: a coupler whose buckling load falls as it turns (3D, calibrated joints and gap)", lambda: reference_model(1)),
-    "reference-model-2": ("study Model 2: three-stage coupler law (3D, calibrated joints and gap)", lambda: reference_model(2)),
-    "reference-model-3": ("study Model 3: four-stage law at the design buckling load 4994 kN (3D, calibrated joints and gap)", lambda: reference_model(3)),
-    "reference-model-4": ("study Model 4: four-stage law at the car body's plastic onset, 4000 kN (3D, calibrated joints and gap)", lambda: reference_model(4)),
-    **{f"reference-model-{n}-estimates": (f"study Model {n} at the estimates, before the calibration (3D)",
-                                          (lambda n=n: reference_model(n, calibrated=False))) for n in (1, 2, 3, 4)},
+    "reference-1d": (
+        "the reference study's 8-car EMU at 25 km/h into a rigid wall, four-stage couplers at 4994 kN",
+        reference_1d,
+    ),
+    "reference-3d": (
+        "the same train in the multibody model: bogies, wheel–rail contact, 3D couplers, weak rear ends",
+        reference_3d,
+    ),
+    "reference-model-1": (
+        "study Model 1: a coupler whose buckling load falls as it turns (3D, calibrated joints and gap)",
+        lambda: reference_model(1),
+    ),
+    "reference-model-2": (
+        "study Model 2: three-stage coupler law (3D, calibrated joints and gap)",
+        lambda: reference_model(2),
+    ),
+    "reference-model-3": (
+        "study Model 3: four-stage law at the design buckling load 4994 kN (3D, calibrated joints and gap)",
+        lambda: reference_model(3),
+    ),
+    "reference-model-4": (
+        "study Model 4: four-stage law at the car body's plastic onset, 4000 kN (3D, calibrated joints and gap)",
+        lambda: reference_model(4),
+    ),
+    **{
+        f"reference-model-{n}-estimates": (
+            f"study Model {n} at the estimates, before the calibration (3D)",
+            functools.partial(reference_model, n, calibrated=False),
+        )
+        for n in (1, 2, 3, 4)
+    },
     "single-absorber": ("one 50 t mass on a 1500 kN constant-force absorber (oracle: m·v²/2F)", single_absorber),
     "spring-wall": ("one 50 t mass on a linear spring against a wall (oracle: v·√(km), π·√(m/k))", spring_wall),
-    "equal-strength": ("8 × 50 t, every interface 1500 kN rigid–plastic (oracle: only the front crushes)", uniform_chain),
+    "equal-strength": (
+        "8 × 50 t, every interface 1500 kN rigid–plastic (oracle: only the front crushes)",
+        uniform_chain,
+    ),
     "front-3000": ("8 × 50 t, front 3000 kN, couplers 1500 kN, unlimited stroke (oracle: 25 % / 75 %)", front_3000),
-    "stroke-limited": ("8 × 50 t, front and couplers 1500 kN over 0.5 m then a stop (oracle: sequential locking)", stroke_limited),
-    "train-to-train": ("8-car train at 25 km/h into an identical standing unbraked train (oracle: v/2, ¼·M·v²)", train_to_train),
+    "stroke-limited": (
+        "8 × 50 t, front and couplers 1500 kN over 0.5 m then a stop (oracle: sequential locking)",
+        stroke_limited,
+    ),
+    "train-to-train": (
+        "8-car train at 25 km/h into an identical standing unbraked train (oracle: v/2, ¼·M·v²)",
+        train_to_train,
+    ),
     "wagon": ("the reference train at 25 km/h into a free 80 t wagon with buffers", wagon_with_buffers),
     "en15227-1": ("inspired by EN 15227 scenario 1: identical standing unit at 36 km/h (1D)", en15227_1),
     "en15227-2": ("inspired by EN 15227 scenario 2: 80 t wagon with side buffers at 36 km/h (1D)", en15227_2),
     "en15227-3": ("inspired by EN 15227 scenario 3: 15 t deformable obstacle at 110 km/h (1D)", en15227_3),
-    "en15227-1-3d": ("EN 15227 scenario 1 in the multibody model, 40 mm interface offset", lambda: en15227_1("multibody")),
+    "en15227-1-3d": (
+        "EN 15227 scenario 1 in the multibody model, 40 mm interface offset",
+        lambda: en15227_1("multibody"),
+    ),
     "en15227-2-3d": ("EN 15227 scenario 2 in the multibody model", lambda: en15227_2("multibody")),
     "en15227-3-3d": ("EN 15227 scenario 3 in the multibody model", lambda: en15227_3("multibody")),
 }
@@ -391,9 +459,9 @@ def names() -> list[str]:
 def get(name: str) -> Scenario:
     """The preset called ``name``; an unknown name is a ScenarioError suggesting the
     closest one."""
-    try:
-        return PRESETS[name][1]()
-    except KeyError:
+    if name not in PRESETS:
+        # Only the name is looked up here: a KeyError inside a preset's builder is a bug
+        # to see, not an "unknown preset".
         import difflib
 
         close = difflib.get_close_matches(name, PRESETS, n=1)
@@ -401,4 +469,5 @@ def get(name: str) -> Scenario:
         raise ScenarioError(
             f"preset = {name!r}: expected one of {', '.join(PRESETS)}{hint}",
             [{"field": "preset", "value": name, "expected": list(PRESETS)}],
-        ) from None
+        )
+    return PRESETS[name][1]()

@@ -23,9 +23,9 @@ import numpy as np
 
 from . import presets
 from ._io import make_dir, write_bytes_atomic, write_text_atomic
+from .calibration import PREDICTION_METRICS, SEEDS, evaluate
 from .design import check_coupler_matching
 from .run import run
-from .calibration import PREDICTION_METRICS, SEEDS, evaluate
 from .study import MapPoint, car_body_test, ensemble, joint_map, stability
 from .sweep import with_values
 
@@ -99,8 +99,14 @@ def _plots(results: dict[int, Any], test: dict[str, Any]) -> dict[str, bytes]:
                 y = r.channels[f"y:{c.name}"][k] * LATERAL_SCALE
                 yaw = r.channels[f"yaw:{c.name}"][k] * LATERAL_SCALE
                 dx, dy = 0.5 * (length - 1.0) * math.cos(yaw), 0.5 * (length - 1.0) * math.sin(yaw)
-                ax.plot([x - dx, x + dx], [y - dy, y + dy], color=color, lw=4, alpha=0.7,
-                        label=f"{t_view} s" if i == 0 else None)
+                ax.plot(
+                    [x - dx, x + dx],
+                    [y - dy, y + dy],
+                    color=color,
+                    lw=4,
+                    alpha=0.7,
+                    label=f"{t_view} s" if i == 0 else None,
+                )
         ax.set_title(f"Model {n} from above (lateral ×{LATERAL_SCALE:g})")
         ax.set_ylabel(f"lateral ×{LATERAL_SCALE:g}, m")
         ax.legend(fontsize=7, loc="upper left")
@@ -110,7 +116,11 @@ def _plots(results: dict[int, Any], test: dict[str, Any]) -> dict[str, bytes]:
     # The car-body test.
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for end, t in test.items():
-        ax.plot(t.displacement * 1e3, t.force / 1e3, label=f"{end} end: max {t.max_load / 1e3:,.0f} kN, deflects {t.deflects_toward}")
+        ax.plot(
+            t.displacement * 1e3,
+            t.force / 1e3,
+            label=f"{end} end: max {t.max_load / 1e3:,.0f} kN, deflects {t.deflects_toward}",
+        )
     ax.set_xlabel("crush of the end, mm")
     ax.set_ylabel("load, kN")
     ax.set_title("quasi-static car-body test (intermediate car)")
@@ -138,13 +148,20 @@ def _model_numbers(r: Any) -> dict[str, Any]:
         bogies[b] = max(bogies.get(b, -1.0), max(w["max_lift"]))
     return {
         "couplers": [
-            {"name": c["name"], "max_force": c["max_force"], "max_interface_load": _interface_load(r, c["name"]),
-             "onset": c["buckling_onset"],
-             "pitch_max_deg": math.degrees(c["pitch_max"]), "yaw_max_deg": math.degrees(c["yaw_max"])}
+            {
+                "name": c["name"],
+                "max_force": c["max_force"],
+                "max_interface_load": _interface_load(r, c["name"]),
+                "onset": c["buckling_onset"],
+                "pitch_max_deg": math.degrees(c["pitch_max"]),
+                "yaw_max_deg": math.degrees(c["yaw_max"]),
+            }
             for c in sm["couplers"]
         ],
-        "cars": [{"name": c["name"], "lateral_buckling": c["lateral_buckling"], "underframe_crush": c["underframe_crush"]}
-                 for c in sm["cars"]],
+        "cars": [
+            {"name": c["name"], "lateral_buckling": c["lateral_buckling"], "underframe_crush": c["underframe_crush"]}
+            for c in sm["cars"]
+        ],
         "bogie_lift": bogies,
         "wheelset_lateral": {w["name"]: w["max_lateral"] for w in sm["wheelsets"]},
         "derailed": sm["derailed_wheelsets"],
@@ -158,15 +175,24 @@ def _findings(numbers: dict[int, Any], matching: Any, points: list[MapPoint], en
     out = []
     derailing = [n for n, m in numbers.items() if m["derailed"]]
     out.append(
-        "Models that derail: " + (", ".join(f"Model {n} ({len(numbers[n]['derailed'])} wheelsets)" for n in derailing) or "none")
+        "Models that derail: "
+        + (", ".join(f"Model {n} ({len(numbers[n]['derailed'])} wheelsets)" for n in derailing) or "none")
         + "."
     )
     saw = [n for n, m in numbers.items() if m["sawtooth"]["detected"]]
-    out.append("Sawtooth buckling: " + (", ".join(f"Model {n} (cars {', '.join(numbers[n]['sawtooth']['cars'])})" for n in saw) or "none") + ".")
+    out.append(
+        "Sawtooth buckling: "
+        + (", ".join(f"Model {n} (cars {', '.join(numbers[n]['sawtooth']['cars'])})" for n in saw) or "none")
+        + "."
+    )
     worst = {n: max(c["lateral_buckling"] for c in m["cars"]) for n, m in numbers.items()}
-    out.append("Largest lateral buckling of a car: " + ", ".join(f"Model {n} {v * 1e3:.1f} mm" for n, v in worst.items()) + ".")
+    out.append(
+        "Largest lateral buckling of a car: " + ", ".join(f"Model {n} {v * 1e3:.1f} mm" for n, v in worst.items()) + "."
+    )
     if worst.get(3, 0) > 0 and 2 in worst:
-        out.append(f"Model 2 against Model 3: {worst[2] / worst[3]:.2f}× the lateral buckling (the study found Model 2 worse).")
+        out.append(
+            f"Model 2 against Model 3: {worst[2] / worst[3]:.2f}× the lateral buckling (the study found Model 2 worse)."
+        )
     onsets = [e.plastic_onset for c in matching.couplers for e in c.ends if e.plastic_onset]
     if onsets:
         lo = min(onsets)
@@ -180,13 +206,14 @@ def _findings(numbers: dict[int, Any], matching: Any, points: list[MapPoint], en
         )
     m1 = [c["onset"]["force"] for c in numbers[1]["couplers"] if c["onset"]]
     if m1:
-        out.append(f"Model 1's couplers buckle at {min(m1) / 1e3:,.0f}–{max(m1) / 1e3:,.0f} kN, below the 4994 kN design value.")
+        out.append(
+            f"Model 1's couplers buckle at {min(m1) / 1e3:,.0f}–{max(m1) / 1e3:,.0f} kN, below the 4994 kN design value."
+        )
     kinked = [c for c in matching.couplers if c.kink is not None and c.check_force is not None]
     if kinked:
         c = min(kinked, key=lambda c: c.kink.critical_load / c.check_force)
         k = c.kink
-        verdict = ("the coupler kinks unless the car bodies meet first" if c.kinks else
-                   "the coupler stays straight")
+        verdict = "the coupler kinks unless the car bodies meet first" if c.kinks else "the coupler stays straight"
         out.append(
             f"Kink check (Model 3's train, {c.name}): a {k.length:g} m coupler whose yaw joints have "
             f"{k.joint_stiffness / 1e6:g} MN·m/rad holds straight up to {k.critical_load / 1e3:,.0f} kN with the car "
@@ -195,17 +222,22 @@ def _findings(numbers: dict[int, Any], matching: Any, points: list[MapPoint], en
         )
     onset_pitch = [abs(c["onset"]["pitch_deg"]) for m in numbers.values() for c in m["couplers"] if c["onset"]]
     if onset_pitch:
-        line = (f"Coupler pitch at buckling onset: {min(onset_pitch):.2f}–{max(onset_pitch):.2f}° over the models "
-                "(the study's refined coupler: 0.79–1.84°).")
+        line = (
+            f"Coupler pitch at buckling onset: {min(onset_pitch):.2f}–{max(onset_pitch):.2f}° over the models "
+            "(the study's refined coupler: 0.79–1.84°)."
+        )
         pk = [c for c in kinked if c.pitch_kink is not None]
         if pk:
             c = min(pk, key=lambda c: c.pitch_kink.critical_load)
-            line += (f" Up and down the coupler kinks above {c.pitch_kink.critical_load / 1e3:,.0f} kN (pitch joints "
-                     f"{c.pitch_kink.joint_stiffness / 1e6:g} MN·m/rad against the bogies' vertical suspensions), so it "
-                     "pitches until its stop holds it: that, not the car bodies' dive under deceleration, sets the pitch.")
+            line += (
+                f" Up and down the coupler kinks above {c.pitch_kink.critical_load / 1e3:,.0f} kN (pitch joints "
+                f"{c.pitch_kink.joint_stiffness / 1e6:g} MN·m/rad against the bogies' vertical suspensions), so it "
+                "pitches until its stop holds it: that, not the car bodies' dive under deceleration, sets the pitch."
+            )
         out.append(line)
-    n_max, load = max(((n, max(c["max_interface_load"] for c in m["couplers"])) for n, m in numbers.items()),
-                      key=lambda t: t[1])
+    n_max, load = max(
+        ((n, max(c["max_interface_load"] for c in m["couplers"])) for n, m in numbers.items()), key=lambda t: t[1]
+    )
     if load > 1.001 * end_capacity:
         out.append(
             f"Interface load: once the car bodies meet, an interface carries up to {load / 1e3:,.0f} kN (Model {n_max}, "
@@ -214,13 +246,16 @@ def _findings(numbers: dict[int, Any], matching: Any, points: list[MapPoint], en
             "structures, not through them."
         )
     else:
-        out.append(f"Interface load: at most {load / 1e3:,.0f} kN (Model {n_max}), within the {end_capacity / 1e3:,.0f} kN "
-                   "the car-body test's weaker end carries.")
+        out.append(
+            f"Interface load: at most {load / 1e3:,.0f} kN (Model {n_max}), within the {end_capacity / 1e3:,.0f} kN "
+            "the car-body test's weaker end carries."
+        )
     out.extend(_map_findings(points))
     out.append(
         "Design recommendation (the study's rules, checked on these inputs): keep each coupler's actual buckling load "
         "below the load at which the car body starts to deform plastically, and make both sides of every car-body end "
-        "equally strong." + ("" if matching.ok else " This train breaks them: " + "; ".join(matching.couplers[0].advice) + ".")
+        "equally strong."
+        + ("" if matching.ok else " This train breaks them: " + "; ".join(matching.couplers[0].advice) + ".")
     )
     return out
 
@@ -228,12 +263,12 @@ def _findings(numbers: dict[int, Any], matching: Any, points: list[MapPoint], en
 FIGURE_CAPTIONS = {
     "coupler_forces.png": "Coupler forces against time, every interface, one panel per model.",
     "wheel_lift.png": "EN 15227 wheel lift of every wheel while it is on its rail, one panel per model; the dashed "
-                      "line is the 21 mm limit (75 % of the flange height). A derailed wheel's lift stops counting.",
+    "line is the 21 mm limit (75 % of the flange height). A derailed wheel's lift stops counting.",
     "plan_view.png": "The train from above at 0.3 s and 0.6 s, car bodies as bars; the lateral axis is magnified "
-                     f"{LATERAL_SCALE:g} times, the same for every model, so a train in line looks in line.",
+    f"{LATERAL_SCALE:g} times, the same for every model, so a train in line looks in line.",
     "energy.png": "Kinetic, stored and dissipated energy of the whole train against time, one panel per model.",
     "car_body_test.png": "The quasi-static car-body test of an intermediate car: load on the mounting base against "
-                         "the end's crush, each end, and which way it deflects.",
+    "the end's crush, each end, and which way it deflects.",
 }
 """What each figure of the report shows (its caption)."""
 
@@ -258,73 +293,179 @@ def _calibration_findings(calibrated: dict[str, Any], predicted: dict[str, Any],
     out = []
     fitted = ", ".join(f"{k} = {v:g}" for k, v in presets.CALIBRATED.items())
     holds = all(t["residual"] == 0 for t in calibrated["targets"] if isinstance(t["target"], bool))
-    out.append(f"Calibrated on the study's Models 3 and 4 ({fitted}): every yes/no target "
-               + ("holds for every seed" if holds else "does not hold for every seed") + "; the lengths' residuals are "
-               + ", ".join(f"{t['preset'].split('-')[-1]}:{t['metric']} {t['residual']:+.2f}" for t in calibrated["targets"]
-                           if not isinstance(t["target"], bool)) + " (mean log(obtained/target)).")
+    out.append(
+        f"Calibrated on the study's Models 3 and 4 ({fitted}): every yes/no target "
+        + ("holds for every seed" if holds else "does not hold for every seed")
+        + "; the lengths' residuals are "
+        + ", ".join(
+            f"{t['preset'].split('-')[-1]}:{t['metric']} {t['residual']:+.2f}"
+            for t in calibrated["targets"]
+            if not isinstance(t["target"], bool)
+        )
+        + " (mean log(obtained/target))."
+    )
     words = []
     for t in predicted["targets"]:
         if t["metric"] == "cars[M2].derailed":
             n = t["preset"].split("-")[-1]
             got = {bool(g) for g in t["obtained"] if g is not None}
-            words.append(f"Model {n} " + ("derails" if got == {True} else "stays on the rails" if got == {False}
-                                           else "derails for some seeds only"))
+            words.append(
+                f"Model {n} "
+                + (
+                    "derails"
+                    if got == {True}
+                    else "stays on the rails"
+                    if got == {False}
+                    else "derails for some seeds only"
+                )
+            )
     out.append("Predicted, nothing changed (seeds " + _seeds() + "): " + "; ".join(words) + ".")
     for e in ens:
-        out.append(f"Ensemble, Model {e.model}: P(derailment) {e.p_derailment:.2f} (95 % {e.ci95[0]:.2f}–{e.ci95[1]:.2f}, "
-                   f"{e.runs} runs, {e.failed} failed); M2 lateral buckling median {e.m2_buckling_median * 1e3:.0f} mm "
-                   f"(90 % {e.m2_buckling_band[0] * 1e3:.0f}–{e.m2_buckling_band[1] * 1e3:.0f} mm); P(sawtooth) "
-                   f"{e.p_sawtooth:.2f}; most influential input {max(e.influence, key=lambda k: abs(e.influence[k]))}.")
+        out.append(
+            f"Ensemble, Model {e.model}: P(derailment) {e.p_derailment:.2f} (95 % {e.ci95[0]:.2f}–{e.ci95[1]:.2f}, "
+            f"{e.runs} runs, {e.failed} failed); M2 lateral buckling median {e.m2_buckling_median * 1e3:.0f} mm "
+            f"(90 % {e.m2_buckling_band[0] * 1e3:.0f}–{e.m2_buckling_band[1] * 1e3:.0f} mm); P(sawtooth) "
+            f"{e.p_sawtooth:.2f}; most influential input {max(e.influence, key=lambda k: abs(e.influence[k]))}."
+        )
     return out
 
 
-def _calibration_html(calibrated: dict[str, Any], predicted: dict[str, Any], ens: list[Any], margins: dict[int, Any],
-                      matching: Any) -> list[str]:
-    parts = ["<h2>Calibration and prediction</h2>",
-             "<p><b>Calibrated</b>: fitted to the study's Models 3 and 4 by <code>railcrash calibrate</code>, the only "
-             "inputs fitted being " + ", ".join(f"<code>{html.escape(k)}</code> = {v:g}" for k, v in presets.CALIBRATED.items())
-             + f" (SI). Every row is evaluated for seeds of {_seeds()} on M2.</p>"]
-    parts.append(_table(["calibrated", "target", "obtained (per seed)", "residual", "source"],
-                        [[f"{t['preset']} {t['metric']}", _value(t["target"]), ", ".join(_value(g) for g in t["obtained"]),
-                          f"{t['residual']:+.3f}", t["source"]] for t in calibrated["targets"]]))
-    parts.append("<p>Not modelled: the vertical deformation of M2's underframe floor against its side beam (84 / 50 mm "
-                 "in the study): railcrash's car bodies are rigid.</p>")
-    parts.append("<p><b>Predicted</b>: Models 1 and 2 with nothing changed; the study's words for them are the test.</p>")
-    parts.append(_table(["predicted", "obtained (per seed)"],
-                        [[f"{t['preset']} {t['metric']}", ", ".join(_value(g) for g in t["obtained"])]
-                         for t in predicted["targets"]]))
+def _calibration_html(
+    calibrated: dict[str, Any], predicted: dict[str, Any], ens: list[Any], margins: dict[int, Any], matching: Any
+) -> list[str]:
+    parts = [
+        "<h2>Calibration and prediction</h2>",
+        "<p><b>Calibrated</b>: fitted to the study's Models 3 and 4 by <code>railcrash calibrate</code>, the only "
+        "inputs fitted being "
+        + ", ".join(f"<code>{html.escape(k)}</code> = {v:g}" for k, v in presets.CALIBRATED.items())
+        + f" (SI). Every row is evaluated for seeds of {_seeds()} on M2.</p>",
+    ]
+    parts.append(
+        _table(
+            ["calibrated", "target", "obtained (per seed)", "residual", "source"],
+            [
+                [
+                    f"{t['preset']} {t['metric']}",
+                    _value(t["target"]),
+                    ", ".join(_value(g) for g in t["obtained"]),
+                    f"{t['residual']:+.3f}",
+                    t["source"],
+                ]
+                for t in calibrated["targets"]
+            ],
+        )
+    )
+    parts.append(
+        "<p>Not modelled: the vertical deformation of M2's underframe floor against its side beam (84 / 50 mm "
+        "in the study): railcrash's car bodies are rigid.</p>"
+    )
+    parts.append(
+        "<p><b>Predicted</b>: Models 1 and 2 with nothing changed; the study's words for them are the test.</p>"
+    )
+    parts.append(
+        _table(
+            ["predicted", "obtained (per seed)"],
+            [
+                [f"{t['preset']} {t['metric']}", ", ".join(_value(g) for g in t["obtained"])]
+                for t in predicted["targets"]
+            ],
+        )
+    )
     if ens:
-        parts.append("<p><b>Ensemble</b>: each model over the documented uncertainty (<code>railcrash.study.Uncertainty</code>: "
-                     "every car's offset and yaw, the weak side's strength, the joint spring and the end gap over the "
-                     "calibration's bands). The sawtooth verdict's 50 mm threshold (<code>criteria.buckled_offset</code>) sits "
-                     "on Model 4's 51 mm target, so it is given as a probability.</p>")
-        parts.append(_table(["model", "runs", "failed", "P(derailment)", "95 % interval", "M2 buckling median mm",
-                             "90 % band mm", "P(sawtooth)"] + [f"ρ {k}" for k in ens[0].influence],
-                            [[e.model, e.runs, e.failed, f"{e.p_derailment:.2f}", f"{e.ci95[0]:.2f}–{e.ci95[1]:.2f}",
-                              f"{e.m2_buckling_median * 1e3:.0f}",
-                              f"{e.m2_buckling_band[0] * 1e3:.0f}–{e.m2_buckling_band[1] * 1e3:.0f}", f"{e.p_sawtooth:.2f}"]
-                             + [f"{v:+.2f}" for v in e.influence.values()] for e in ens]))
-    rows = [[c.name, f"{c.check_force / 1e3:,.0f}", f"{c.kink.critical_load / 1e3:,.0f}",
-             f"{c.kink.critical_load / c.check_force:.2f}", f"{c.pitch_kink.critical_load / 1e3:,.0f}"]
-            for c in matching.couplers if c.kink is not None and c.check_force]
+        parts.append(
+            "<p><b>Ensemble</b>: each model over the documented uncertainty (<code>railcrash.study.Uncertainty</code>: "
+            "every car's offset and yaw, the weak side's strength, the joint spring and the end gap over the "
+            "calibration's bands). The sawtooth verdict's 50 mm threshold (<code>criteria.buckled_offset</code>) sits "
+            "on Model 4's 51 mm target, so it is given as a probability.</p>"
+        )
+        parts.append(
+            _table(
+                [
+                    "model",
+                    "runs",
+                    "failed",
+                    "P(derailment)",
+                    "95 % interval",
+                    "M2 buckling median mm",
+                    "90 % band mm",
+                    "P(sawtooth)",
+                ]
+                + [f"ρ {k}" for k in ens[0].influence],
+                [
+                    [
+                        e.model,
+                        e.runs,
+                        e.failed,
+                        f"{e.p_derailment:.2f}",
+                        f"{e.ci95[0]:.2f}–{e.ci95[1]:.2f}",
+                        f"{e.m2_buckling_median * 1e3:.0f}",
+                        f"{e.m2_buckling_band[0] * 1e3:.0f}–{e.m2_buckling_band[1] * 1e3:.0f}",
+                        f"{e.p_sawtooth:.2f}",
+                    ]
+                    + [f"{v:+.2f}" for v in e.influence.values()]
+                    for e in ens
+                ],
+            )
+        )
+    rows = [
+        [
+            c.name,
+            f"{c.check_force / 1e3:,.0f}",
+            f"{c.kink.critical_load / 1e3:,.0f}",
+            f"{c.kink.critical_load / c.check_force:.2f}",
+            f"{c.pitch_kink.critical_load / 1e3:,.0f}",
+        ]
+        for c in matching.couplers
+        if c.kink is not None and c.check_force
+    ]
     if rows:
-        parts.append("<p><b>Static stability margins</b> (Model 3's train; two neighbouring cars, "
-                     "<code>railcrash.design.kink_check</code>): the coupler's kink load against the force it must carry. "
-                     "A margin below 1: the bar kinks unless the car bodies meet first.</p>")
-        parts.append(_table(["coupler", "force kN", "kink load sideways kN", "margin", "kink load up and down kN"], rows))
+        parts.append(
+            "<p><b>Static stability margins</b> (Model 3's train; two neighbouring cars, "
+            "<code>railcrash.design.kink_check</code>): the coupler's kink load against the force it must carry. "
+            "A margin below 1: the bar kinks unless the car bodies meet first.</p>"
+        )
+        parts.append(
+            _table(["coupler", "force kN", "kink load sideways kN", "margin", "kink load up and down kN"], rows)
+        )
     if margins:
-        parts.append(f"<p><b>Linearised stability at {STABILITY_TIME:g} s</b> (<code>railcrash.study.stability</code>: the "
-                     "train's tangent stiffness and damping from its own force elements, the growing modes with their "
-                     "modal damping). Per model, the fastest growing sideways mode of the car bodies (the sawtooth) and "
-                     "the coupler where it acts most.</p>")
+        parts.append(
+            f"<p><b>Linearised stability at {STABILITY_TIME:g} s</b> (<code>railcrash.study.stability</code>: the "
+            "train's tangent stiffness and damping from its own force elements, the growing modes with their "
+            "modal damping). Per model, the fastest growing sideways mode of the car bodies (the sawtooth) and "
+            "the coupler where it acts most.</p>"
+        )
         rows = []
         for n, st in margins.items():
             i = max(st.interfaces, key=lambda x: x.growth_rate)
-            rows.append([n, f"{st.sawtooth_rate:.1f}", f"{st.vertical_rate:.0f}", i.name, f"{i.force / 1e3:,.0f}",
-                         f"{i.kink_load / 1e3:,.0f}", f"{i.margin:.2f}", f"{i.growth_rate:.1f}",
-                         "–" if math.isinf(i.time_to_stop) else f"{i.time_to_stop:.3f}"])
-        parts.append(_table(["model", "sawtooth λ 1/s", "vertical λ 1/s", "coupler", "force kN", "kink load kN", "margin",
-                             "λ there 1/s", "1 mm to the lateral stop s"], rows))
+            rows.append(
+                [
+                    n,
+                    f"{st.sawtooth_rate:.1f}",
+                    f"{st.vertical_rate:.0f}",
+                    i.name,
+                    f"{i.force / 1e3:,.0f}",
+                    f"{i.kink_load / 1e3:,.0f}",
+                    f"{i.margin:.2f}",
+                    f"{i.growth_rate:.1f}",
+                    "–" if math.isinf(i.time_to_stop) else f"{i.time_to_stop:.3f}",
+                ]
+            )
+        parts.append(
+            _table(
+                [
+                    "model",
+                    "sawtooth λ 1/s",
+                    "vertical λ 1/s",
+                    "coupler",
+                    "force kN",
+                    "kink load kN",
+                    "margin",
+                    "λ there 1/s",
+                    "1 mm to the lateral stop s",
+                ],
+                rows,
+            )
+        )
     return parts
 
 
@@ -335,19 +476,38 @@ def _study_beside(numbers: dict[int, Any], test: dict[str, Any]) -> list[str]:
     for name, (load, pitch, yaw) in presets.STUDY_ONSETS.items():
         c = m1.get(name)
         got = c and c["onset"]
-        rows.append([f"Model 1 {name} buckling onset",
-                     f"{load / 1e3:,.0f} kN at {pitch:.2f}° pitch" + (f", {yaw:.1f}° yaw" if yaw else ""),
-                     "no onset" if not got else f"{got['force'] / 1e3:,.0f} kN at {abs(got['pitch_deg']):.2f}° pitch, "
-                                                f"{abs(got['yaw_deg']):.2f}° yaw"])
+        rows.append(
+            [
+                f"Model 1 {name} buckling onset",
+                f"{load / 1e3:,.0f} kN at {pitch:.2f}° pitch" + (f", {yaw:.1f}° yaw" if yaw else ""),
+                "no onset"
+                if not got
+                else f"{got['force'] / 1e3:,.0f} kN at {abs(got['pitch_deg']):.2f}° pitch, "
+                f"{abs(got['yaw_deg']):.2f}° yaw",
+            ]
+        )
     worst = max(m1.values(), key=lambda c: c["max_force"])
-    rows.append(["Model 1 largest coupler force", "3,803 kN (M1-M2's actual buckling load)",
-                 f"{worst['max_force'] / 1e3:,.0f} kN ({worst['name']})"])
+    rows.append(
+        [
+            "Model 1 largest coupler force",
+            "3,803 kN (M1-M2's actual buckling load)",
+            f"{worst['max_force'] / 1e3:,.0f} kN ({worst['name']})",
+        ]
+    )
     for end, study in (("front", 8246e3), ("rear", 7643e3)):
         if end in test:
-            rows.append([f"car-body test, {end} end's largest load", f"{study / 1e3:,.0f} kN",
-                         f"{test[end].max_load / 1e3:,.0f} kN (calibrated to it)"])
-    return ["<p><b>The study's published numbers beside railcrash's</b> (docs/REFERENCE_STUDY.md; the calibration's "
-            "targets are in the table above).</p>", _table(["quantity", "the study", "railcrash"], rows)]
+            rows.append(
+                [
+                    f"car-body test, {end} end's largest load",
+                    f"{study / 1e3:,.0f} kN",
+                    f"{test[end].max_load / 1e3:,.0f} kN (calibrated to it)",
+                ]
+            )
+    return [
+        "<p><b>The study's published numbers beside railcrash's</b> (docs/REFERENCE_STUDY.md; the calibration's "
+        "targets are in the table above).</p>",
+        _table(["quantity", "the study", "railcrash"], rows),
+    ]
 
 
 def _gap(g: float | None) -> str:
@@ -366,8 +526,9 @@ def _study_like(points: list[MapPoint], gap: float | None) -> list[float]:
     for k in sorted({k for _, k, _ in at}):
         seeds = sorted({sd for n, kk, sd in at if kk == k})
         p = {(n, sd): at[(n, k, sd)] for n in (1, 2, 3, 4) for sd in seeds}
-        if all(any(w.startswith(second) for w in p[(n, sd)].derailed_wheelsets) for n in (2, 3) for sd in seeds) and \
-                all(p[(n, sd)].derailed == 0 for n in (1, 4) for sd in seeds):
+        if all(
+            any(w.startswith(second) for w in p[(n, sd)].derailed_wheelsets) for n in (2, 3) for sd in seeds
+        ) and all(p[(n, sd)].derailed == 0 for n in (1, 4) for sd in seeds):
             out.append(k)
     return out
 
@@ -382,17 +543,33 @@ def _map_findings(points: list[MapPoint]) -> list[str]:
         where = "car bodies never meeting" if gap is None else f"car bodies meeting after {gap:g} m"
         study = _study_like(points, gap)
         derailing = sorted({p.model for p in mine if p.derailed})
-        split = [k for k in sorted({p.joint_stiffness for p in mine})
-                 if len({p.derailed > 0 for p in mine if p.joint_stiffness == k and p.model in (2, 3)}) > 1]
-        line = (f"Joint map, {where}: models that derail somewhere: {', '.join(map(str, derailing)) or 'none'}; "
-                + (f"Models 2 and 3 derail the second car and Models 1 and 4 nothing, for either seed sign, at joint "
-                   f"springs {', '.join(f'{k / 1e6:g}' for k in study)} MN·m/rad" if study
-                   else "no joint spring gives the study's split (Models 2 and 3 derail, 1 and 4 do not)")
-                + (f"; the outcome depends on the seed at {', '.join(f'{k / 1e6:g}' for k in split)} MN·m/rad" if split else "")
-                + f". Largest Y/Q {max((p.max_y_over_q for p in mine if not p.error), default=math.nan):.2f}, wheel "
-                f"lift {max((p.max_wheel_lift for p in mine if not p.error), default=math.nan) * 1e3:.0f} mm"
-                + (f"; {sum(1 for p in mine if p.error)} runs stopped ({next(p.error for p in mine if p.error)[:120]})"
-                   if any(p.error for p in mine) else "") + ".")
+        split = [
+            k
+            for k in sorted({p.joint_stiffness for p in mine})
+            if len({p.derailed > 0 for p in mine if p.joint_stiffness == k and p.model in (2, 3)}) > 1
+        ]
+        line = (
+            f"Joint map, {where}: models that derail somewhere: {', '.join(map(str, derailing)) or 'none'}; "
+            + (
+                f"Models 2 and 3 derail the second car and Models 1 and 4 nothing, for either seed sign, at joint "
+                f"springs {', '.join(f'{k / 1e6:g}' for k in study)} MN·m/rad"
+                if study
+                else "no joint spring gives the study's split (Models 2 and 3 derail, 1 and 4 do not)"
+            )
+            + (
+                f"; the outcome depends on the seed at {', '.join(f'{k / 1e6:g}' for k in split)} MN·m/rad"
+                if split
+                else ""
+            )
+            + f". Largest Y/Q {max((p.max_y_over_q for p in mine if not p.error), default=math.nan):.2f}, wheel "
+            f"lift {max((p.max_wheel_lift for p in mine if not p.error), default=math.nan) * 1e3:.0f} mm"
+            + (
+                f"; {sum(1 for p in mine if p.error)} runs stopped ({next(p.error for p in mine if p.error)[:120]})"
+                if any(p.error for p in mine)
+                else ""
+            )
+            + "."
+        )
         out.append(line)
     return out
 
@@ -414,16 +591,26 @@ def _map_tables(points: list[MapPoint]) -> list[str]:
                     if p.error:
                         cell.append("E")
                         continue
-                    cell.append(f"{p.lateral_buckling * 1e3:.0f}" + (" S" if p.sawtooth else "")
-                                + (f" D{p.derailed}" if p.derailed else ""))
-                row.append(" | ".join(cell) + (" K" if at[(n, k, g, seeds[0])].kink_load < at[(n, k, g, seeds[0])].check_force else ""))
+                    cell.append(
+                        f"{p.lateral_buckling * 1e3:.0f}"
+                        + (" S" if p.sawtooth else "")
+                        + (f" D{p.derailed}" if p.derailed else "")
+                    )
+                row.append(
+                    " | ".join(cell)
+                    + (" K" if at[(n, k, g, seeds[0])].kink_load < at[(n, k, g, seeds[0])].check_force else "")
+                )
             rows.append(row)
         parts.append(_table(["model", "yaw joint MN·m/rad"] + [f"end gap {_gap(g)}" for g in gaps], rows))
     return parts
 
 
 def _at_cells(a: dict[str, float]) -> list[str]:
-    return [f"{a['crush_left'] * 1e3:.1f} / {a['crush_right'] * 1e3:.1f}", f"{a['turn'] * 1e3:.1f}", f"{a['hinge_swing'] * 1e3:.1f}"]
+    return [
+        f"{a['crush_left'] * 1e3:.1f} / {a['crush_right'] * 1e3:.1f}",
+        f"{a['turn'] * 1e3:.1f}",
+        f"{a['hinge_swing'] * 1e3:.1f}",
+    ]
 
 
 def _table(headers: list[str], rows: list[list[Any]]) -> str:
@@ -432,11 +619,22 @@ def _table(headers: list[str], rows: list[list[Any]]) -> str:
     return f"<table><tr>{head}</tr>{body}</table>"
 
 
-def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], figs: dict[str, bytes], matching: Any,
-          points: list[MapPoint], wall: float, values: dict[str, float],
-          calibration: tuple[dict[str, Any], dict[str, Any], list[Any], dict[int, Any]] | None = None) -> str:
-    changed = ("the presets' documented estimates" if not values else
-               "the presets with " + ", ".join(f"{html.escape(k)} = {v:g}" for k, v in values.items()))
+def _html(
+    numbers: dict[int, Any],
+    test: dict[str, Any],
+    findings: list[str],
+    figs: dict[str, bytes],
+    matching: Any,
+    points: list[MapPoint],
+    wall: float,
+    values: dict[str, float],
+    calibration: tuple[dict[str, Any], dict[str, Any], list[Any], dict[int, Any]] | None = None,
+) -> str:
+    changed = (
+        "the presets' documented estimates"
+        if not values
+        else "the presets with " + ", ".join(f"{html.escape(k)} = {v:g}" for k, v in values.items())
+    )
     parts = [
         "<!doctype html><html><head><meta charset='utf-8'><title>railcrash: reference study</title>",
         "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse;margin:8px 0}"
@@ -451,21 +649,44 @@ def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], fi
         parts.extend(_study_beside(numbers, test))
     for n, m in numbers.items():
         parts.append(f"<h2>Model {n}: {MODELS[n]}</h2>")
-        parts.append(_table(
-            ["coupler", "peak force kN", "interface load kN", "onset force kN", "pitch at onset °", "yaw at onset °"],
-            [[c["name"], f"{c['max_force'] / 1e3:,.0f}", f"{c['max_interface_load'] / 1e3:,.0f}",
-              "-" if not c["onset"] else f"{c['onset']['force'] / 1e3:,.0f}",
-              "-" if not c["onset"] else f"{c['onset']['pitch_deg']:.2f}",
-              "-" if not c["onset"] else f"{c['onset']['yaw_deg']:.2f}"] for c in m["couplers"]],
-        ))
-        parts.append(_table(
-            ["car", "lateral buckling mm", "front crush L/R mm", "rear crush L/R mm", "vertical F/R mm"],
-            [[c["name"], f"{c['lateral_buckling'] * 1e3:.1f}",
-              f"{c['underframe_crush']['front_left'] * 1e3:.1f} / {c['underframe_crush']['front_right'] * 1e3:.1f}",
-              f"{c['underframe_crush']['rear_left'] * 1e3:.1f} / {c['underframe_crush']['rear_right'] * 1e3:.1f}",
-              f"{c['underframe_crush']['front_vertical'] * 1e3:.1f} / {c['underframe_crush']['rear_vertical'] * 1e3:.1f}"]
-             for c in m["cars"]],
-        ))
+        parts.append(
+            _table(
+                [
+                    "coupler",
+                    "peak force kN",
+                    "interface load kN",
+                    "onset force kN",
+                    "pitch at onset °",
+                    "yaw at onset °",
+                ],
+                [
+                    [
+                        c["name"],
+                        f"{c['max_force'] / 1e3:,.0f}",
+                        f"{c['max_interface_load'] / 1e3:,.0f}",
+                        "-" if not c["onset"] else f"{c['onset']['force'] / 1e3:,.0f}",
+                        "-" if not c["onset"] else f"{c['onset']['pitch_deg']:.2f}",
+                        "-" if not c["onset"] else f"{c['onset']['yaw_deg']:.2f}",
+                    ]
+                    for c in m["couplers"]
+                ],
+            )
+        )
+        parts.append(
+            _table(
+                ["car", "lateral buckling mm", "front crush L/R mm", "rear crush L/R mm", "vertical F/R mm"],
+                [
+                    [
+                        c["name"],
+                        f"{c['lateral_buckling'] * 1e3:.1f}",
+                        f"{c['underframe_crush']['front_left'] * 1e3:.1f} / {c['underframe_crush']['front_right'] * 1e3:.1f}",
+                        f"{c['underframe_crush']['rear_left'] * 1e3:.1f} / {c['underframe_crush']['rear_right'] * 1e3:.1f}",
+                        f"{c['underframe_crush']['front_vertical'] * 1e3:.1f} / {c['underframe_crush']['rear_vertical'] * 1e3:.1f}",
+                    ]
+                    for c in m["cars"]
+                ],
+            )
+        )
         limit = m["wheel_lift_limit"]
         # Rows that are all zero to the table's precision are folded into one line.
         lifts = {b: v for b, v in m["bogie_lift"].items() if round(v * 1e3, 2) != 0}
@@ -478,17 +699,23 @@ def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], fi
         if len(lat) < len(m["wheelset_lateral"]):
             rows.append([f"{len(m['wheelset_lateral']) - len(lat)} other wheelsets", "0.00"])
         parts.append(_table(["wheelset", "largest lateral mm"], rows))
-        parts.append(f"<p>Derailed wheelsets: {html.escape(', '.join(m['derailed']) or 'none')}. "
-                     f"Sawtooth: {'yes' if m['sawtooth']['detected'] else 'no'}. "
-                     f"Energy balance error {m['energy_balance_error'] * 100:.4f} %.</p>")
+        parts.append(
+            f"<p>Derailed wheelsets: {html.escape(', '.join(m['derailed']) or 'none')}. "
+            f"Sawtooth: {'yes' if m['sawtooth']['detected'] else 'no'}. "
+            f"Energy balance error {m['energy_balance_error'] * 100:.4f} %.</p>"
+        )
     parts.append("<h2>Car-body test</h2>")
     loads = (4.0e6, 4.994e6)
-    parts.append(_table(
-        ["end", "maximum load kN", "deflects toward"]
-        + [f"{h} at {f / 1e3:,.0f} kN" for f in loads for h in ("crush L/R mm", "turn mrad", "hinge swing mm")],
-        [[e, f"{t.max_load / 1e3:,.0f}", t.deflects_toward]
-         + [v for f in loads for v in _at_cells(t.at(f))] for e, t in test.items()],
-    ))
+    parts.append(
+        _table(
+            ["end", "maximum load kN", "deflects toward"]
+            + [f"{h} at {f / 1e3:,.0f} kN" for f in loads for h in ("crush L/R mm", "turn mrad", "hinge swing mm")],
+            [
+                [e, f"{t.max_load / 1e3:,.0f}", t.deflects_toward] + [v for f in loads for v in _at_cells(t.at(f))]
+                for e, t in test.items()
+            ],
+        )
+    )
     parts.append(
         "<h2>Joint map</h2><p>Two unknowns decide the lateral outcome: the coupler joints' yaw spring k (a coupler "
         "of length L under compression P kinks between its joints once P passes 2k/L plus what the car ends' "
@@ -503,13 +730,17 @@ def _html(numbers: dict[int, Any], test: dict[str, Any], findings: list[str], fi
     for name, png in figs.items():
         data = base64.b64encode(png).decode()
         caption = FIGURE_CAPTIONS.get(name, "")
-        parts.append(f"<h3>{html.escape(name)}</h3><img style='max-width:100%' src='data:image/png;base64,{data}'>"
-                     f"<p><i>{html.escape(caption)}</i></p>")
+        parts.append(
+            f"<h3>{html.escape(name)}</h3><img style='max-width:100%' src='data:image/png;base64,{data}'>"
+            f"<p><i>{html.escape(caption)}</i></p>"
+        )
     parts.append("</body></html>")
     return "\n".join(parts)
 
 
-def reference_study(out_dir: str | Path, values: dict[str, float] | None = None, ensemble_runs: int = 100) -> dict[str, Any]:
+def reference_study(
+    out_dir: str | Path, values: dict[str, float] | None = None, ensemble_runs: int = 100
+) -> dict[str, Any]:
     """Run the four models and the car-body test, with the field paths in ``values`` set
     in every model (``railcrash.sweep.with_values``: e.g. ``vehicle.car_end.lateral_pivot``,
     ``interfaces.end_gap``), the calibration's targets and the predictions, and an ensemble
@@ -535,16 +766,30 @@ def reference_study(out_dir: str | Path, values: dict[str, float] | None = None,
     figs = _plots(results, test)
     for name, png in figs.items():
         write_bytes_atomic(out / name, png)
-    doc = {"inputs": values, "models": {str(n): m for n, m in numbers.items()},
-           "car_body_test": {e: {"max_load": t.max_load, "deflects_toward": t.deflects_toward,
-                                  "at_4000_kN": t.at(4.0e6), "at_4994_kN": t.at(4.994e6)}
-                              for e, t in test.items()},
-           "matching": matching.as_dict(), "joint_map": [p.as_dict() for p in points],
-           "calibration": {"values": presets.CALIBRATED, "targets": calibrated["targets"]},
-           "prediction": predicted["targets"], "ensemble": [e.as_dict() for e in ens],
-           "stability": {str(n): m.as_dict() for n, m in margins.items()},
-           "findings": findings, "wall_time": wall}
+    doc = {
+        "inputs": values,
+        "models": {str(n): m for n, m in numbers.items()},
+        "car_body_test": {
+            e: {
+                "max_load": t.max_load,
+                "deflects_toward": t.deflects_toward,
+                "at_4000_kN": t.at(4.0e6),
+                "at_4994_kN": t.at(4.994e6),
+            }
+            for e, t in test.items()
+        },
+        "matching": matching.as_dict(),
+        "joint_map": [p.as_dict() for p in points],
+        "calibration": {"values": presets.CALIBRATED, "targets": calibrated["targets"]},
+        "prediction": predicted["targets"],
+        "ensemble": [e.as_dict() for e in ens],
+        "stability": {str(n): m.as_dict() for n, m in margins.items()},
+        "findings": findings,
+        "wall_time": wall,
+    }
     write_text_atomic(out / "study.json", json.dumps(doc, indent=1, default=float))
-    write_text_atomic(out / "report.html", _html(numbers, test, findings, figs, matching, points, wall, values,
-                                                 (calibrated, predicted, ens, margins)))
+    write_text_atomic(
+        out / "report.html",
+        _html(numbers, test, findings, figs, matching, points, wall, values, (calibrated, predicted, ens, margins)),
+    )
     return doc

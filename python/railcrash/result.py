@@ -103,29 +103,50 @@ class Result:
         return [e for e in self.elements if e["kind"] == kind]
 
     # --- summary -----------------------------------------------------------------------
-    def _acceptance(self, cars: list[dict[str, Any]], ends: list[tuple[str, float]], extra: dict[str, Any]) -> dict[str, Any]:
+    def _acceptance(
+        self, cars: list[dict[str, Any]], ends: list[tuple[str, float]], extra: dict[str, Any]
+    ) -> dict[str, Any]:
         """The ``en15227`` section: each car's mean deceleration and each car end's crush
         against the scenario's acceptance limits (plus ``extra``, e.g. wheel lift)."""
         a = self.scenario.acceptance
         decel = [
-            {"name": c["name"], "mean_deceleration": c["mean_deceleration"], "limit": a.max_mean_deceleration,
-             "passed": c["mean_deceleration"] <= a.max_mean_deceleration}
+            {
+                "name": c["name"],
+                "mean_deceleration": c["mean_deceleration"],
+                "limit": a.max_mean_deceleration,
+                "passed": c["mean_deceleration"] <= a.max_mean_deceleration,
+            }
             for c in cars
         ]
         intrusion = [
-            {"name": n, "crush": crush, "crush_zone": a.crush_zone, "intrusion": max(crush - a.crush_zone, 0.0),
-             "passed": crush <= a.crush_zone}
+            {
+                "name": n,
+                "crush": crush,
+                "crush_zone": a.crush_zone,
+                "intrusion": max(crush - a.crush_zone, 0.0),
+                "passed": crush <= a.crush_zone,
+            }
             for n, crush in ends
         ]
-        passed = all(d["passed"] for d in decel) and all(i["passed"] for i in intrusion) and extra.get("within_limit", True)
+        passed = (
+            all(d["passed"] for d in decel) and all(i["passed"] for i in intrusion) and extra.get("within_limit", True)
+        )
         # A verdict on a collision still going on at end_time is not a verdict: say so.
-        contact = [np.asarray(self.channels[f"force:{e['name']}"], dtype=float)
-                   for kind in ("front_device", "obstacle_device") for e in self.elements_of(kind)
-                   if f"force:{e['name']}" in self.channels]
+        contact = [
+            np.asarray(self.channels[f"force:{e['name']}"], dtype=float)
+            for kind in ("front_device", "obstacle_device")
+            for e in self.elements_of(kind)
+            if f"force:{e['name']}" in self.channels
+        ]
         peak = max((float(np.abs(f).max()) for f in contact), default=0.0)
         complete = all(abs(float(f[-1])) <= 1e-6 * peak for f in contact)
-        return {"decelerations": decel, "survival_space": intrusion, **extra, "passed": bool(passed),
-                "complete": bool(complete)}
+        return {
+            "decelerations": decel,
+            "survival_space": intrusion,
+            **extra,
+            "passed": bool(passed),
+            "complete": bool(complete),
+        }
 
     def _run_info(self) -> dict[str, Any]:
         return {
@@ -245,9 +266,7 @@ class Result:
             import xarray as xr
         except ImportError as e:  # pragma: no cover - depends on the environment
             raise ImportError("to_xarray() needs xarray: pip install 'railcrash[frames]'") from e
-        return xr.Dataset(
-            {n: ("time", a) for n, a in self.channels.items() if n != "time"}, coords={"time": self.time}
-        )
+        return xr.Dataset({n: ("time", a) for n, a in self.channels.items() if n != "time"}, coords={"time": self.time})
 
     def save(self, out_dir: str | Path) -> Path:
         """Write ``summary.json``, ``channels.npz`` and ``scenario.toml`` into ``out_dir``
@@ -261,6 +280,7 @@ class Result:
         from ._io import write_bytes_atomic
 
         buf = io.BytesIO()
-        np.savez_compressed(buf, **{n.replace(":", "__"): a for n, a in self.channels.items()})
+        arrays: dict[str, Any] = {n.replace(":", "__"): a for n, a in self.channels.items()}
+        np.savez_compressed(buf, **arrays)
         write_bytes_atomic(out / "channels.npz", buf.getvalue())
         return out

@@ -9,16 +9,20 @@ neighbouring cars, devices on the front), its initial speed and an obstacle: a r
 from __future__ import annotations
 
 import re
-
-import tomllib
+import sys
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal
 
 import tomli_w
 from pydantic import Field, model_validator
 
-from ._model import Frozen, register_tag
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
 from ._io import read_text
+from ._model import Frozen, register_tag
 from .errors import ScenarioError
 from .laws import AxialLaw, BucklingModel, Hinge, StagedCoupler
 from .vehicle import Acceptance, Criteria, Imperfection, Push, Sides, Vehicle
@@ -62,7 +66,9 @@ class Coupler(Frozen):
     law: AxialLaw = Field(default_factory=StagedCoupler, description="axial force law")
     mass: float = Field(400.0, ge=0, description="coupler mass, kg (estimate: REFERENCE_STUDY.md)")
     length: float = Field(
-        2.0, gt=0, description="distance between the hinge points on the two mounting bases, m (estimate: REFERENCE_STUDY.md)"
+        2.0,
+        gt=0,
+        description="distance between the hinge points on the two mounting bases, m (estimate: REFERENCE_STUDY.md)",
     )
     pitch_hinge: Hinge | None = Field(None, description="pitch joint at each end; None: vehicle.pitch_hinge")
     yaw_hinge: Hinge | None = Field(None, description="yaw joint at each end; None: vehicle.yaw_hinge")
@@ -78,17 +84,21 @@ class Interface(Frozen):
     coupler: Coupler = Field(default_factory=Coupler)
     end_gap: float = Field(0.0, ge=0, description="free gap before the car-body ends meet, m")
     end_contact: AxialLaw | None = Field(
-        None, description="law of the car-body ends in contact, the whole end; None: they never meet. The multibody "
+        None,
+        description="law of the car-body ends in contact, the whole end; None: they never meet. The multibody "
         "model gives half of it to each edge of the end faces (±end_half_width), so ends meeting at an angle carry "
-        "a yaw moment"
+        "a yaw moment",
     )
     end_half_width: float | None = Field(
-        None, gt=0, description="lateral half-spacing of the end faces' two contact points, m; None: the vehicle's "
-        "car_end.face_half_width"
+        None,
+        gt=0,
+        description="lateral half-spacing of the end faces' two contact points, m; None: the vehicle's "
+        "car_end.face_half_width",
     )
     devices: list[Device] = Field(
-        default_factory=list, description="devices between the two car bodies (anti-climbers or buffers of "
-        "intermediate ends), each with its gap, lateral position and height, beside the end contact"
+        default_factory=list,
+        description="devices between the two car bodies (anti-climbers or buffers of "
+        "intermediate ends), each with its gap, lateral position and height, beside the end contact",
     )
 
 
@@ -100,7 +110,7 @@ class Train(Frozen):
     front: list[Device] = Field(default_factory=list, description="devices on the leading car's front")
 
     @model_validator(mode="after")
-    def _one_interface_per_pair(self) -> "Train":
+    def _one_interface_per_pair(self) -> Train:
         if len(self.interfaces) != len(self.cars) - 1:
             raise ValueError(
                 f"interfaces = {len(self.interfaces)} interfaces: expected {len(self.cars) - 1}, "
@@ -113,7 +123,7 @@ class Train(Frozen):
         return self
 
     @classmethod
-    def uniform(cls, cars: list[Car], interface: Interface | None = None, front: list[Device] | None = None) -> "Train":
+    def uniform(cls, cars: list[Car], interface: Interface | None = None, front: list[Device] | None = None) -> Train:
         """A train with the same interface between every pair of cars."""
         itf = interface or Interface()
         return cls(cars=cars, interfaces=[itf] * (len(cars) - 1), front=front or [])
@@ -151,7 +161,7 @@ class FreeMass(Frozen):
     speed: float = Field(0.0, ge=0, description="speed towards the train, m/s")
 
 
-Obstacle = Annotated[Union[RigidWall, TrainObstacle, FreeMass], Field(discriminator="kind")]
+Obstacle = Annotated[RigidWall | TrainObstacle | FreeMass, Field(discriminator="kind")]
 for _tag in ("rigid_wall", "train", "free_mass"):
     register_tag(_tag)
 
@@ -167,20 +177,30 @@ class Scenario(Frozen):
     train: Train
     obstacle: Obstacle = Field(default_factory=RigidWall)
     end_time: float = Field(0.6, gt=0, description="simulated time, s")
-    output_interval: float = Field(1e-3, gt=0, description="interval between recorded samples, s (an interval "
-                                   "below the stable step sets the step: model_info's dt_limited_by says so)")
+    output_interval: float = Field(
+        1e-3,
+        gt=0,
+        description="interval between recorded samples, s (an interval "
+        "below the stable step sets the step: model_info's dt_limited_by says so)",
+    )
     crush_allowance: float = Field(
-        1.0, ge=0, description="how far an element may crush past the deflection its law describes (a crush device's "
+        1.0,
+        ge=0,
+        description="how far an element may crush past the deflection its law describes (a crush device's "
         "stroke, a curve's last point, a coupler's maximum stroke) before the run stops: it has crushed through the "
-        "length it physically has, m"
+        "length it physically has, m",
     )
     max_element_steps: float = Field(
-        2e10, gt=0, description="the largest run a scenario may start, steps × (bodies + force elements): about a quarter "
-        "of an hour of a multibody run on a 2-core machine; a larger one is refused before it starts, with its estimate"
+        2e10,
+        gt=0,
+        description="the largest run a scenario may start, steps × (bodies + force elements): about a quarter "
+        "of an hour of a multibody run on a 2-core machine; a larger one is refused before it starts, with its estimate",
     )
     max_recording_bytes: float = Field(
-        2.0 * 1024**3, gt=0, description="largest recording of channels a run may allocate, bytes (2 GiB): a longer "
-        "one is refused, naming output_interval, before anything is allocated"
+        2.0 * 1024**3,
+        gt=0,
+        description="largest recording of channels a run may allocate, bytes (2 GiB): a longer "
+        "one is refused, naming output_interval, before anything is allocated",
     )
     dt: float | None = Field(None, gt=0, description="time step, s; None: the stable estimate × dt_safety")
     dt_safety: float = Field(0.9, gt=0, le=1, description="fraction of the stable time step used, -")
@@ -199,16 +219,14 @@ class Scenario(Frozen):
     acceptance: Acceptance = Field(default_factory=Acceptance, description="EN 15227-style acceptance limits")
 
     @model_validator(mode="after")
-    def _output_within_run(self) -> "Scenario":
+    def _output_within_run(self) -> Scenario:
         if self.output_interval > self.end_time:
-            raise ValueError(
-                f"output_interval = {self.output_interval}: expected at most end_time = {self.end_time} s"
-            )
+            raise ValueError(f"output_interval = {self.output_interval}: expected at most end_time = {self.end_time} s")
         return self
 
     # --- TOML ------------------------------------------------------------------------
     @classmethod
-    def from_toml(cls, source: str | Path) -> "Scenario":
+    def from_toml(cls, source: str | Path) -> Scenario:
         """Read a scenario from a TOML file (a path) or TOML text."""
         text = source
         if isinstance(source, Path) or (isinstance(source, str) and "\n" not in source and source.endswith(".toml")):

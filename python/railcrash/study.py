@@ -32,8 +32,22 @@ from .run import run
 from .scenario import Device, RigidWall, Scenario, Train
 from .vehicle import Push
 
-__all__ = ["EndTest", "EnsembleResult", "MapPoint", "Uncertainty", "InterfaceMargin", "Stability", "car_body_test", "ensemble", "ensemble_of", "fit_lateral_pivot", "stability", "joint_map",
-           "with_end_gap", "with_joint_stiffness"]
+__all__ = [
+    "EndTest",
+    "EnsembleResult",
+    "MapPoint",
+    "Uncertainty",
+    "InterfaceMargin",
+    "Stability",
+    "car_body_test",
+    "ensemble",
+    "ensemble_of",
+    "fit_lateral_pivot",
+    "stability",
+    "joint_map",
+    "with_end_gap",
+    "with_joint_stiffness",
+]
 
 PLATEN_STIFFNESS = 1e9
 """Stiffness of the test rig's platen, N/m (stiff against the 4e8 N/m car end)."""
@@ -72,8 +86,12 @@ class EndTest:
         if len(reached) == 0:
             return {k: math.nan for k in ("crush_left", "crush_right", "turn", "hinge_swing")}
         i = int(reached[0])
-        return {"crush_left": float(self.crush_left[i]), "crush_right": float(self.crush_right[i]),
-                "turn": float(self.turn[i]), "hinge_swing": float(self.hinge_swing[i])}
+        return {
+            "crush_left": float(self.crush_left[i]),
+            "crush_right": float(self.crush_right[i]),
+            "turn": float(self.turn[i]),
+            "hinge_swing": float(self.hinge_swing[i]),
+        }
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -89,8 +107,14 @@ class EndTest:
         }
 
 
-def _one_end(scenario: Scenario, car_index: int, end: str, ramp_time: float, platen_friction: float | None = None,
-             up_to: float | None = None) -> EndTest:
+def _one_end(
+    scenario: Scenario,
+    car_index: int,
+    end: str,
+    ramp_time: float,
+    platen_friction: float | None = None,
+    up_to: float | None = None,
+) -> EndTest:
     """One end of the car-body test; ``up_to`` (N) stops the push just past that load, at
     the same loading rate."""
     car = scenario.train.cars[car_index]
@@ -133,8 +157,18 @@ def _one_end(scenario: Scenario, car_index: int, end: str, ramp_time: float, pla
     turn = (right - left) / (2.0 * ce.half_spacing)
     k = int(np.argmax(force))
     side = "none" if abs(turn[k]) < 1e-4 else ("right" if turn[k] > 0 else "left")
-    return EndTest(end, 0.5 * (left + right), force.copy(), lateral.copy(), left.copy(), right.copy(), turn,
-                   ce.lateral_pivot * turn, float(force[k]), side)
+    return EndTest(
+        end,
+        0.5 * (left + right),
+        force.copy(),
+        lateral.copy(),
+        left.copy(),
+        right.copy(),
+        turn,
+        ce.lateral_pivot * turn,
+        float(force[k]),
+        side,
+    )
 
 
 def car_body_test(
@@ -169,12 +203,16 @@ def fit_lateral_pivot(
         if math.isnan(turn):
             raise ValueError(f"force = {force:.6g} N: expected a load the rear end reaches (it carries less)")
         if turn < 1e-6:
-            raise ValueError(f"train.cars[{car_index}].rear_sides: the rear end does not turn at {force:.6g} N "
-                             "(equal halves), so no pivot gives it a lateral swing")
+            raise ValueError(
+                f"train.cars[{car_index}].rear_sides: the rear end does not turn at {force:.6g} N "
+                "(equal halves), so no pivot gives it a lateral swing"
+            )
         new = swing / turn
         if new > max_pivot:
-            raise ValueError(f"swing = {swing}: expected a swing the end reaches with a pivot up to {max_pivot} m "
-                             f"(it turns {turn:.3g} rad at {force:.6g} N)")
+            raise ValueError(
+                f"swing = {swing}: expected a swing the end reaches with a pivot up to {max_pivot} m "
+                f"(it turns {turn:.3g} rad at {force:.6g} N)"
+            )
         if abs(new - pivot) <= tol * new:
             return new
         pivot = new
@@ -230,9 +268,12 @@ def with_joint_stiffness(s: Scenario, k: float) -> Scenario:
     spring of ``k`` N·m/rad, everything else about them kept."""
     spring = [(0.0, 0.0), (1.0, float(k))]
     v = s.vehicle.replace(yaw_hinge=s.vehicle.yaw_hinge.replace(spring=spring))
-    itfs = [i if i.coupler.yaw_hinge is None else
-            i.replace(coupler=i.coupler.replace(yaw_hinge=i.coupler.yaw_hinge.replace(spring=spring)))
-            for i in s.train.interfaces]
+    itfs = [
+        i
+        if i.coupler.yaw_hinge is None
+        else i.replace(coupler=i.coupler.replace(yaw_hinge=i.coupler.yaw_hinge.replace(spring=spring)))
+        for i in s.train.interfaces
+    ]
     return s.replace(vehicle=v, train=s.train.replace(interfaces=itfs))
 
 
@@ -263,26 +304,41 @@ def joint_map(
         base = with_values(presets.get(f"reference-model-{n}"), values or {})
         variant = with_end_gap(with_joint_stiffness(base, k), gap)
         variant = variant.replace(imperfections=[Imperfection(car=variant.train.cars[1].name, lateral=seed)])
-        checks = [c for c in check_coupler_matching(variant).couplers if c.kink is not None]
-        worst = min(checks, key=lambda c: c.kink.critical_load)
+        kinks = [(c.kink, c) for c in check_coupler_matching(variant).couplers if c.kink is not None]
+        kink, worst = min(kinks, key=lambda kc: kc[0].critical_load)
+        check_force = math.nan if worst.check_force is None else float(worst.check_force)
         try:
             sm = run(variant).summary()
         except RailcrashError as e:  # one failed run never loses the others
             nan = math.nan
-            return MapPoint(model=n, joint_stiffness=k, end_gap=gap, seed=seed, lateral_buckling=nan, sawtooth=False,
-                            derailed=0, derailed_wheelsets=[], max_y_over_q=nan, max_wheel_lift=nan,
-                            kink_load=worst.kink.critical_load, check_force=float(worst.check_force),
-                            error=f"{type(e).__name__}: {e}")
+            return MapPoint(
+                model=n,
+                joint_stiffness=k,
+                end_gap=gap,
+                seed=seed,
+                lateral_buckling=nan,
+                sawtooth=False,
+                derailed=0,
+                derailed_wheelsets=[],
+                max_y_over_q=nan,
+                max_wheel_lift=nan,
+                kink_load=kink.critical_load,
+                check_force=check_force,
+                error=f"{type(e).__name__}: {e}",
+            )
         return MapPoint(
-            model=n, joint_stiffness=k, end_gap=gap, seed=seed,
+            model=n,
+            joint_stiffness=k,
+            end_gap=gap,
+            seed=seed,
             lateral_buckling=max(c["lateral_buckling"] for c in sm["cars"]),
             sawtooth=bool(sm["sawtooth"]["detected"]),
             derailed=len(sm["derailed_wheelsets"]),
             derailed_wheelsets=list(sm["derailed_wheelsets"]),
             max_y_over_q=max(w["max_y_over_q"] for w in sm["wheelsets"]),
             max_wheel_lift=max(max(w["max_lift"]) for w in sm["wheelsets"]),
-            kink_load=worst.kink.critical_load,
-            check_force=float(worst.check_force),
+            kink_load=kink.critical_load,
+            check_force=check_force,
         )
 
     # Each run releases the GIL: one thread per core runs them side by side.
@@ -382,23 +438,26 @@ def ensemble(
     return ensemble_of(scenarios, n=n, seed=seed, uncertainty=uncertainty)
 
 
-def ensemble_of(scenarios: dict[int, Scenario], n: int = 100, seed: int = 0,
-                uncertainty: Uncertainty = Uncertainty()) -> list[EnsembleResult]:
+def ensemble_of(
+    scenarios: dict[int, Scenario], n: int = 100, seed: int = 0, uncertainty: Uncertainty = Uncertainty()
+) -> list[EnsembleResult]:
     """``ensemble`` for any multibody scenarios (keyed by a number that labels them), all
     over the same ``n`` samples; the second car's lateral buckling is the one reported."""
     from .vehicle import Imperfection
 
     rng = np.random.default_rng(seed)
     names = [c.name for c in next(iter(scenarios.values())).train.cars]
-    samples = []
+    samples: list[dict[str, Any]] = []
     for _ in range(n):
-        samples.append({
-            "joint_stiffness": rng.uniform(*uncertainty.joint_stiffness),
-            "end_gap": rng.uniform(*uncertainty.end_gap),
-            "weak_side": rng.normal(1.0, uncertainty.weak_side),
-            "offsets": rng.normal(0.0, uncertainty.lateral_offset, len(names)),
-            "yaws": rng.normal(0.0, uncertainty.yaw, len(names)),
-        })
+        samples.append(
+            {
+                "joint_stiffness": rng.uniform(*uncertainty.joint_stiffness),
+                "end_gap": rng.uniform(*uncertainty.end_gap),
+                "weak_side": rng.normal(1.0, uncertainty.weak_side),
+                "offsets": rng.normal(0.0, uncertainty.lateral_offset, len(names)),
+                "yaws": rng.normal(0.0, uncertainty.yaw, len(names)),
+            }
+        )
     models = tuple(scenarios)
 
     def one(task: tuple[int, int]) -> dict[str, Any]:
@@ -406,18 +465,27 @@ def ensemble_of(scenarios: dict[int, Scenario], n: int = 100, seed: int = 0,
         smp = samples[i]
         s = scenarios[m]
         s = with_end_gap(with_joint_stiffness(s, smp["joint_stiffness"]), smp["end_gap"])
-        cars = [c.replace(rear_sides=c.rear_sides.replace(right=c.rear_sides.right * smp["weak_side"]))
-                if c.rear_sides.right < c.rear_sides.left else c for c in s.train.cars]
-        imps = [Imperfection(car=nm, lateral=float(dy), yaw=float(dp))
-                for nm, dy, dp in zip(names, smp["offsets"], smp["yaws"])]
+        cars = [
+            c.replace(rear_sides=c.rear_sides.replace(right=c.rear_sides.right * smp["weak_side"]))
+            if c.rear_sides.right < c.rear_sides.left
+            else c
+            for c in s.train.cars
+        ]
+        imps = [
+            Imperfection(car=nm, lateral=float(dy), yaw=float(dp))
+            for nm, dy, dp in zip(names, smp["offsets"], smp["yaws"])
+        ]
         s = s.replace(train=s.train.replace(cars=cars), imperfections=imps)
         try:
             sm = run(s).summary()
         except RailcrashError as e:  # a refused or diverged run is counted, not lost
             return {"error": f"{type(e).__name__}: {e}"}
         m2 = next(c for c in sm["cars"] if c["name"] == names[1])
-        return {"derailed": bool(sm["derailed_wheelsets"]), "m2": m2["lateral_buckling"],
-                "sawtooth": bool(sm["sawtooth"]["detected"])}
+        return {
+            "derailed": bool(sm["derailed_wheelsets"]),
+            "m2": m2["lateral_buckling"],
+            "sawtooth": bool(sm["sawtooth"]["detected"]),
+        }
 
     tasks = [(m, i) for m in models for i in range(n)]
     with ThreadPoolExecutor(max_workers=max(1, min(len(tasks), os.cpu_count() or 1))) as pool:
@@ -435,15 +503,23 @@ def ensemble_of(scenarios: dict[int, Scenario], n: int = 100, seed: int = 0,
             "m2_offset": [samples[i]["offsets"][1] for i, _ in ok],
             "m2_yaw": [samples[i]["yaws"][1] for i, _ in ok],
         }
-        results.append(EnsembleResult(
-            model=m, runs=n, failed=n - len(ok), derailed=k,
-            p_derailment=k / len(ok) if ok else math.nan, ci95=_wilson(k, len(ok)),
-            m2_buckling_median=float(np.median(m2)) if ok else math.nan,
-            m2_buckling_band=(float(np.quantile(m2, 0.05)), float(np.quantile(m2, 0.95))) if ok else (math.nan, math.nan),
-            p_sawtooth=sum(r["sawtooth"] for _, r in ok) / len(ok) if ok else math.nan,
-            influence={name: _spearman(np.array(v), m2) for name, v in inputs.items()} if ok else {},
-            errors=[r["error"] for _, r in rows if "error" in r],
-        ))
+        results.append(
+            EnsembleResult(
+                model=m,
+                runs=n,
+                failed=n - len(ok),
+                derailed=k,
+                p_derailment=k / len(ok) if ok else math.nan,
+                ci95=_wilson(k, len(ok)),
+                m2_buckling_median=float(np.median(m2)) if ok else math.nan,
+                m2_buckling_band=(float(np.quantile(m2, 0.05)), float(np.quantile(m2, 0.95)))
+                if ok
+                else (math.nan, math.nan),
+                p_sawtooth=sum(r["sawtooth"] for _, r in ok) / len(ok) if ok else math.nan,
+                influence={name: _spearman(np.array(v), m2) for name, v in inputs.items()} if ok else {},
+                errors=[r["error"] for _, r in rows if "error" in r],
+            )
+        )
     return results
 
 
@@ -506,10 +582,16 @@ def stability(scenario: Scenario, time: float) -> Stability:
         lam = float(rates[here].max()) if here.any() else 0.0
         k = kink_check(scenario, i)
         f = float(d["forces"][i])
-        out.append(InterfaceMargin(
-            name=name, force=f, kink_load=k.critical_load, margin=k.critical_load / f if f > 0 else math.inf,
-            growth_rate=lam, time_to_stop=math.log(gap / 1e-3) / lam if lam > 0 else math.inf,
-        ))
+        out.append(
+            InterfaceMargin(
+                name=name,
+                force=f,
+                kink_load=k.critical_load,
+                margin=k.critical_load / f if f > 0 else math.inf,
+                growth_rate=lam,
+                time_to_stop=math.log(gap / 1e-3) / lam if lam > 0 else math.inf,
+            )
+        )
     return Stability(
         time=float(d["time"]),
         sawtooth_rate=float(rates[sideways].max()) if sideways.any() else 0.0,

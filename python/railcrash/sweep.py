@@ -22,8 +22,9 @@ import itertools
 import json
 import os
 import re
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -144,7 +145,9 @@ def design(
     elif method == "list":
         cols = [numbers(n) for n in names]
         if len({len(c) for c in cols}) != 1:
-            raise ScenarioError(f"vary = lists of lengths {[len(c) for c in cols]}: expected equal lengths (method='list')")
+            raise ScenarioError(
+                f"vary = lists of lengths {[len(c) for c in cols]}: expected equal lengths (method='list')"
+            )
         table = np.column_stack(cols)
     elif method in ("random", "lhs"):
         if not samples or samples < 1:
@@ -160,7 +163,9 @@ def design(
             u = rng.random((samples, len(names)))
         else:
             # One draw in each of `samples` equal strata per input, strata shuffled per input.
-            u = (np.column_stack([rng.permutation(samples) for _ in names]) + rng.random((samples, len(names)))) / samples
+            u = (
+                np.column_stack([rng.permutation(samples) for _ in names]) + rng.random((samples, len(names)))
+            ) / samples
         lo = np.array([b[0] for b in bounds])
         hi = np.array([b[1] for b in bounds])
         table = lo + u * (hi - lo)
@@ -305,9 +310,16 @@ def sweep(
     chunks = [(c, c * size, min(n, (c + 1) * size)) for c in range((n + size - 1) // size)]
     db = None
     if store is not None:
-        definition = {"scenario": spec, "inputs": names, "paths": paths, "table": table.tolist(),
-                      "metrics": [all_names[k] for k in keep], "chunk_size": size,
-                      "channels": kept_channels, "channel_every": channel_every}
+        definition = {
+            "scenario": spec,
+            "inputs": names,
+            "paths": paths,
+            "table": table.tolist(),
+            "metrics": [all_names[k] for k in keep],
+            "chunk_size": size,
+            "channels": kept_channels,
+            "channel_every": channel_every,
+        }
         db = _Store(store, definition)
         done = db.done()
         chunks = [c for c in chunks if c[0] not in done]
@@ -334,11 +346,14 @@ def sweep(
                 executor.submit(run_table, spec, paths, values[a:b], threads, kept_channels, channel_every): (c, a, b)
                 for c, a, b in chunks
             }
+            completed: Callable[[list[Any]], Iterable[Any]]
             if _is_dask(executor):
-                from distributed import as_completed
+                from distributed import as_completed as completed
             else:
                 from concurrent.futures import as_completed
-            for fut in as_completed(list(futures)):
+
+                completed = as_completed
+            for fut in completed(list(futures)):
                 finish(futures[fut], fut.result())
     finally:
         bar(None)
@@ -351,9 +366,20 @@ def sweep(
     return _with_units(pd.concat(frames, ignore_index=True).sort_values("run", ignore_index=True))
 
 
-_UNITS = {"max_force": "N", "max_stroke": "m", "crush": "m", "max_deceleration": "m/s²", "mean_deceleration": "m/s²",
-          "max_lift": "m", "max_lateral": "m", "lateral_buckling": "m", "final_kinetic": "J", "dissipated": "J",
-          "balance_error": "- (fraction of the initial energy)", "stage_reached": "stage number (see attrs['stages'])"}
+_UNITS = {
+    "max_force": "N",
+    "max_stroke": "m",
+    "crush": "m",
+    "max_deceleration": "m/s²",
+    "mean_deceleration": "m/s²",
+    "max_lift": "m",
+    "max_lateral": "m",
+    "lateral_buckling": "m",
+    "final_kinetic": "J",
+    "dissipated": "J",
+    "balance_error": "- (fraction of the initial energy)",
+    "stage_reached": "stage number (see attrs['stages'])",
+}
 
 
 def _with_units(df: Any) -> Any:

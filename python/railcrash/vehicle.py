@@ -18,7 +18,19 @@ from . import _core
 from ._model import Frozen
 from .laws import AxialLaw, BumpStop, Hinge
 
-__all__ = ["Acceptance", "Inertia", "Primary", "Secondary", "WheelRail", "CarEnd", "Vehicle", "Sides", "Imperfection", "Push", "Criteria"]
+__all__ = [
+    "Acceptance",
+    "Inertia",
+    "Primary",
+    "Secondary",
+    "WheelRail",
+    "CarEnd",
+    "Vehicle",
+    "Sides",
+    "Imperfection",
+    "Push",
+    "Criteria",
+]
 
 
 class Inertia(Frozen):
@@ -87,33 +99,45 @@ class WheelRail(Frozen):
     normal_stiffness: float = Field(
         1.0e9, gt=0, description="contact stiffness per wheel, N/m (estimate: linearised Hertz at a 70 kN wheel load)"
     )
-    normal_damping: float = Field(2.0e5, ge=0, description="contact damping per wheel, N·s/m (estimate: ~10 % critical)")
+    normal_damping: float = Field(
+        2.0e5, ge=0, description="contact damping per wheel, N·s/m (estimate: ~10 % critical)"
+    )
     friction: float = Field(0.3, ge=0, description="wheel–rail friction coefficient, - (dry rail)")
     slip_velocity: float = Field(
         0.01, gt=0, description="regularisation speed of tread friction, m/s (estimate: gives creep-like damping)"
     )
     flange_offset: float = Field(
-        0.035, ge=0, description="the flange contact point's distance inboard of the tread contact point, m (estimate: "
-        "S1002 on UIC 60 at 1:40, the gauge corner ~35 mm inside the running band); the flange force acts there"
+        0.035,
+        ge=0,
+        description="the flange contact point's distance inboard of the tread contact point, m (estimate: "
+        "S1002 on UIC 60 at 1:40, the gauge corner ~35 mm inside the running band); the flange force acts there",
     )
     flange_drop: float = Field(
-        0.01, ge=0, description="the flange contact point's depth below the tread contact point, m (estimate: "
-        "the gauge corner ~10 mm below the rail top)"
+        0.01,
+        ge=0,
+        description="the flange contact point's depth below the tread contact point, m (estimate: "
+        "the gauge corner ~10 mm below the rail top)",
     )
     flange_shear_stiffness: float = Field(
-        1.0e8, gt=0, description="tangential stiffness of the flange contact before it slips, N/m (estimate; "
-        "flange friction is elastic–slip: it sticks up to μ × the flange force)"
+        1.0e8,
+        gt=0,
+        description="tangential stiffness of the flange contact before it slips, N/m (estimate; "
+        "flange friction is elastic–slip: it sticks up to μ × the flange force)",
     )
     nadal_time: float = Field(
-        0.05, ge=0, description="a spell of Y/Q above Nadal's limit this long is reported as exceeding it "
+        0.05,
+        ge=0,
+        description="a spell of Y/Q above Nadal's limit this long is reported as exceeding it "
         "(wheelsets[].nadal_exceeded), s (the 0.05 s of the JNR flange-climb criterion); the wheel derails only "
-        "when its flange climbs past the flange height"
+        "when its flange climbs past the flange height",
     )
     rail_head_width: float = Field(0.07, gt=0, description="m (UIC 60: 72 mm)")
     rail_height: float = Field(0.172, gt=0, description="rail top above the sleepers, m (UIC 60)")
     rail_flank_slope: float = Field(
-        2.5, gt=0, description="fall of the ground per metre of lateral travel past the rail head, -: the rail's "
-        "corner and flank down to the sleepers (estimate), so a wheel slides off the head continuously"
+        2.5,
+        gt=0,
+        description="fall of the ground per metre of lateral travel past the rail head, -: the rail's "
+        "corner and flank down to the sleepers (estimate), so a wheel slides off the head continuously",
     )
 
     @model_validator(mode="before")
@@ -123,6 +147,7 @@ class WheelRail(Frozen):
         if isinstance(data, dict) and "flange_slip_velocity" in data:
             data = {k: v for k, v in data.items() if k != "flange_slip_velocity"}
         return data
+
     sleeper_friction: float = Field(0.5, ge=0, description="friction of a derailed wheel on the sleepers, - (estimate)")
 
 
@@ -135,20 +160,28 @@ class CarEnd(Frozen):
     base_mass: float = Field(
         200.0, gt=0, description="mass of the mounting base, kg (estimate; half the coupler's mass is added)"
     )
-    base_inertia: float = Field(40.0, gt=0, description="rotational inertia of the base about each axis, kg·m² (estimate)")
-    lateral_stiffness: float = Field(1.0e8, ge=0, description="underframe lateral stiffness at the base, N/m (estimate)")
+    base_inertia: float = Field(
+        40.0, gt=0, description="rotational inertia of the base about each axis, kg·m² (estimate)"
+    )
+    lateral_stiffness: float = Field(
+        1.0e8, ge=0, description="underframe lateral stiffness at the base, N/m (estimate)"
+    )
     lateral_pivot: float = Field(
         0.5,
         ge=0,
         description="distance inward from the base at which the underframe holds it laterally, m: the end "
         "bends about it when its sides crush unequally (estimate: half of a ~1 m crush zone)",
     )
-    vertical_stiffness: float = Field(1.0e8, gt=0, description="underframe vertical stiffness at the base, N/m (estimate)")
+    vertical_stiffness: float = Field(
+        1.0e8, gt=0, description="underframe vertical stiffness at the base, N/m (estimate)"
+    )
     rotational_stiffness: float = Field(
         1.0e8, gt=0, description="roll and pitch stiffness of the base on the car body, N·m/rad (estimate)"
     )
     damping: float = Field(1.0e5, ge=0, description="damping of the lateral and vertical ties, N·s/m (~25 % critical)")
-    rotational_damping: float = Field(3.0e4, ge=0, description="damping of the roll and pitch ties, N·m·s/rad (~25 % critical)")
+    rotational_damping: float = Field(
+        3.0e4, ge=0, description="damping of the roll and pitch ties, N·m·s/rad (~25 % critical)"
+    )
     tension_strength: float = Field(
         1.5e6,
         ge=0,
@@ -208,8 +241,12 @@ class Vehicle(Frozen):
     coupler_height: float = Field(1.0, gt=0, description="coupler axis above the rail, m (typical EMU)")
     air_spring_height: float = Field(0.9, gt=0, description="air spring seat above the rail, m (estimate)")
     primary_half_spacing: float = Field(1.0, gt=0, description="lateral half-spacing of the axle boxes, m (estimate)")
-    air_spring_half_spacing: float = Field(1.0, gt=0, description="lateral half-spacing of the air springs, m (estimate)")
-    yaw_damper_half_spacing: float = Field(1.3, gt=0, description="lateral half-spacing of the yaw dampers, m (estimate)")
+    air_spring_half_spacing: float = Field(
+        1.0, gt=0, description="lateral half-spacing of the air springs, m (estimate)"
+    )
+    yaw_damper_half_spacing: float = Field(
+        1.3, gt=0, description="lateral half-spacing of the yaw dampers, m (estimate)"
+    )
     primary: Primary = Field(default_factory=Primary)
     secondary: Secondary = Field(default_factory=Secondary)
     wheel_rail: WheelRail = Field(default_factory=WheelRail)
@@ -223,8 +260,10 @@ class Vehicle(Frozen):
     yaw_hinge: Hinge = Field(default_factory=_yaw_hinge, description="default coupler yaw joint: as pitch, 20° limit")
     face_friction: float = Field(0.3, ge=0, description="friction between faces in contact (devices, car ends), -")
     face_shear_stiffness: float = Field(
-        1.0e8, gt=0, description="tangential stiffness of face friction before it slips, N/m (estimate: slips after "
-        "3 mm at a 1 MN normal force with μ = 0.3)"
+        1.0e8,
+        gt=0,
+        description="tangential stiffness of face friction before it slips, N/m (estimate: slips after "
+        "3 mm at a 1 MN normal force with μ = 0.3)",
     )
 
 
@@ -241,8 +280,9 @@ class Sides(Frozen):
     left: float = Field(1.0, gt=0, description="strength of the left half, -")
     right: float = Field(1.0, gt=0, description="strength of the right half, -")
     weakens: Literal["load", "hardening"] = Field(
-        "load", description="what a strength scales: the half's whole force ('load') or its rise past the plastic onset "
-        "('hardening', a piecewise-linear law)"
+        "load",
+        description="what a strength scales: the half's whole force ('load') or its rise past the plastic onset "
+        "('hardening', a piecewise-linear law)",
     )
 
     def half(self, law: AxialLaw, strength: float, path: str = "sides") -> tuple[AxialLaw, float]:
@@ -251,7 +291,7 @@ class Sides(Frozen):
         d, factor = _core.half_law(law.model_dump(), self.model_dump(), float(strength), path)
         return _LAW.validate_python(d), factor
 
-    def mirrored(self) -> "Sides":
+    def mirrored(self) -> Sides:
         """The same end seen from its other side: left and right swapped."""
         return self.replace(left=self.right, right=self.left)
 
@@ -285,9 +325,11 @@ class Criteria(Frozen):
         description="a connection is buckled (laterally) when its coupler's yaw to either car exceeds this, rad",
     )
     buckled_offset: float = Field(
-        0.05, gt=0, description="… or when the lateral offset between the two mounting bases exceeds this, m "
+        0.05,
+        gt=0,
+        description="… or when the lateral offset between the two mounting bases exceeds this, m "
         "(estimate: the study defines no threshold; 50 mm is past the bogies' 30 mm lateral stop gap. It sits on "
-        "the study's 51 mm for Model 4, so the report gives the sawtooth verdict as a probability over its ensemble)"
+        "the study's 51 mm for Model 4, so the report gives the sawtooth verdict as a probability over its ensemble)",
     )
     onset_angle: float = Field(
         math.radians(1.0),
@@ -301,7 +343,9 @@ class Acceptance(Frozen):
     """Acceptance limits in the manner of EN 15227 (the summary's ``en15227`` section)."""
 
     max_mean_deceleration: float = Field(
-        5 * 9.80665, gt=0, description="limit on each car's mean longitudinal deceleration, m/s² (EN 15227: 5 g; 7.5 g in scenario 3)"
+        5 * 9.80665,
+        gt=0,
+        description="limit on each car's mean longitudinal deceleration, m/s² (EN 15227: 5 g; 7.5 g in scenario 3)",
     )
     wheel_lift_fraction: float = Field(
         0.75, gt=0, le=1, description="limit on wheel lift as a fraction of the flange height, - (EN 15227: 75 %)"

@@ -492,9 +492,7 @@ proptest! {
             law.update(&mut h, d, 0.0);
         }
         let top = path.last().copied().unwrap().max(h.max_deflection.min(1.4) * 0.5);
-        for &d in &[top] {
-            law.update(&mut h, d, 0.0);
-        }
+        law.update(&mut h, top, 0.0);
         let (set, unloading) = unload_to_set(&law, &mut h, top);
         // Wander below the set: nothing, whatever the steps.
         let mut d = set;

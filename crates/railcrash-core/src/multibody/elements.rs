@@ -34,6 +34,7 @@ pub struct Body {
 }
 
 /// Poses and velocities the elements read, one entry per body.
+#[derive(Debug)]
 pub struct Kinematics<'a> {
     pub x: &'a [V3],
     pub r: &'a [M3],
@@ -52,6 +53,7 @@ impl Kinematics<'_> {
 }
 
 /// Force and torque accumulators (world frame), one entry per body.
+#[derive(Debug)]
 pub struct Loads<'a> {
     pub f: &'a mut [V3],
     pub t: &'a mut [V3],

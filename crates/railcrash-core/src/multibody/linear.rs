@@ -14,6 +14,7 @@ use super::model::Model;
 use super::run::{forces_at, State};
 
 /// The tangent of the forces about a state.
+#[derive(Debug)]
 pub struct Tangent {
     /// (body, component): 0–2 translation x, y, z; 3–5 rotation about x, y, z.
     pub dofs: Vec<(usize, usize)>,
@@ -24,6 +25,7 @@ pub struct Tangent {
 }
 
 /// A mode that grows: its rates (1/s) and its shape (mass-normalised, per dof).
+#[derive(Debug)]
 pub struct Mode {
     pub growth_rate: f64,
     pub undamped_rate: f64,
@@ -132,6 +134,7 @@ pub fn growing_modes(t: &Tangent) -> Vec<Mode> {
 }
 
 /// What the growing modes do at each coupler.
+#[derive(Debug)]
 pub struct Margins {
     /// Growth rates of the growing modes, damped and undamped, 1/s (fastest first).
     pub rates: Vec<f64>,

@@ -877,7 +877,8 @@ impl Model {
                 .iter()
                 .map(|&w| (imp.lateral + (b.x0[w].x - xc) * imp.yaw.sin()).abs())
                 .fold(0.0, f64::max);
-            if !imp.body_only && !(worst < clearance) {
+            // Written so that a NaN offset is refused too.
+            if !imp.body_only && worst.partial_cmp(&clearance) != Some(std::cmp::Ordering::Less) {
                 return Err(Error::invalid(
                     format!("imperfections[{k}].lateral"),
                     imp.lateral,
