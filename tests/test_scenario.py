@@ -164,3 +164,17 @@ def test_toml_writes_a_curves_points_as_pairs_and_reads_back_the_same():
     text = s.to_toml()
     assert "    [0.01, 4000000.0]," in text
     assert railcrash.Scenario.from_toml(text) == s
+
+
+def test_a_key_error_inside_a_preset_is_not_an_unknown_preset(monkeypatch):
+    """presets.get caught every KeyError, so a bug inside a preset's builder read as
+    "unknown preset": only the name is looked up now."""
+
+    def broken():
+        return {}["missing"]
+
+    monkeypatch.setitem(presets.PRESETS, "broken", ("a preset with a bug", broken))
+    with pytest.raises(KeyError, match="missing"):
+        presets.get("broken")
+    with pytest.raises(railcrash.ScenarioError, match="did you mean 'broken'"):
+        presets.get("brokn")
