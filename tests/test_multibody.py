@@ -387,8 +387,26 @@ def test_a_car_body_pitches_under_steady_acceleration_as_its_suspension_statics_
 @pytest.mark.slow
 def test_the_reference_train_runs_on_to_100_s_with_its_balance_closed():
     """The reference train left to run on to 100 s: its energy balance stays within 1e-3 at
-    every sample. (It diverged at 91.3 s when issue 17 was filed; it no longer does, and this
-    keeps it so: which change fixed it is not isolated.)"""
+    every sample. It diverged at 91.3 s when issue 17 was filed: with car ends that carried
+    no tension, M1's front mounting base came loose on rebound and yawed past 1 rad, where
+    its tilt tie fluttered (the next test reproduces that in seconds)."""
     s = reference().replace(end_time=100.0, output_interval=0.05)
     sm = railcrash.run(s).summary()
     assert abs(sm["energy"]["max_balance_error"]) < 1e-3
+
+
+def test_a_loose_mounting_base_yawed_far_does_not_flutter():
+    """The mechanism of the 91.3 s divergence. A base whose end halves carry no tension
+    hangs on its tilt tie and swings free in yaw. The tie measured its tilt as the
+    small-angle vector of Ra^T·Rb, whose stiffness about a large yaw ψ is
+    k/2·[[1+cos ψ, −sin ψ], [sin ψ, 1+cos ψ]]: not symmetric, so not conservative, and with
+    the tie's damping it grows past a yaw of about 1 rad (217 Hz). With a twentieth of the
+    damping the threshold drops to about 0.05 rad, reached in 30 s: the run diverged at
+    36.7 s. The tie is now the potential k·(1 − a_z·b_z), exact at any yaw."""
+    s = reference()
+    end = s.vehicle.car_end.replace(rotational_damping=1.5e3, tension_strength=0.0)
+    s = s.replace(end_time=40.0, output_interval=0.01, vehicle=s.vehicle.replace(car_end=end))
+    r = railcrash.run(s)
+    yaw = max(float(np.max(np.abs(v))) for k, v in r.channels.items() if k.startswith("base_yaw:"))
+    assert yaw > 0.05  # the base did swing past the old threshold
+    assert abs(r.summary()["energy"]["max_balance_error"]) < 1e-3

@@ -621,6 +621,7 @@ mod linearised {
             kr: V3::new(1e10, 1e10, 0.0),
             cr: V3::zeros(),
             preload: V3::zeros(),
+            tilt_only: false,
         }
     }
 
@@ -772,6 +773,7 @@ mod linearised {
                     kr: V3::new(1e10, 1e10, 1e10),
                     cr: V3::zeros(),
                     preload: V3::zeros(),
+                    tilt_only: false,
                 });
             }
             model(

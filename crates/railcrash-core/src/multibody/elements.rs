@@ -86,6 +86,11 @@ pub struct Bushing {
     pub kr: V3,
     pub cr: V3,
     pub preload: V3,
+    /// The rotational spring resists only the tilt between the two bodies' z axes, with
+    /// the potential kr.x·(1 − a_z·b_z), exact and free in yaw at any angle (the mounting
+    /// base's tie to its underframe). The small-angle form's stiffness matrix about a
+    /// large yaw is not symmetric: past about 1 rad it pumped energy into the tie.
+    pub tilt_only: bool,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -98,11 +103,16 @@ pub struct BushingState {
     pub f: V3,
     pub m: V3,
     pub work: f64,
+    /// Power of the rotational damper on the bodies at the last update, W, and the tilt
+    /// spring's energy, J (tilt-only ties).
+    pub damper_power: f64,
+    pub tilt: f64,
 }
 
 impl Bushing {
+    /// Apply the element's loads; `dt` (s) integrates a tilt-only tie's damper work.
     #[inline]
-    pub fn apply(&self, k: &Kinematics, s: &mut BushingState, out: &mut Loads) {
+    pub fn apply(&self, k: &Kinematics, s: &mut BushingState, out: &mut Loads, dt: f64) {
         let (pa, va) = k.point(self.a, &self.pa);
         let (pb, vb) = k.point(self.b, &self.pb);
         let ra = &k.r[self.a];
@@ -115,7 +125,29 @@ impl Bushing {
         let mut work = -0.5 * (s.f + f).dot(&(d - s.d));
         s.d = d;
         s.f = f;
-        if self.kr != V3::zeros() || self.cr != V3::zeros() {
+        if self.tilt_only {
+            let rel = ra.transpose() * k.r[self.b];
+            s.rot = 0.5 * V3::new(rel[(2, 1)] - rel[(1, 2)], rel[(0, 2)] - rel[(2, 0)], 0.0);
+            let (az, bz) = (
+                ra.column(2).into_owned(),
+                k.r[self.b].column(2).into_owned(),
+            );
+            // −∂/∂θ_b of kr·(1 − a_z·b_z): it turns b's axis back onto a's.
+            let elastic = self.kr.x * bz.cross(&az);
+            let dw = ra.transpose() * (k.w[self.b] - k.w[self.a]);
+            let damping = ra * (-self.cr.component_mul(&V3::new(dw.x, dw.y, 0.0)));
+            let mw = elastic + damping;
+            out.t[self.b] += mw;
+            out.t[self.a] -= mw;
+            let power = damping.dot(&(k.w[self.b] - k.w[self.a]));
+            let tilt = self.kr.x * (1.0 - az.dot(&bz));
+            // The spring's work is its energy's change; the damper's, its power's
+            // trapezoid over the step.
+            work += tilt - self.tilt_energy(s) - 0.5 * (s.damper_power + power) * dt;
+            s.m = ra.transpose() * mw;
+            s.damper_power = power;
+            s.tilt = tilt;
+        } else if self.kr != V3::zeros() || self.cr != V3::zeros() {
             // Small relative rotation from the skew part of Ra^T Rb (both bodies start
             // aligned with each other in every bushing this model builds).
             let rel = ra.transpose() * k.r[self.b];
@@ -157,9 +189,19 @@ impl Bushing {
                 let u = s.d[i] - self.preload[i] / self.k[i];
                 e += 0.5 * self.k[i] * u * u;
             }
-            e += 0.5 * self.kr[i] * s.rot[i] * s.rot[i];
+            if !self.tilt_only {
+                e += 0.5 * self.kr[i] * s.rot[i] * s.rot[i];
+            }
         }
-        e
+        e + self.tilt_energy(s)
+    }
+
+    fn tilt_energy(&self, s: &BushingState) -> f64 {
+        if self.tilt_only {
+            s.tilt
+        } else {
+            0.0
+        }
     }
 }
 

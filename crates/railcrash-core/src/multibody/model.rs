@@ -138,6 +138,7 @@ impl Builder<'_> {
             kr: V3::zeros(),
             cr: V3::zeros(),
             preload,
+            tilt_only: false,
         });
         self.bushings.len() - 1
     }
@@ -417,6 +418,7 @@ impl Builder<'_> {
             );
             self.bushings[ties[je]].kr = V3::new(kr, kr, 0.0);
             self.bushings[ties[je]].cr = V3::new(cr, cr, 0.0);
+            self.bushings[ties[je]].tilt_only = true;
             let (law, sides, field) = if je == 0 {
                 (&c.front_structure, &c.front_sides, "front")
             } else {

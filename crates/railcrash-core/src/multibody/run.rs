@@ -223,7 +223,7 @@ fn forces(m: &Model, s: &mut State, ev: &mut Events) {
     };
     let dt = m.clock.dt;
     for (e, st) in m.bushings.iter().zip(s.bushings.iter_mut()) {
-        e.apply(&k, st, &mut out);
+        e.apply(&k, st, &mut out, dt);
     }
     let nc = m.couplers.len();
     for (i, (e, st)) in m.axials.iter().zip(s.axials.iter_mut()).enumerate() {
