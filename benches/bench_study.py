@@ -10,24 +10,14 @@ repeats (the map runs on every core, the rest on one).
 from __future__ import annotations
 
 import argparse
-import statistics
 import tempfile
-import time
+
+from _timing import median_time
 
 import railcrash
 from railcrash import presets
 from railcrash.report import reference_study
 from railcrash.study import car_body_test, joint_map
-
-
-def median_time(fn, repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def main() -> None:

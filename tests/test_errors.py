@@ -44,12 +44,8 @@ def test_errors_pickle_with_their_fields():
         (lambda: laws.PiecewiseLinear(points=[(0, 0), (0.1, float("nan"))]), ["points"]),
         (lambda: laws.StagedCoupler(buckling_force=1.0e6), ["buckling_force", "1000000", "tube_force"]),
         (lambda: laws.StagedCoupler(unloading_stiffness=1e6), ["unloading_stiffness", "steepest"]),
-        (
-            lambda: laws.PiecewiseLinear(
-                points=[(0, 0), (0.01, 1e6)], unloading=laws.StiffnessUnloading(stiffness=1e7)
-            ),
-            ["unloading.stiffness", "steepest"],
-        ),
+        # (A stiffness below a loading slope is no longer refused: it unloads from the peak.)
+        (lambda: laws.PiecewiseLinear(points=[(0, 0), (0.01, 1e6)], damping=-1.0), ["damping", "-1"]),
         (lambda: laws.StagedCoupler(tube_forse=1.0), ["tube_forse"]),
     ],
 )

@@ -1084,3 +1084,70 @@ def test_a_joint_springs_stored_energy_is_the_area_under_its_curve(h, data):
     area = float(np.sum(np.abs(spring_moment(h, xs))) * abs(a) / 4000)
     assert r.stored[1] == pytest.approx(area, rel=1e-4, abs=1e-9)
     assert abs(r.dissipated[-1]) <= 1e-9 * max(area, 1.0)
+
+
+# --- A stiffness below a loading slope, and the contact damper (B1's coupler) -----------
+
+B1_CURVE = [(0.0, 0.0), (0.06, 1.0e6), (0.061, 1.5e6), (0.56, 1.5e6), (0.644, 4.994e6), (1.644, 4.994e6)]
+B1_KU = 1.0e8  # N/m, below the 1 mm ramp's 5e8 N/m
+
+
+def _b1_spring(path, points=B1_CURVE, ku=B1_KU):
+    """B1's rule, written from its spec (benches/b1/README.md), independently of the core:
+    smax moves first; on the curve at a new largest deflection, else on the line
+    max(0, E(smax) − ku·(smax − s))."""
+    xs, ys = zip(*points)
+    env = lambda s: float(np.interp(s, xs, ys)) if s >= 0 else 0.0
+    smax, out = 0.0, []
+    for s in path:
+        smax = max(smax, s)
+        out.append(env(s) if s >= smax else max(0.0, env(smax) - ku * (smax - s)))
+    return np.array(out)
+
+
+def test_a_stiffness_below_a_ramp_unloads_from_the_peak_as_b1_specifies():
+    """Refused before (the line is softer than the 1 mm ramp): now the line from the
+    largest deflection's force, which lies above the ramp while unloading on it."""
+    law = laws.PiecewiseLinear(points=B1_CURVE, unloading=laws.StiffnessUnloading(stiffness=B1_KU))
+    path = [0.0, 0.03, 0.0605, 0.0603, 0.0608, 0.061, 0.2, 0.19, 0.1, 0.2, 0.3, 0.0, -0.1, 0.25, 0.7, 0.69, 0.0]
+    np.testing.assert_allclose(law.response(path).force, _b1_spring(path), rtol=1e-12, atol=1e-6)
+    # Unloading on the ramp: the line (1450 kN half a millimetre down) is above the curve.
+    assert law.response([0.061, 0.0605]).force[-1] == pytest.approx(1.45e6)
+    assert law.envelope([0.0605])[0] == pytest.approx(1.25e6)
+    # Its stable step counts the ramp, not the softer line.
+    assert law.max_stiffness == pytest.approx(5e8)
+
+
+@given(st.lists(fl(-0.05, 0.8), min_size=2, max_size=40))
+def test_the_peak_rule_s_work_is_the_integral_of_its_force_and_creates_no_energy(path):
+    """Work is exact (the trapezoid of the force over the path refined 2000× converges on
+    it), stored energy is the line's triangle f²/2k, and dissipation never falls."""
+    law = laws.PiecewiseLinear(points=B1_CURVE, unloading=laws.StiffnessUnloading(stiffness=B1_KU))
+    n = 2000
+    fine = np.concatenate([[0.0], *[np.linspace(a, b, n + 1)[1:] for a, b in zip([0.0, *path[:-1]], path)]])
+    r, rf = law.response(path), law.response(fine)
+    trapezoid = np.concatenate([[0.0], np.cumsum(0.5 * (rf.force[1:] + rf.force[:-1]) * np.diff(fine))])
+    scale = 5e6 * float(np.sum(np.abs(np.diff([0.0, *path]))))  # the largest force times the path's length
+    np.testing.assert_allclose(r.work, trapezoid[n::n], rtol=0, atol=1e-5 * scale + 1e-6)
+    np.testing.assert_allclose(r.stored, r.force**2 / (2 * B1_KU), rtol=1e-12, atol=1e-9)
+    assert np.all(np.diff(r.dissipated) >= -1e-6 * max(1.0, float(np.max(np.abs(r.work)))))
+
+
+def test_the_contact_damper_acts_only_in_contact_and_never_pulls():
+    """F = max(0, F_s + c·ḋ) while the spring carries force, else 0 (B1's coupler damper)."""
+    c = 5.0e4
+    law = laws.PiecewiseLinear(points=B1_CURVE, unloading=laws.StiffnessUnloading(stiffness=B1_KU), damping=c)
+    path = [0.0, 0.05, 0.07, 0.069, 0.055, 0.05, 0.06]
+    rates = [1.0, 2.0, 3.0, -0.5, -40.0, -1.0, 1.0]
+    fs = _b1_spring(path)
+    expected = np.where(fs > 0, np.maximum(0.0, fs + c * np.array(rates)), 0.0)
+    np.testing.assert_allclose(law.response(path, rates).force, expected, rtol=1e-12, atol=1e-6)
+    with pytest.raises(ScenarioError, match="damping"):
+        laws.PiecewiseLinear(points=B1_CURVE, damping=-1.0)
+
+
+def test_a_staged_coupler_with_no_tension_stiffness_is_compression_only():
+    law = laws.StagedCoupler(tension_stiffness=0.0)
+    r = law.response([0.0, -0.1, -0.3, 0.05, -0.2])
+    assert list(r.force[[1, 2, 4]]) == [0.0, 0.0, 0.0] and r.force[3] > 0
+    assert np.all(r.stored >= 0) and r.dissipated[-1] >= -1e-9

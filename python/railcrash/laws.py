@@ -110,10 +110,14 @@ class CurveUnloading(Frozen):
 
 
 class StiffnessUnloading(Frozen):
-    """Unload with ``stiffness`` down to the plastic set, no force below it (UNLDOPT 2)."""
+    """Unload with ``stiffness`` down to the plastic set, no force below it (UNLDOPT 2).
+
+    A stiffness below a loading slope (a measured curve with a steep ramp) unloads from the
+    largest deflection's force, F = max(0, F(dmax) − k·(dmax − d)), and reloads up the same
+    line; where the stiffness is at least every slope the two readings are the same."""
 
     rule: Literal["stiffness"] = "stiffness"
-    stiffness: float = Field(gt=0, description="unloading stiffness, N/m; at least the steepest loading slope")
+    stiffness: float = Field(gt=0, description="unloading stiffness, N/m")
 
 
 class QuadraticUnloading(Frozen):
@@ -138,6 +142,12 @@ class PiecewiseLinear(_AxialLaw):
     kind: Literal["piecewise_linear"] = "piecewise_linear"
     points: list[tuple[float, float]] = Field(description="loading curve [[deflection m, force N], ...]")
     unloading: Unloading = Field(default_factory=ElasticUnloading, description="unloading rule")
+    damping: float = Field(
+        0.0,
+        ge=0,
+        description="contact damping, N·s/m: c·(deflection rate) while the curve carries force, never reversing "
+        "its sign (a damper that acts only in contact and never pulls)",
+    )
 
     @property
     def plastic_onset(self) -> float | None:
@@ -178,7 +188,9 @@ class StagedCoupler(_AxialLaw):
     unloading_stiffness: float = Field(
         1.0e8, gt=0, description="unified unloading stiffness (and solid-buffer stiffness), N/m (estimate: 100 kN/mm)"
     )
-    tension_stiffness: float = Field(2.0e7, gt=0, description="draft-gear stiffness in tension, N/m (estimate)")
+    tension_stiffness: float = Field(
+        2.0e7, ge=0, description="draft-gear stiffness in tension, N/m (estimate); 0: compression only"
+    )
     tension_failure_force: float | None = Field(None, gt=0, description="tensile failure force, N; None: never fails")
 
     @property

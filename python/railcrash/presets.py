@@ -270,6 +270,44 @@ SIDE_BUFFER_Y, SIDE_BUFFER_Z = 0.875, 1.06
 """Half-spacing and height of a wagon's side buffers, m (UIC: 1.75 m apart, 1.06 m high)."""
 
 
+def b1(buckling_force: float = 4.994e6, speed: float = 25 * KMH, dt: float = 1e-5) -> Scenario:
+    """Benchmark B1 exactly as its spec states it (``benches/b1/README.md``): 8 × 45 t cars,
+    compression-only couplers (buffer 0–60 mm to 1000 kN, a 1 mm ramp to 1500 kN, the tube
+    to 560 mm, then 41.614 kN/mm to the buckling force), unloading and reloading at
+    100 kN/mm from the largest deflection, a 50 kN·s/m damper acting only in contact; a wall
+    absorber (2100 kN after 1 mm, 385 mm stroke, then 100 kN/mm); 0.6 s at dt = 1e-5 s.
+    The coupler peaks are per step whatever the output interval (1 ms here)."""
+    tube_end = 0.56
+    x3 = tube_end + (buckling_force - 1.5e6) / 41.614e6
+    coupler = PiecewiseLinear(
+        points=[
+            (0.0, 0.0),
+            (0.06, 1.0e6),
+            (0.061, 1.5e6),
+            (tube_end, 1.5e6),
+            (x3, buckling_force),
+            (x3 + 5.0, buckling_force),  # the cap has no end in the spec
+        ],
+        unloading=StiffnessUnloading(stiffness=1.0e8),
+        damping=5.0e4,
+    )
+    wall = PiecewiseLinear(
+        points=[(0.0, 0.0), (0.001, 2.1e6), (0.385, 2.1e6), (1.385, 2.1e6 + 1.0e8)],
+        unloading=StiffnessUnloading(stiffness=1.0e8),
+    )
+    cars = [Car(name=f"car{i + 1}", mass=45_000.0) for i in range(8)]
+    return Scenario(
+        name="b1",
+        speed=speed,
+        train=Train.uniform(
+            cars, Interface(coupler=Coupler(law=coupler, mass=0.0)), front=[Device(name="absorber", law=wall)]
+        ),
+        end_time=0.6,
+        dt=dt,
+        output_interval=1e-3,
+    )
+
+
 def en15227_1(model: str = "longitudinal") -> Scenario:
     """Inspired by EN 15227 scenario 1: the reference train at 36 km/h into an identical,
     standing, unbraked unit whose interfaces sit 40 mm higher (the offset acts in the
@@ -400,6 +438,11 @@ PRESETS: dict[str, tuple[str, Callable[[], Scenario]]] = {
     "reference-3d": (
         "the same train in the multibody model: bogies, wheel–rail contact, 3D couplers, weak rear ends",
         reference_3d,
+    ),
+    "b1": (
+        "benchmark B1 as its spec states it: 8 cars, compression-only couplers, 1 mm ramps, "
+        "a contact damper, dt = 1e-5 s",
+        b1,
     ),
     "reference-model-1": (
         "study Model 1: a coupler whose buckling load falls as it turns (3D, calibrated joints and gap)",

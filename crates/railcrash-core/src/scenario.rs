@@ -160,6 +160,16 @@ impl Sides {
             return Ok((half, factor));
         }
         let tied = half.with_tension(tension).ok_or_else(|| {
+            if law.with_tension(tension).is_some() {
+                // The end could carry it until the strength steepened its hardening past
+                // its unloading line: the strength is at fault.
+                return Error::invalid(
+                    format!("{path}.{}", self.side(strength)),
+                    strength,
+                    "a strength whose scaled hardening stays below the end's unloading stiffness \
+                     (steeper, it unloads from its peak and cannot carry the draw load)",
+                );
+            }
             Error::invalid(
                 path.rsplit_once('_').map_or(path, |(p, _)| p).to_string() + "_structure",
                 "a law with no elastic line in tension",
@@ -170,6 +180,17 @@ impl Sides {
         Ok((tied, factor))
     }
 
+    /// Which side a strength is, for errors.
+    fn side(&self, strength: f64) -> &'static str {
+        if strength == self.right {
+            "right"
+        } else if strength == self.left {
+            "left"
+        } else {
+            "left and right (their mean)"
+        }
+    }
+
     /// The law and force factor of a half (or of a whole end) of strength `strength`
     /// built on `law`; `path` names these sides in errors.
     pub fn half(&self, law: &AxialLaw, strength: f64, path: &str) -> Result<(AxialLaw, f64)> {
@@ -178,13 +199,7 @@ impl Sides {
             (Weakening::Hardening, AxialLaw::PiecewiseLinear(l)) if l.plastic_onset().is_some() => {
                 // A strength the weakened law cannot take is the strength's fault: name it,
                 // not the law's field it breaks.
-                let side = if strength == self.right {
-                    "right"
-                } else if strength == self.left {
-                    "left"
-                } else {
-                    "left and right (their mean)"
-                };
+                let side = self.side(strength);
                 let weakened = l.weakened_above_onset(strength).map_err(|e| {
                     Error::invalid(
                         format!("{path}.{side}"),

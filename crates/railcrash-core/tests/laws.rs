@@ -222,7 +222,7 @@ proptest! {
                 Unloading::Curve { points: u, stiffness: 2.0 * steepest }
             }
         };
-        let law = AxialLaw::PiecewiseLinear(PiecewiseLinear::new(PiecewiseLinearParams { points: pts, unloading }).unwrap());
+        let law = AxialLaw::PiecewiseLinear(PiecewiseLinear::new(PiecewiseLinearParams { points: pts, unloading, damping: 0.0 }).unwrap());
         check_energy(&law, &path)?;
         let exact = *axial_response(&law, &path, None).work.last().unwrap();
         let approx = substepped_work(&law, &path);
@@ -272,7 +272,7 @@ proptest! {
         let d0 = onset / k;
         let peak = onset * (1.0 + rise);
         let pts = vec![[0.0, 0.0], [d0, onset], [d0 + 0.1, peak], [d0 + 1.1, peak]];
-        let law = PiecewiseLinear::new(PiecewiseLinearParams { points: pts, unloading: Unloading::Stiffness { stiffness: k } }).unwrap();
+        let law = PiecewiseLinear::new(PiecewiseLinearParams { points: pts, unloading: Unloading::Stiffness { stiffness: k }, damping: 0.0 }).unwrap();
         prop_assert_eq!(law.plastic_onset(), Some(onset));
         let weak = law.weakened_above_onset(s).unwrap();
         let f = AxialLaw::PiecewiseLinear(law).envelope(d);
@@ -288,6 +288,7 @@ fn a_straight_curve_has_no_onset_to_weaken_above() {
     let law = PiecewiseLinear::new(PiecewiseLinearParams {
         points: vec![[0.0, 0.0], [1.0, 4e8]],
         unloading: Unloading::Elastic,
+        damping: 0.0,
     })
     .unwrap();
     assert_eq!(law.plastic_onset(), None);
@@ -430,6 +431,7 @@ fn compression_law(kind: usize, plateau: f64, stroke: f64) -> AxialLaw {
             PiecewiseLinear::new(PiecewiseLinearParams {
                 points: pts.clone(),
                 unloading,
+                damping: 0.0,
             })
             .unwrap(),
         )
@@ -559,6 +561,7 @@ fn a_crushed_device_pulled_clear_carries_nothing_until_pushed_past_its_set() {
         PiecewiseLinear::new(PiecewiseLinearParams {
             points: vec![[0.0, 0.0], [0.01, 1.5e6], [1.0, 1.5e6]],
             unloading: Unloading::Stiffness { stiffness: 1e9 },
+            damping: 0.0,
         })
         .unwrap(),
     );
@@ -573,6 +576,7 @@ fn a_tied_end_is_elastic_in_tension_then_yields() {
     let end = PiecewiseLinear::new(PiecewiseLinearParams {
         points: vec![[0.0, 0.0], [0.01, 4e6], [0.11, 8e6], [1.11, 8e6]],
         unloading: Unloading::Stiffness { stiffness: k },
+        damping: 0.0,
     })
     .unwrap();
     let tied = AxialLaw::PiecewiseLinear(end.with_tension(1.5e6).unwrap());
@@ -602,6 +606,7 @@ fn a_tied_end_is_elastic_in_tension_then_yields() {
     let quad = PiecewiseLinear::new(PiecewiseLinearParams {
         points: vec![[0.0, 0.0], [0.01, 4e6], [1.0, 5e6]],
         unloading: Unloading::Quadratic { offset: 0.2 },
+        damping: 0.0,
     })
     .unwrap();
     assert!(quad.with_tension(1e6).is_none());

@@ -63,7 +63,7 @@ impl AxialLaw {
     #[inline]
     pub fn update(&self, h: &mut AxialHistory, d: f64, v: f64) -> f64 {
         match self {
-            AxialLaw::PiecewiseLinear(l) => l.update(h, d),
+            AxialLaw::PiecewiseLinear(l) => l.update(h, d, v),
             AxialLaw::StagedCoupler(l) => l.update(h, d),
             AxialLaw::Crush(l) => l.update(h, d, v),
             AxialLaw::SpringDamper(l) => l.update(h, d, v),
@@ -96,7 +96,7 @@ impl AxialLaw {
     /// Exact work done on the element moving from its current state to d1 at rate v, J.
     pub fn increment_work(&self, h: &AxialHistory, d1: f64, v: f64) -> f64 {
         match self {
-            AxialLaw::PiecewiseLinear(l) => l.increment_work(h, d1),
+            AxialLaw::PiecewiseLinear(l) => l.increment_work(h, d1, v),
             AxialLaw::StagedCoupler(l) => l.increment_work(h, d1),
             AxialLaw::Crush(l) => l.increment_work(h, d1, v),
             AxialLaw::SpringDamper(l) => {
@@ -164,6 +164,7 @@ impl AxialLaw {
         match self {
             AxialLaw::SpringDamper(l) => l.damping,
             AxialLaw::Crush(l) => l.params().damping,
+            AxialLaw::PiecewiseLinear(l) => l.params().damping,
             _ => 0.0,
         }
     }

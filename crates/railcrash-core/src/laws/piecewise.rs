@@ -5,7 +5,14 @@
 //! follows it; reloading rises with the same stiffness back to the loading curve.
 //! `Stiffness` (UNLDOPT 2 in spirit): unloading with `stiffness` down to the plastic set,
 //! then no force until the element is pushed back past it (or, for a car end bolted to
-//! its mounting base, tension on the same elastic line: `with_tension`).
+//! its mounting base, tension on the same elastic line: `with_tension`). A stiffness below
+//! a loading slope (a measured curve with a steep ramp, B1's 1 mm ramps) unloads from the
+//! largest deflection's force, F = max(0, F(dmax) − k·(dmax − d)), and reloads up the
+//! same line: where the loading curve is steeper than the line, the line lies above it.
+//! (Where the stiffness is at least every slope the two formulations coincide; the
+//! incremental one is kept there, since it also carries a tied end's tension.)
+//! `damping` adds a contact damper, N·s/m: c·ḋ while the spring carries force, never
+//! reversing the force's sign (B1's coupler damper: it acts only in contact, never pulls).
 //! `Quadratic` (UNLDOPT 3): unloading along a parabola from the largest deflection to a
 //! permanent set of `offset` × that deflection (or more, where the parabola would otherwise
 //! give back more work than loading took); reloading retraces it.
@@ -42,6 +49,10 @@ pub struct PiecewiseLinearParams {
     /// Loading curve `[[deflection m, force N], ...]`.
     pub points: Vec<[f64; 2]>,
     pub unloading: Unloading,
+    /// Contact damping, N·s/m (0: none): acts while the spring force is non-zero and
+    /// never reverses its sign.
+    #[serde(default)]
+    pub damping: f64,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -56,6 +67,12 @@ enum Rule {
         stiffness: f64,
         /// Tensile strength below the set, N (0: the element opens).
         tension: f64,
+    },
+    /// The stiffness rule with a line softer than the loading curve somewhere: unloading
+    /// and reloading on the line from (dmax, F(dmax)).
+    FromPeak {
+        stiffness: f64,
+        steepest: f64,
     },
     Quadratic {
         offset: f64,
@@ -130,6 +147,7 @@ impl PiecewiseLinear {
 
     pub fn new(p: PiecewiseLinearParams) -> Result<Self> {
         let curve = curve_of(&p.points, "")?;
+        non_negative("damping", p.damping)?;
         let through_origin = || -> Result<()> {
             let f0 = curve.eval(0.0);
             let scale = curve.ys().iter().fold(0.0f64, |m, y| m.max(y.abs()));
@@ -162,10 +180,17 @@ impl PiecewiseLinear {
             Unloading::Stiffness { stiffness } => {
                 through_origin()?;
                 let k = positive("unloading.stiffness", *stiffness)?;
-                check_stiffness(k, curve.max_abs_slope(), "unloading.stiffness")?;
-                Rule::Stiffness {
-                    stiffness: k,
-                    tension: 0.0,
+                let steepest = curve.max_abs_slope();
+                if check_stiffness(k, steepest, "unloading.stiffness").is_ok() {
+                    Rule::Stiffness {
+                        stiffness: k,
+                        tension: 0.0,
+                    }
+                } else {
+                    Rule::FromPeak {
+                        stiffness: k,
+                        steepest,
+                    }
                 }
             }
             Unloading::Curve { points, stiffness } => {
@@ -288,6 +313,8 @@ impl PiecewiseLinear {
     /// (N), where it yields: a car-end structure bolted to its mounting base. Only the
     /// stiffness rule has an elastic line to carry it (an elastic law carries whatever its
     /// curve gives); `None` for the others.
+    /// `None` too for a line softer than the curve: its force comes from the largest
+    /// deflection, which a tensile yield would have to move.
     pub fn with_tension(&self, strength: f64) -> Option<Self> {
         match self.rule {
             Rule::Stiffness { stiffness, .. } => Some(PiecewiseLinear {
@@ -394,7 +421,27 @@ impl PiecewiseLinear {
         best
     }
 
-    pub fn update(&self, h: &mut AxialHistory, d: f64) -> f64 {
+    /// Force at deflection d and rate v (N); `h.force` keeps the spring's part.
+    #[inline]
+    pub fn update(&self, h: &mut AxialHistory, d: f64, v: f64) -> f64 {
+        let f = self.spring(h, d);
+        self.with_damper(f, v)
+    }
+
+    /// The contact damper added to the spring force `f`: never reversing its sign.
+    #[inline]
+    fn with_damper(&self, f: f64, v: f64) -> f64 {
+        let c = self.p.damping;
+        if c == 0.0 || f == 0.0 {
+            f
+        } else if f > 0.0 {
+            (f + c * v).max(0.0)
+        } else {
+            (f + c * v).min(0.0)
+        }
+    }
+
+    fn spring(&self, h: &mut AxialHistory, d: f64) -> f64 {
         let f = match &self.rule {
             Rule::Elastic => self.curve.eval(d),
             Rule::Quadratic { offset, .. } => {
@@ -433,6 +480,16 @@ impl PiecewiseLinear {
                 h.set = hysteresis::set_after(*stiffness, h.deflection, h.force, h.set, f);
                 f
             }
+            Rule::FromPeak { stiffness, .. } => {
+                // B1's rule: the memory moves first, so a new largest deflection is on the
+                // curve and anything below it on the line from there.
+                if d >= h.max_deflection {
+                    h.max_deflection = d;
+                    h.peak_force = self.compression.eval(d);
+                }
+                h.set = h.max_deflection - h.peak_force / stiffness;
+                (h.peak_force - stiffness * (h.max_deflection - d)).max(0.0)
+            }
             Rule::Curve { zero, .. } => {
                 let (b, _) = self.bounds().expect("plastic rule");
                 let (f, _) = b.update_from(h.deflection, h.force, h.set, d);
@@ -450,10 +507,30 @@ impl PiecewiseLinear {
         f
     }
 
-    pub fn increment_work(&self, h: &AxialHistory, d1: f64) -> f64 {
+    /// Exact work from the state in `h` to d1 at rate v, J: the spring's, plus the
+    /// damper's as `update` applies it at d1.
+    pub fn increment_work(&self, h: &AxialHistory, d1: f64, v: f64) -> f64 {
+        let spring = self.spring_work(h, d1);
+        if self.p.damping == 0.0 {
+            return spring;
+        }
+        let f1 = self.spring(&mut h.clone(), d1);
+        spring + (self.with_damper(f1, v) - f1) * (d1 - h.deflection)
+    }
+
+    fn spring_work(&self, h: &AxialHistory, d1: f64) -> f64 {
         let d0 = h.deflection;
         match &self.rule {
             Rule::Elastic => self.curve.integral(d0, d1),
+            Rule::FromPeak { stiffness, .. } => {
+                // On the line k·(x − z) above its zero z, then on the curve past dmax.
+                let (m, z) = (
+                    h.max_deflection,
+                    h.max_deflection - h.peak_force / stiffness,
+                );
+                let line = |x: f64| 0.5 * stiffness * (x.min(m).max(z) - z).powi(2);
+                line(d1) - line(d0) + self.compression.integral(m, d1.max(m))
+            }
             Rule::Quadratic { .. } => {
                 let m = h.max_deflection;
                 let on_parabola =
@@ -477,6 +554,7 @@ impl PiecewiseLinear {
         match &self.rule {
             Rule::Elastic => self.curve.integral(0.0, h.deflection),
             Rule::Quadratic { .. } => self.parabola_energy(h, h.deflection),
+            Rule::FromPeak { stiffness, .. } => 0.5 * h.force * h.force / stiffness,
             _ => {
                 let (b, zero) = self.bounds().expect("plastic rule");
                 b.stored(h.deflection, h.force, zero)
@@ -489,6 +567,10 @@ impl PiecewiseLinear {
             Rule::Elastic => self.curve.max_abs_slope(),
             Rule::Curve { stiffness, .. } | Rule::Stiffness { stiffness, .. } => *stiffness,
             Rule::Quadratic { max_stiffness, .. } => *max_stiffness,
+            Rule::FromPeak {
+                stiffness,
+                steepest,
+            } => stiffness.max(*steepest),
         }
     }
 }

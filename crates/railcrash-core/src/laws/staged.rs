@@ -123,7 +123,8 @@ impl StagedCoupler {
                 format!("at least the steepest loading slope, {steepest} N/m"),
             ));
         }
-        positive("tension_stiffness", p.tension_stiffness)?;
+        // 0: a compression-only coupler (no draft gear in tension).
+        non_negative("tension_stiffness", p.tension_stiffness)?;
         if let Some(ff) = p.tension_failure_force {
             positive("tension_failure_force", ff)?;
         }
