@@ -60,7 +60,7 @@ pub enum AxialLaw {
 
 impl AxialLaw {
     /// Force (N) at deflection d (m) and deflection rate v (m/s); updates the history.
-    #[inline]
+    #[inline(always)]
     pub fn update(&self, h: &mut AxialHistory, d: f64, v: f64) -> f64 {
         match self {
             AxialLaw::PiecewiseLinear(l) => l.update(h, d, v),

@@ -441,6 +441,7 @@ impl PiecewiseLinear {
         }
     }
 
+    #[inline(always)]
     fn spring(&self, h: &mut AxialHistory, d: f64) -> f64 {
         let f = match &self.rule {
             Rule::Elastic => self.curve.eval(d),
@@ -486,8 +487,8 @@ impl PiecewiseLinear {
                 if d >= h.max_deflection {
                     h.max_deflection = d;
                     h.peak_force = self.compression.eval(d);
+                    h.set = h.max_deflection - h.peak_force / stiffness;
                 }
-                h.set = h.max_deflection - h.peak_force / stiffness;
                 (h.peak_force - stiffness * (h.max_deflection - d)).max(0.0)
             }
             Rule::Curve { zero, .. } => {

@@ -146,29 +146,39 @@ fn is_contact(kind: ElementKind) -> bool {
 #[inline]
 fn forces(model: &Model, s: &mut State, events: &mut Events) {
     s.force.iter_mut().for_each(|f| *f = 0.0);
-    for (i, e) in model.elements.iter().enumerate() {
+    let time = s.time;
+    // One pass over the elements with their state side by side (no index per array).
+    let per_element = model
+        .elements
+        .iter()
+        .zip(s.history.iter_mut())
+        .zip(s.element_force.iter_mut())
+        .zip(s.element_deflection.iter_mut())
+        .zip(s.element_work.iter_mut())
+        .zip(s.stats.iter_mut())
+        .enumerate();
+    for (i, (((((e, h), force), deflection), work), st)) in per_element {
         let d = s.x[e.rear] - s.x[e.front] - e.gap;
-        let rate = s.v[e.rear] - s.v[e.front];
-        let h = &mut s.history[i];
         let stage_before = h.max_stage;
         let f = if e.idle_when_open && d <= 0.0 && h.max_deflection <= 0.0 && h.force == 0.0 {
             // Still open and virgin: exactly what the law would answer, without asking it.
             h.deflection = d;
             0.0
         } else {
+            let rate = s.v[e.rear] - s.v[e.front];
             e.scale * e.law.update(h, d, rate)
         };
         if h.max_stage > stage_before {
-            for st in stage_before + 1..=h.max_stage {
-                if let Some(kind) = stage_event(&e.law, st) {
-                    events.push(s.time, kind, i);
+            for stage in stage_before + 1..=h.max_stage {
+                if let Some(kind) = stage_event(&e.law, stage) {
+                    events.push(time, kind, i);
                 }
             }
         }
-        let f_old = s.element_force[i];
-        if is_contact(e.kind) && (f_old > 0.0) != (f > 0.0) {
+        let f_old = *force;
+        if (f_old > 0.0) != (f > 0.0) && is_contact(e.kind) {
             events.push(
-                s.time,
+                time,
                 if f > 0.0 {
                     "contact_closed"
                 } else {
@@ -177,13 +187,12 @@ fn forces(model: &Model, s: &mut State, events: &mut Events) {
                 i,
             );
         }
-        s.element_work[i] += 0.5 * (f_old + f) * (d - s.element_deflection[i]);
-        s.element_force[i] = f;
-        s.element_deflection[i] = d;
-        let st = &mut s.stats[i];
+        *work += 0.5 * (f_old + f) * (d - *deflection);
+        *force = f;
+        *deflection = d;
         if f > st.max_force {
             st.max_force = f;
-            st.time_of_max_force = s.time;
+            st.time_of_max_force = time;
         }
         st.min_force = st.min_force.min(f);
         st.max_deflection = st.max_deflection.max(d);
@@ -204,17 +213,22 @@ fn forces(model: &Model, s: &mut State, events: &mut Events) {
 /// One time step.
 #[inline]
 pub fn step(model: &Model, s: &mut State, events: &mut Events) {
+    let half = 0.5 * model.clock.dt;
     let dt = model.clock.dt;
-    for (i, n) in model.nodes.iter().enumerate() {
-        let a = s.force[i] * n.inv_mass;
-        s.v[i] += 0.5 * dt * a;
-        s.x[i] += dt * s.v[i];
+    for ((n, (v, x)), f) in model
+        .nodes
+        .iter()
+        .zip(s.v.iter_mut().zip(s.x.iter_mut()))
+        .zip(&s.force)
+    {
+        *v += half * (f * n.inv_mass);
+        *x += dt * *v;
     }
     s.time += dt;
     s.step += 1;
     forces(model, s, events);
-    for (i, n) in model.nodes.iter().enumerate() {
-        s.v[i] += 0.5 * dt * s.force[i] * n.inv_mass;
+    for ((n, v), f) in model.nodes.iter().zip(s.v.iter_mut()).zip(&s.force) {
+        *v += half * f * n.inv_mass;
     }
 }
 
