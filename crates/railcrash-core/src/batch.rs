@@ -122,12 +122,25 @@ fn max_of(x: &[f64]) -> f64 {
     x.iter().copied().fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// Largest deceleration over each output interval, m/s².
+/// Largest deceleration over each output interval, m/s²: negative for a car that only
+/// gains speed (a struck car), as the single-run summary gives it; 0 without an interval.
 fn max_deceleration(time: &[f64], v: &[f64]) -> f64 {
+    if time.len() < 2 {
+        return 0.0;
+    }
     time.windows(2)
         .zip(v.windows(2))
         .map(|(t, v)| -(v[1] - v[0]) / (t[1] - t[0]))
-        .fold(0.0, f64::max)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The stage a coupler reached, as the summary numbers it: only a staged coupler has
+/// stages (NaN for any other law, whose summary stage is None).
+fn stage_reached(law: &crate::laws::AxialLaw, max_stage: u8) -> f64 {
+    match law {
+        crate::laws::AxialLaw::StagedCoupler(_) => f64::from(max_stage),
+        _ => f64::NAN,
+    }
 }
 
 /// The summary metrics a batch keeps, by engine.
@@ -165,7 +178,7 @@ impl Metrics for longitudinal::Model {
             if e.kind == ElementKind::Coupler {
                 m.push(s.stats[i].max_force);
                 m.push(s.stats[i].max_deflection);
-                m.push(f64::from(s.history[i].max_stage));
+                m.push(stage_reached(&e.law, s.history[i].max_stage));
             }
         }
         let front: Vec<usize> = (0..self.elements.len())
@@ -276,7 +289,10 @@ impl Metrics for multibody::Model {
         for (i, cs) in s.coupler_stats.iter().enumerate() {
             m.push(cs.max_force);
             m.push(cs.max_deflection);
-            m.push(f64::from(s.couplers[i].h.max_stage));
+            m.push(stage_reached(
+                &self.couplers[i].law,
+                s.couplers[i].h.max_stage,
+            ));
             m.push(cs.max_pitch);
             m.push(cs.max_yaw);
             m.push(cs.onset.map_or(f64::NAN, |o| o[1]));

@@ -1,0 +1,144 @@
+"""One answer whichever way a run is made: for every preset, each metric of a sweep row
+equals the single-run summary's value exactly (the two are computed in different places,
+and used to disagree), and the summary's key names stay what scripts read."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+import railcrash
+from railcrash import _core
+from railcrash.result import COUPLER_STAGES
+
+STAGE_NUMBER = {name: float(k) for k, name in COUPLER_STAGES.items()}
+
+
+def _row(rows: list[dict[str, Any]], name: str) -> dict[str, Any]:
+    return next(r for r in rows if r["name"] == name)
+
+
+def summary_value(sm: dict[str, Any], metric: str) -> float:
+    """The summary's value of a sweep metric, by the documented correspondence."""
+    section, _, rest = metric.partition(".")
+    if not rest:  # train-level aggregates of the 3D sweep
+        return {
+            "derailed_wheelsets": lambda: float(len(sm["derailed_wheelsets"])),
+            "max_wheel_lift": lambda: max(max(w["max_lift"]) for w in sm["wheelsets"]),
+            "max_lateral_buckling": lambda: max(c["lateral_buckling"] for c in sm["cars"]),
+        }[section]()
+    if section in ("front", "energy"):
+        return float(sm[section][rest])
+    ident, _, key = rest.rpartition(".")
+    row = _row(sm[section], ident)
+    if section == "couplers" and key == "stage_reached":
+        return math.nan if row[key] is None else STAGE_NUMBER[row[key]]
+    if section == "couplers" and key in ("onset_force", "onset_time"):
+        onset = row["buckling_onset"]
+        return math.nan if onset is None else float(onset[key.removeprefix("onset_")])
+    if section == "wheelsets" and key == "max_lift":
+        return float(max(row[key]))
+    return float(row[key])
+
+
+@pytest.mark.parametrize("name", railcrash.presets.names())
+def test_a_sweep_row_is_the_single_run_summary_exactly(name):
+    s = railcrash.presets.get(name)
+    try:
+        sm = railcrash.run(s).summary()
+    except railcrash.RailcrashError:
+        pytest.skip("the preset stops; the sweep records it as failed")
+    out = _core.run_batch(s.to_spec(), [], np.zeros((1, 0)), 1)
+    assert list(out["status"]) == ["ok"]
+    values = np.asarray(out["metrics"])[0]
+    wrong = {}
+    for metric, v in zip(out["names"], values):
+        want = summary_value(sm, metric)
+        if not (v == want or (math.isnan(v) and math.isnan(want))):
+            wrong[metric] = (float(v), want)
+    assert not wrong, wrong
+
+
+# The keys a user's script or a calibration reads: renaming one breaks them.
+LONGITUDINAL_KEYS = {
+    "top": {
+        "scenario",
+        "model",
+        "end_time",
+        "dt",
+        "dt_critical",
+        "dt_limited_by",
+        "steps",
+        "couplers",
+        "front",
+        "cars",
+        "structures",
+        "end_contacts",
+        "obstacle_devices",
+        "energy",
+        "en15227",
+        "events",
+        "events_dropped",
+    },
+    "couplers": {"name", "max_force", "time_of_max_force", "max_stroke", "stage_reached", "energy_dissipated"},
+    "cars": {"name", "max_deceleration", "mean_deceleration", "final_velocity"},
+    "front": {"max_force", "crush", "devices"},
+}
+MULTIBODY_KEYS = {
+    "top": {
+        "scenario",
+        "model",
+        "end_time",
+        "dt",
+        "dt_critical",
+        "dt_limited_by",
+        "steps",
+        "couplers",
+        "front",
+        "cars",
+        "wheelsets",
+        "en15227",
+        "derailed_wheelsets",
+        "connections",
+        "buckled_connections",
+        "sawtooth",
+        "energy",
+        "events",
+        "events_dropped",
+    },
+    "couplers": {
+        "name",
+        "max_force",
+        "time_of_max_force",
+        "max_stroke",
+        "stage_reached",
+        "buckling_onset",
+        "pitch_max",
+        "yaw_max",
+        "drawbar_kink_deg",
+    },
+    "wheelsets": {
+        "name",
+        "max_lift",
+        "max_lateral",
+        "max_y_over_q",
+        "max_nadal_time",
+        "max_climb_distance",
+        "nadal_exceeded",
+        "derailed",
+        "derail_time",
+    },
+}
+
+
+@pytest.mark.parametrize("preset, schema", [("reference-1d", LONGITUDINAL_KEYS), ("reference-3d", MULTIBODY_KEYS)])
+def test_the_summary_keeps_its_key_names(preset, schema):
+    sm = railcrash.run(railcrash.presets.get(preset)).summary()
+    assert schema["top"] <= set(sm), schema["top"] - set(sm)
+    for section, keys in schema.items():
+        if section != "top":
+            rows = sm[section] if isinstance(sm[section], list) else [sm[section]]
+            assert keys <= set(rows[0]), (section, keys - set(rows[0]))
