@@ -227,7 +227,7 @@ def test_coupled_cars_stay_together_on_rebound():
     # The reference crash run on to 3 s: the train rebounds off the wall, and its car ends
     # carry the draw load, so no two coupled cars part by more than their draft gear can
     # stretch with every joule left in the train (they used to drift apart by metres).
-    s = presets.reference_1d().replace(end_time=3.0)
+    s = presets.reference_1d().replace(end_time=3.0, record_stored_energy=True)
     r = railcrash.run(s)
     itf = s.train.interfaces[0]
     draft_gear = itf.coupler.law.tension_stiffness
@@ -273,3 +273,16 @@ def test_a_rebounding_chain_leaves_with_one_velocity():
     assert common < 0  # it rebounded
     for c in cars:
         assert r.velocity(c.name)[-1] == pytest.approx(common, rel=0.01, abs=1e-3)
+
+
+def test_stored_energy_is_recorded_where_asked_and_the_final_answer_is_the_same():
+    """Every element's stored energy at every sample costs a fifth of a 1D run: by default
+    only the last sample has it. The balance is still checked at every sample (its channel
+    is full either way) and the summary is the same to the bit."""
+    s = presets.reference_1d()
+    lean, full = railcrash.run(s), railcrash.run(s.replace(record_stored_energy=True))
+    assert np.all(np.isnan(lean.channels["energy:stored"][:-1])) and np.isfinite(lean.channels["energy:stored"][-1])
+    assert np.all(np.isfinite(full.channels["energy:stored"]))
+    np.testing.assert_array_equal(lean.channels["energy:balance_error"], full.channels["energy:balance_error"])
+    assert lean.summary()["energy"] == full.summary()["energy"]
+    assert lean.summary()["couplers"] == full.summary()["couplers"]

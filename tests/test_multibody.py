@@ -295,7 +295,7 @@ def test_lateral_stops_report_contact_on_either_side():
 def test_coupled_cars_stay_together_on_rebound_3d():
     # As in the longitudinal model: run on to 3 s, no two coupled car bodies part by more
     # than the draft gear can stretch with all the energy left at 0.6 s.
-    s = reference().replace(end_time=3.0)
+    s = reference().replace(end_time=3.0, record_stored_energy=True)
     r = railcrash.run(s)
     itf = s.train.interfaces[0]
     draft_gear = itf.coupler.law.tension_stiffness

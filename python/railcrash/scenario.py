@@ -183,6 +183,12 @@ class Scenario(Frozen):
         description="interval between recorded samples, s (an interval "
         "below the stable step sets the step: model_info's dt_limited_by says so)",
     )
+    record_stored_energy: bool = Field(
+        False,
+        description="record energy:stored and energy:dissipated at every sample; without it only the last "
+        "sample has them (NaN before it): the stored energy of every element costs about a fifth of a 1D run. "
+        "The energy balance is checked at every sample either way",
+    )
     crush_allowance: float = Field(
         1.0,
         ge=0,

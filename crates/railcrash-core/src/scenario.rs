@@ -19,6 +19,10 @@ pub struct Scenario {
     pub end_time: f64,
     /// Interval between recorded samples, s.
     pub output_interval: f64,
+    /// Record the stored (and so the dissipated) energy at every sample; without it only
+    /// the last sample has them. The balance is checked at every sample either way.
+    #[serde(default)]
+    pub record_stored_energy: bool,
     /// Largest recording of channels a run may allocate, bytes.
     #[serde(default = "default_max_recording_bytes")]
     pub max_recording_bytes: f64,

@@ -137,7 +137,7 @@ impl Clock {
             sample_every: ((interval / dt).round() as u64).max(1),
             end_time,
             energy_limit,
-            stored_every_sample: true,
+            stored_every_sample: s.record_stored_energy,
             output_interval: interval,
             max_recording_bytes,
             crush_allowance,

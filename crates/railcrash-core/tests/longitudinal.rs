@@ -50,6 +50,7 @@ fn one_mass(mass: f64, speed: f64, force: f64) -> Scenario {
         dt: None,
         dt_safety: 0.9,
         energy_limit: 0.05,
+        record_stored_energy: true,
         max_recording_bytes: railcrash_core::scenario::default_max_recording_bytes(),
         crush_allowance: 1.0,
         max_element_steps: 1e12,
