@@ -332,3 +332,21 @@ def test_a_field_of_another_law_is_not_suggested_as_itself():
         laws.Crush(plateau_forc=1e6, stroke=0.3)
     with pytest.raises(railcrash.ScenarioError, match=r"stroke = \(missing\): Field required"):
         laws.Crush(plateau_force=1e6)
+
+
+def test_a_law_s_own_check_crosses_the_seam_as_data_not_text():
+    """The core's structured error (field, value, expected) reaches Python as such, through
+    serde (which carries text only) and through pydantic, with the law's place prefixed:
+    no message is parsed back. A value holding ': expected' cannot confuse it."""
+    with pytest.raises(railcrash.ScenarioError) as e:
+        _core.axial_info(laws.StagedCoupler().model_dump() | {"buckling_force": 1e6})
+    assert e.value.errors == [
+        {"field": "buckling_force", "value": "1000000", "expected": "at least tube_force = 1500000 N"}
+    ]
+    s = railcrash.presets.get("reference-1d")
+    itf = s.train.interfaces[0]
+    with pytest.raises(railcrash.ScenarioError) as e:
+        itf.replace(coupler=itf.coupler.replace(law={"kind": "staged_coupler", "buckling_force": 1e6}))
+    (problem,) = e.value.errors
+    assert problem["field"] == "law.buckling_force" and problem["value"] == "1000000"
+    assert problem["expected"] == "at least tube_force = 1500000 N"

@@ -45,11 +45,11 @@ def test_the_lateral_pivot_calibrates_against_a_measured_swing():
     )
     assert fit_lateral_pivot(s, 4.994e6, 0.030) > pivot
     sym = s.replace(train=s.train.replace(cars=[c.replace(rear_sides=Sides()) for c in s.train.cars]))
-    with pytest.raises(ValueError, match="rear_sides"):
+    with pytest.raises(railcrash.ScenarioError, match="rear_sides"):
         fit_lateral_pivot(sym, 4.994e6, 0.020)
-    with pytest.raises(ValueError, match="force"):
+    with pytest.raises(railcrash.ScenarioError, match="force"):
         fit_lateral_pivot(s, 9e6, 0.020)
-    with pytest.raises(ValueError, match="pivot up to"):
+    with pytest.raises(railcrash.ScenarioError, match="pivot up to"):
         fit_lateral_pivot(s, 4.994e6, 0.5)
 
 

@@ -4,14 +4,11 @@ pydantic's validation errors into :class:`~railcrash.errors.ScenarioError`."""
 from __future__ import annotations
 
 import difflib
-import re
 from typing import TYPE_CHECKING, Any
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from .errors import ScenarioError
-
-_VALUE_ERROR = re.compile(r"^Value error, (?P<param>[A-Za-z_][\w.\[\]]*) = (?P<rest>.*)$", re.S)
 
 
 def _path(loc: tuple[Any, ...]) -> str:
@@ -75,13 +72,14 @@ def scenario_error(err: ValidationError, prefix: str = "", model: type | None = 
         if prefix:
             path = f"{prefix}.{path}" if path else prefix
         msg = str(e["msg"])
-        m = _VALUE_ERROR.match(msg)
-        if m:
-            # A law's own check (done in Rust) names its parameter: append it to the path.
-            field = f"{path}.{m['param']}" if path else m["param"]
-            value, _, expected = m["rest"].partition(": expected ")
-            lines.append(f"{field} = {value}: expected {expected}")
-            problems.append({"field": field, "value": value, "expected": expected})
+        raised = e.get("ctx", {}).get("error")
+        if isinstance(raised, ScenarioError) and raised.errors:
+            # A law's own check (done in Rust) names its parameter as data: append the
+            # parameter to the path where the law sits, without reading the message.
+            for p in raised.errors:
+                field = f"{path}.{p['field']}" if path and p["field"] else path or p["field"]
+                lines.append(f"{field} = {p['value']}: expected {p['expected']}")
+                problems.append({"field": field, "value": p["value"], "expected": p["expected"]})
             continue
         value = e.get("input")
         shown = "(missing)" if e["type"] == "missing" else repr(value) if not isinstance(value, dict) else "{...}"

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import ScenarioError
 from .laws import AxialLaw, PiecewiseLinear, StagedCoupler
 from .scenario import Car, Scenario
 from .vehicle import Sides, Vehicle
@@ -318,7 +319,7 @@ def _kink_geometry(scenario: Scenario, i: int, plane: str) -> tuple[float, float
     elif plane == "pitch":
         k, kb = (c.pitch_hinge or veh.pitch_hinge).initial_stiffness, bogie_vertical_stiffness(veh)
     else:
-        raise ValueError(f"plane = {plane!r}: expected 'yaw' or 'pitch'")
+        raise ScenarioError(f"plane = {plane!r}: expected 'yaw' or 'pitch'")
     return k, c.length, kb, 0.5 * veh.bogie_spacing, 0.5 * (veh.car_length - c.length)
 
 

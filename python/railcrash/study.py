@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from .design import end_max_load
-from .errors import RailcrashError
+from .errors import RailcrashError, ScenarioError
 from .laws import PiecewiseLinear
 from .run import run
 from .scenario import Device, RigidWall, Scenario, Train
@@ -128,7 +128,7 @@ def _one_end(
         )
     law = car.front_structure
     if law is None:
-        raise ValueError(f"train.cars[{car_index}].{end}_structure = None: expected an end structure to test")
+        raise ScenarioError(f"train.cars[{car_index}].{end}_structure = None: expected an end structure to test")
     expected = end_max_load(law, car.front_sides)
     stop = 1.0 if up_to is None else min(1.0, 1.02 * up_to / (1.1 * expected))
     platen = Device(name="platen", law=PiecewiseLinear(points=[(-1.0, 0.0), (0.0, 0.0), (1.0, PLATEN_STIFFNESS)]))
@@ -194,29 +194,29 @@ def fit_lateral_pivot(
     pivot = swing / turn converges in a few tests; pivots beyond ``max_pivot`` (m) are
     refused."""
     if not swing > 0:
-        raise ValueError(f"swing = {swing}: expected a positive lateral swing of the hinge, m")
+        raise ScenarioError(f"swing = {swing}: expected a positive lateral swing of the hinge, m")
     ce = scenario.vehicle.car_end
     pivot = ce.lateral_pivot
     for _ in range(20):
         variant = scenario.replace(vehicle=scenario.vehicle.replace(car_end=ce.replace(lateral_pivot=pivot)))
         turn = abs(_one_end(variant, car_index, "rear", 2.0, platen_friction=0.0, up_to=force).at(force)["turn"])
         if math.isnan(turn):
-            raise ValueError(f"force = {force:.6g} N: expected a load the rear end reaches (it carries less)")
+            raise ScenarioError(f"force = {force:.6g} N: expected a load the rear end reaches (it carries less)")
         if turn < 1e-6:
-            raise ValueError(
+            raise ScenarioError(
                 f"train.cars[{car_index}].rear_sides: the rear end does not turn at {force:.6g} N "
                 "(equal halves), so no pivot gives it a lateral swing"
             )
         new = swing / turn
         if new > max_pivot:
-            raise ValueError(
+            raise ScenarioError(
                 f"swing = {swing}: expected a swing the end reaches with a pivot up to {max_pivot} m "
                 f"(it turns {turn:.3g} rad at {force:.6g} N)"
             )
         if abs(new - pivot) <= tol * new:
             return new
         pivot = new
-    raise ValueError(f"swing = {swing}: the pivot did not settle (last {pivot:.4g} m)")
+    raise RailcrashError(f"swing = {swing}: the pivot did not settle (last {pivot:.4g} m)")
 
 
 @dataclass(frozen=True)

@@ -77,6 +77,26 @@ impl Error {
 
 pub type Result<T> = std::result::Result<T, Error>;
 
+thread_local! {
+    static IN_DESERIALIZATION: std::cell::RefCell<Option<Error>> = const { std::cell::RefCell::new(None) };
+}
+
+/// A law's validation run by serde while it deserialises (`TryFrom`): serde carries the
+/// error on as text only, so its structured form is kept here, on this thread, for the
+/// caller that started the deserialisation to take (`take_deserialization_error`).
+pub(crate) fn validated<T>(r: Result<T>) -> Result<T> {
+    if let Err(e) = &r {
+        IN_DESERIALIZATION.with(|slot| *slot.borrow_mut() = Some(e.clone()));
+    }
+    r
+}
+
+/// The structured error of the last validation that failed while deserialising on this
+/// thread, if any (and clear it): call it before deserialising, and after a failure.
+pub fn take_deserialization_error() -> Option<Error> {
+    IN_DESERIALIZATION.with(|slot| slot.borrow_mut().take())
+}
+
 /// Check a number is finite and at least `min` (or above it when `strict`).
 pub(crate) fn check_min(field: &str, value: f64, min: f64, strict: bool) -> Result<f64> {
     let ok = value.is_finite() && if strict { value > min } else { value >= min };

@@ -16,6 +16,17 @@ fn raise(py: Python<'_>, name: &str, args: Bound<'_, PyTuple>) -> PyErr {
     }
 }
 
+/// A core error on its way to Python: `?` turns it into the matching exception
+/// (`.map_err(CoreError)?` in a function returning `PyResult`).
+#[derive(Debug)]
+pub struct CoreError(pub Error);
+
+impl From<CoreError> for PyErr {
+    fn from(e: CoreError) -> PyErr {
+        Python::attach(|py| to_py(py, e.0))
+    }
+}
+
 /// A core error as the matching `railcrash.errors` exception.
 pub fn to_py<'py>(py: Python<'py>, err: Error) -> PyErr {
     let msg = err.to_string();
@@ -90,7 +101,10 @@ fn tuple_of<'py>(py: Python<'py>, items: Vec<Bound<'py, PyAny>>) -> PyResult<Bou
     PyTuple::new(py, items)
 }
 
-/// A deserialisation failure of an input dict, with the path serde reached.
+/// A deserialisation failure of an input dict, with the path serde reached. A law's own
+/// validation failing inside it left its structured error with the core: its field is
+/// joined to serde's path as data. Serde's own failures (a missing field, an unknown
+/// variant) are text, named at the path.
 pub fn input_error<E: std::fmt::Display>(
     py: Python<'_>,
     what: &str,
@@ -98,35 +112,40 @@ pub fn input_error<E: std::fmt::Display>(
 ) -> PyErr {
     let path = err.path().to_string();
     let inner = err.into_inner().to_string();
-    let field = match (what.is_empty(), path == "." || path.is_empty()) {
+    let at = match (what.is_empty(), path == "." || path.is_empty()) {
         (_, true) => what.to_string(),
         (true, false) => path.clone(),
         (false, false) => format!("{what}.{path}"),
     };
-    // A law's own validation already names its parameter ("tube_force = ..."): join paths.
-    let msg = match inner.split_once(" = ") {
-        Some((param, rest)) if !param.contains(' ') && !field.is_empty() => {
-            format!("{field}.{param} = {rest}")
+    let structured = railcrash_core::error::take_deserialization_error()
+        // The one that failed this deserialisation (not one a discarded attempt left).
+        .filter(|e| inner.contains(&e.to_string()));
+    match structured {
+        Some(e) => to_py(py, e.at(&at)),
+        None => {
+            let msg = if at.is_empty() {
+                inner.clone()
+            } else {
+                format!("{at}: {inner}")
+            };
+            let args = || -> PyResult<Bound<'_, PyTuple>> {
+                let d = pyo3::types::PyDict::new(py);
+                d.set_item("field", &at)?;
+                d.set_item("value", py.None())?;
+                d.set_item("expected", &inner)?;
+                PyTuple::new(
+                    py,
+                    [
+                        msg.clone().into_pyobject(py)?.into_any(),
+                        pyo3::types::PyList::new(py, [d])?.into_any(),
+                    ],
+                )
+            };
+            match args() {
+                Ok(args) => raise(py, "ScenarioError", args),
+                Err(e) => e,
+            }
         }
-        Some(_) if field.is_empty() => inner.clone(),
-        _ => format!("{field}: {inner}"),
-    };
-    let detail = || -> PyResult<Bound<'_, PyTuple>> {
-        let d = pyo3::types::PyDict::new(py);
-        d.set_item("field", &field)?;
-        d.set_item("value", py.None())?;
-        d.set_item("expected", &inner)?;
-        PyTuple::new(
-            py,
-            [
-                msg.clone().into_pyobject(py)?.into_any(),
-                pyo3::types::PyList::new(py, [d])?.into_any(),
-            ],
-        )
-    };
-    match detail() {
-        Ok(args) => raise(py, "ScenarioError", args),
-        Err(e) => e,
     }
 }
 

@@ -21,6 +21,7 @@ use serde::de::DeserializeOwned;
 /// failures name the path inside `what`.
 fn from_py<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
     let mut de = pythonize::Depythonizer::from_object(obj);
+    railcrash_core::error::take_deserialization_error(); // nothing stale from before
     serde_path_to_error::deserialize(&mut de).map_err(|e| errors::input_error(obj.py(), what, e))
 }
 
@@ -115,7 +116,7 @@ fn half_law<'py>(
         let sides: railcrash_core::scenario::Sides = from_py(sides, path)?;
         let (half, factor) = sides
             .half(&law, strength, path)
-            .map_err(|e| errors::to_py(py, e))?;
+            .map_err(errors::CoreError)?;
         Ok((pythonize::pythonize(py, &half)?, factor))
     })
 }
@@ -247,7 +248,7 @@ fn fit_staged<'py>(
             max_stroke,
             &base,
         )
-        .map_err(|e| errors::to_py(py, e))?;
+        .map_err(errors::CoreError)?;
         Ok(pythonize::pythonize(py, fitted.params())?)
     })
 }
@@ -260,7 +261,7 @@ fn longitudinal_model<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(py, || {
         let spec: longitudinal::Scenario = from_py(scenario, "")?;
-        let model = longitudinal::Model::build(&spec).map_err(|e| errors::to_py(py, e))?;
+        let model = longitudinal::Model::build(&spec).map_err(errors::CoreError)?;
         model_dict(py, &model)
     })
 }
@@ -319,7 +320,7 @@ fn run_longitudinal<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(py, || {
         let spec: longitudinal::Scenario = from_py(scenario, "")?;
-        let model = longitudinal::Model::build(&spec).map_err(|e| errors::to_py(py, e))?;
+        let model = longitudinal::Model::build(&spec).map_err(errors::CoreError)?;
         let out = interrupt::run_detached(py, |cancel| longitudinal::run(&model, cancel))?;
         let d = model_dict(py, &model)?;
         d.set_item("initial_energy", out.initial_energy)?;

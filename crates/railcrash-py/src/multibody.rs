@@ -7,9 +7,9 @@ use railcrash_core::scenario::Scenario;
 
 use crate::{errors, from_py, guarded, interrupt};
 
-fn build(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<Model> {
+fn build(scenario: &Bound<'_, PyAny>) -> PyResult<Model> {
     let spec: Scenario = from_py(scenario, "")?;
-    Model::build(&spec).map_err(|e| errors::to_py(py, e))
+    Ok(Model::build(&spec).map_err(errors::CoreError)?)
 }
 
 fn axial_kind(k: AxialKind) -> &'static str {
@@ -108,7 +108,7 @@ pub fn multibody_model<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    guarded(py, || model_dict(py, &build(py, scenario)?))
+    guarded(py, || model_dict(py, &build(scenario)?))
 }
 
 /// Run a multibody scenario to its end time without the GIL and linearise the train about
@@ -121,7 +121,7 @@ pub fn linearize_multibody<'py>(
     keep: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(py, || {
-        let model = build(py, scenario)?;
+        let model = build(scenario)?;
         let (out, mg) = interrupt::run_detached(py, |cancel| {
             let out = multibody::run(&model, cancel)?;
             let mg = railcrash_core::multibody::linear::margins(&model, &out.state, keep);
@@ -157,7 +157,7 @@ pub fn run_multibody<'py>(
     scenario: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(py, || {
-        let model = build(py, scenario)?;
+        let model = build(scenario)?;
         let out = interrupt::run_detached(py, |cancel| multibody::run(&model, cancel))?;
         let d = model_dict(py, &model)?;
         let events = PyList::empty(py);

@@ -48,6 +48,13 @@ impl From<BucklingModel> for BucklingParams {
 impl TryFrom<BucklingParams> for BucklingModel {
     type Error = Error;
     fn try_from(p: BucklingParams) -> Result<Self> {
+        crate::error::validated(BucklingModel::checked(p))
+    }
+}
+
+impl BucklingModel {
+    /// The law from its parameters, each checked (errors name the parameter).
+    fn checked(p: BucklingParams) -> Result<Self> {
         positive("plastic_moment", p.plastic_moment)?;
         positive("squash_load", p.squash_load)?;
         positive("eccentricity", p.eccentricity)?;

@@ -59,7 +59,7 @@ impl From<Crush> for CrushParams {
 impl TryFrom<CrushParams> for Crush {
     type Error = Error;
     fn try_from(p: CrushParams) -> Result<Self> {
-        Crush::new(p)
+        crate::error::validated(Crush::new(p))
     }
 }
 

@@ -29,6 +29,13 @@ pub struct CurvePoints {
 impl TryFrom<CurvePoints> for Curve {
     type Error = Error;
     fn try_from(p: CurvePoints) -> Result<Self> {
+        crate::error::validated(Curve::checked(p))
+    }
+}
+
+impl Curve {
+    /// The law from its parameters, each checked (errors name the parameter).
+    fn checked(p: CurvePoints) -> Result<Self> {
         Curve::new(p.points.iter().map(|q| (q[0], q[1])))
     }
 }

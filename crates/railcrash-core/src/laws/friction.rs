@@ -36,6 +36,13 @@ impl From<Friction> for FrictionParams {
 impl TryFrom<FrictionParams> for Friction {
     type Error = Error;
     fn try_from(p: FrictionParams) -> Result<Self> {
+        crate::error::validated(Friction::checked(p))
+    }
+}
+
+impl Friction {
+    /// The law from its parameters, each checked (errors name the parameter).
+    fn checked(p: FrictionParams) -> Result<Self> {
         Ok(Friction {
             coefficient: non_negative("coefficient", p.coefficient)?,
             slip_velocity: positive("slip_velocity", p.slip_velocity)?,

@@ -54,6 +54,13 @@ impl From<Hinge> for HingeParams {
 impl TryFrom<HingeParams> for Hinge {
     type Error = Error;
     fn try_from(p: HingeParams) -> Result<Self> {
+        crate::error::validated(Hinge::checked(p))
+    }
+}
+
+impl Hinge {
+    /// The law from its parameters, each checked (errors name the parameter).
+    fn checked(p: HingeParams) -> Result<Self> {
         if p.spring.first().is_none_or(|q| q[0] != 0.0 || q[1] != 0.0) {
             return Err(Error::invalid(
                 "spring[0]",

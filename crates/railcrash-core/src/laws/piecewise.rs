@@ -98,7 +98,7 @@ impl From<PiecewiseLinear> for PiecewiseLinearParams {
 impl TryFrom<PiecewiseLinearParams> for PiecewiseLinear {
     type Error = Error;
     fn try_from(p: PiecewiseLinearParams) -> Result<Self> {
-        PiecewiseLinear::new(p)
+        crate::error::validated(PiecewiseLinear::new(p))
     }
 }
 

@@ -37,6 +37,13 @@ impl From<SpringDamper> for SpringDamperParams {
 impl TryFrom<SpringDamperParams> for SpringDamper {
     type Error = Error;
     fn try_from(p: SpringDamperParams) -> Result<Self> {
+        crate::error::validated(SpringDamper::checked(p))
+    }
+}
+
+impl SpringDamper {
+    /// The law from its parameters, each checked (errors name the parameter).
+    fn checked(p: SpringDamperParams) -> Result<Self> {
         Ok(SpringDamper {
             stiffness: non_negative("stiffness", p.stiffness)?,
             damping: non_negative("damping", p.damping)?,
@@ -108,6 +115,13 @@ impl From<BumpStop> for BumpStopParams {
 impl TryFrom<BumpStopParams> for BumpStop {
     type Error = Error;
     fn try_from(p: BumpStopParams) -> Result<Self> {
+        crate::error::validated(BumpStop::checked(p))
+    }
+}
+
+impl BumpStop {
+    /// The law from its parameters, each checked (errors name the parameter).
+    fn checked(p: BumpStopParams) -> Result<Self> {
         Ok(BumpStop {
             gap: non_negative("gap", p.gap)?,
             ramp: non_negative("ramp", p.ramp)?,

@@ -75,7 +75,7 @@ impl From<StagedCoupler> for StagedCouplerParams {
 impl TryFrom<StagedCouplerParams> for StagedCoupler {
     type Error = Error;
     fn try_from(p: StagedCouplerParams) -> Result<Self> {
-        StagedCoupler::new(p)
+        crate::error::validated(StagedCoupler::new(p))
     }
 }
 
