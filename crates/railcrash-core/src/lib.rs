@@ -5,7 +5,9 @@
 //! `multibody` the 3D one, both built on the same laws.
 
 pub mod batch;
+mod driver;
 pub mod error;
+pub mod events;
 pub mod laws;
 pub mod longitudinal;
 pub mod multibody;

@@ -59,11 +59,10 @@ impl Clock {
     }
 }
 
-/// Event kind for an element whose deflection first passes the range its tabulated curve
-/// covers by more than `PAST_RANGE_MARGIN` of it: its force there is the last segment
-/// extrapolated, which no test measured, so the run warns (and stops past the allowance).
-/// Devices and couplers describe their bottoming themselves and never warn.
-pub const PAST_LAW_RANGE: &str = "past_law_range";
+/// How far past the range its tabulated curve covers an element's deflection goes before
+/// the run records `EventKind::PastLawRange` (a fraction of that range): its force there
+/// is the last segment extrapolated, which no test measured, so the run warns (and stops
+/// past the allowance). Devices and couplers describe their bottoming themselves.
 pub const PAST_RANGE_MARGIN: f64 = 0.1;
 
 /// Whether `deflection` lies far past the range a tabulated curve covers.

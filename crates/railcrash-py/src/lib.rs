@@ -325,8 +325,8 @@ fn run_longitudinal<'py>(
         let d = model_dict(py, &model)?;
         d.set_item("initial_energy", out.initial_energy)?;
         let events = PyList::empty(py);
-        for e in &out.events.list {
-            events.append((e.time, e.kind, &model.elements[e.element].name))?;
+        for (e, name) in out.named_events(&model) {
+            events.append((e.time, e.kind.as_str(), name))?;
         }
         d.set_item("events", events)?;
         d.set_item("events_dropped", out.events.dropped)?;

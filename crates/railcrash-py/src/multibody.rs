@@ -162,7 +162,7 @@ pub fn run_multibody<'py>(
         let d = model_dict(py, &model)?;
         let events = PyList::empty(py);
         for (e, name) in out.named_events(&model) {
-            events.append((e.time, e.kind, name))?;
+            events.append((e.time, e.kind.as_str(), name))?;
         }
         d.set_item("events", events)?;
         d.set_item("events_dropped", out.events.dropped)?;

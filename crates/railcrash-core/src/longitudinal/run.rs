@@ -7,7 +7,8 @@
 use std::sync::atomic::AtomicBool;
 
 use crate::error::{Error, Result};
-use crate::laws::{crush, staged, AxialHistory, AxialLaw};
+pub use crate::events::{Event, EventKind, Events, Site};
+use crate::laws::AxialHistory;
 use crate::timestep::Recording;
 
 use super::model::{ElementKind, Model};
@@ -43,14 +44,6 @@ pub struct ElementStats {
     pub max_deflection: f64,
     /// Time of the largest force, s.
     pub time_of_max_force: f64,
-}
-
-/// A dated event.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Event {
-    pub time: f64,
-    pub kind: &'static str,
-    pub element: usize,
 }
 
 impl State {
@@ -114,25 +107,6 @@ impl State {
     }
 }
 
-/// Event names for a law's stage as it is first reached.
-pub(crate) fn stage_event(law: &AxialLaw, stage: u8) -> Option<&'static str> {
-    match law {
-        AxialLaw::StagedCoupler(_) => match stage {
-            staged::stage::TUBE => Some("tube_crush_started"),
-            staged::stage::RIGID => Some("stroke_exhausted"),
-            staged::stage::BUCKLING => Some("buckling_plateau_reached"),
-            staged::stage::FAILED => Some("coupler_failed"),
-            _ => None,
-        },
-        AxialLaw::Crush(_) => match stage {
-            crush::stage::PLATEAU => Some("crush_plateau_reached"),
-            crush::stage::BOTTOMED => Some("absorber_bottomed"),
-            _ => None,
-        },
-        _ => None,
-    }
-}
-
 /// Elements whose contact opening and closing is an event: the ones that cannot pull.
 fn is_contact(kind: ElementKind) -> bool {
     matches!(
@@ -170,22 +144,19 @@ fn forces(model: &Model, s: &mut State, events: &mut Events) {
         };
         if h.max_stage > stage_before {
             for stage in stage_before + 1..=h.max_stage {
-                if let Some(kind) = stage_event(&e.law, stage) {
-                    events.push(time, kind, i);
+                if let Some(kind) = EventKind::of_stage(&e.law, stage) {
+                    events.push(time, kind, Site::Element(i));
                 }
             }
         }
         let f_old = *force;
         if (f_old > 0.0) != (f > 0.0) && is_contact(e.kind) {
-            events.push(
-                time,
-                if f > 0.0 {
-                    "contact_closed"
-                } else {
-                    "contact_opened"
-                },
-                i,
-            );
+            let kind = if f > 0.0 {
+                EventKind::ContactClosed
+            } else {
+                EventKind::ContactOpened
+            };
+            events.push(time, kind, Site::Element(i));
         }
         *work += 0.5 * (f_old + f) * (d - *deflection);
         *force = f;
@@ -232,55 +203,6 @@ pub fn step(model: &Model, s: &mut State, events: &mut Events) {
     }
 }
 
-/// Events, kept in a buffer sized up front; past its capacity they are counted, not kept.
-#[derive(Clone, Debug)]
-pub struct Events {
-    pub list: Vec<Event>,
-    pub dropped: u64,
-}
-
-impl Events {
-    pub const CAPACITY: usize = 4096;
-    pub fn new() -> Self {
-        Events {
-            list: Vec::with_capacity(Self::CAPACITY),
-            dropped: 0,
-        }
-    }
-    #[inline]
-    pub(crate) fn push(&mut self, time: f64, kind: &'static str, element: usize) {
-        if self.list.len() < Self::CAPACITY {
-            self.list.push(Event {
-                time,
-                kind,
-                element,
-            });
-        } else {
-            self.dropped += 1;
-        }
-    }
-}
-
-impl Events {
-    /// Push an event unless this element already has one of this kind (rare events,
-    /// checked at samples, not in the step).
-    pub(crate) fn push_once(&mut self, time: f64, kind: &'static str, element: usize) {
-        if !self
-            .list
-            .iter()
-            .any(|e| e.kind == kind && e.element == element)
-        {
-            self.push(time, kind, element);
-        }
-    }
-}
-
-impl Default for Events {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
 /// Channel layout: time, then per element force and deflection, per free node
 /// displacement and velocity, then the energy terms.
 pub fn channel_names(model: &Model) -> Vec<String> {
@@ -318,6 +240,19 @@ pub struct Output {
     pub events: Events,
     pub initial_energy: f64,
     pub dt: f64,
+}
+
+impl Output {
+    /// Events with element names.
+    pub fn named_events<'a>(&'a self, m: &'a Model) -> impl Iterator<Item = (&'a Event, &'a str)> {
+        self.events.list.iter().map(move |e| {
+            let name = match e.site {
+                Site::Element(i) => m.elements[i].name.as_str(),
+                _ => unreachable!("a multibody site in the longitudinal model"),
+            };
+            (e, name)
+        })
+    }
 }
 
 fn record(model: &Model, s: &State, e0: f64, buf: &mut [f64], n_samples: usize, k: usize) -> f64 {
@@ -374,7 +309,7 @@ fn check_finite(model: &Model, s: &State, events: &mut Events) -> Result<()> {
     for (i, e) in model.elements.iter().enumerate() {
         let d = s.element_deflection[i];
         if crate::timestep::past_law_range(&e.law, d) {
-            events.push_once(s.time, crate::timestep::PAST_LAW_RANGE, i);
+            events.push_once(s.time, EventKind::PastLawRange, Site::Element(i));
         }
         if let Some(what) = crate::timestep::crush_through(&e.law, d, model.clock.crush_allowance) {
             return Err(Error::Diverged {
@@ -404,41 +339,44 @@ fn check_finite(model: &Model, s: &State, events: &mut Events) -> Result<()> {
     Ok(())
 }
 
+impl crate::driver::Engine for Model {
+    type State = State;
+    /// The initial energy, J.
+    type Reference = f64;
+    fn clock(&self) -> &crate::timestep::Clock {
+        &self.clock
+    }
+    fn channel_names(&self) -> Vec<String> {
+        channel_names(self)
+    }
+    fn start(&self, events: &mut Events) -> (State, f64) {
+        let mut s = State::new(self);
+        forces(self, &mut s, events);
+        let e0 = s.balance_kinetic_energy(self) + s.stored_energy(self);
+        (s, e0)
+    }
+    fn step(&self, s: &mut State, events: &mut Events) {
+        step(self, s, events);
+    }
+    fn check(&self, s: &State, events: &mut Events) -> Result<()> {
+        check_finite(self, s, events)
+    }
+    fn record(&self, s: &State, e0: &f64, buf: &mut [f64], n: usize, k: usize) -> f64 {
+        record(self, s, *e0, buf, n, k)
+    }
+    fn time_and_step(s: &State) -> (f64, u64) {
+        (s.time, s.step)
+    }
+}
+
 /// Run the model to its end time. `cancel` is polled every step.
 pub fn run(model: &Model, cancel: &AtomicBool) -> Result<Output> {
-    let n_samples = model.clock.n_samples();
-    let mut rec = Recording::new(channel_names(model), &model.clock)?;
-    let buf = &mut rec.data;
-    let mut s = State::new(model);
-    let mut events = Events::new();
-    forces(model, &mut s, &mut events);
-    let e0 = s.balance_kinetic_energy(model) + s.stored_energy(model);
-    record(model, &s, e0, buf, n_samples, 0);
-    for k in 1..n_samples {
-        for _ in 0..model.clock.sample_every {
-            step(model, &mut s, &mut events);
-            // Polled every step (one relaxed load), so that a long sample interval
-            // does not make Ctrl-C wait for it.
-            if cancel.load(std::sync::atomic::Ordering::Relaxed) {
-                return Err(crate::Error::Cancelled);
-            }
-        }
-        check_finite(model, &s, &mut events)?;
-        let err = record(model, &s, e0, buf, n_samples, k);
-        crate::timestep::check_sample(
-            err,
-            model.clock.energy_limit,
-            s.time,
-            s.step,
-            model.clock.dt,
-            cancel,
-        )?;
-    }
+    let r = crate::driver::run(model, cancel)?;
     Ok(Output {
-        recording: rec,
-        state: s,
-        events,
-        initial_energy: e0,
+        recording: r.recording,
+        state: r.state,
+        events: r.events,
+        initial_energy: r.reference,
         dt: model.clock.dt,
     })
 }

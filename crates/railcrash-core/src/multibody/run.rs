@@ -9,8 +9,8 @@ use std::sync::atomic::AtomicBool;
 use nalgebra::UnitQuaternion;
 
 use crate::error::{Error, Result};
+pub use crate::events::{Event, EventKind, Events, Site};
 use crate::laws::staged;
-use crate::longitudinal::run::{stage_event, Event, Events};
 use crate::timestep::Recording;
 
 use super::elements::{
@@ -184,15 +184,13 @@ impl State {
     }
 }
 
-/// Element indices in events: couplers first, then axial elements, then wheels.
-pub fn element_name(m: &Model, i: usize) -> &str {
-    let (nc, na) = (m.couplers.len(), m.axials.len());
-    if i < nc {
-        &m.couplers[i].name
-    } else if i < nc + na {
-        &m.axials[i - nc].name
-    } else {
-        &m.wheels[i - nc - na].name
+/// The name of an event's site.
+pub fn element_name(m: &Model, site: Site) -> &str {
+    match site {
+        Site::Coupler(i) => &m.couplers[i].name,
+        Site::Axial(i) => &m.axials[i].name,
+        Site::Wheel(i) => &m.wheels[i].name,
+        Site::Element(_) => unreachable!("a longitudinal site in the multibody model"),
     }
 }
 
@@ -225,7 +223,6 @@ fn forces(m: &Model, s: &mut State, ev: &mut Events) {
     for (e, st) in m.bushings.iter().zip(s.bushings.iter_mut()) {
         e.apply(&k, st, &mut out, dt);
     }
-    let nc = m.couplers.len();
     for (i, (e, st)) in m.axials.iter().zip(s.axials.iter_mut()).enumerate() {
         let before = st.h.max_stage;
         // A contact carries compression only; a stop acts on either side (its force is
@@ -240,8 +237,8 @@ fn forces(m: &Model, s: &mut State, ev: &mut Events) {
         let was_loaded = loaded(st.f);
         e.apply(&k, dt, st, &mut out);
         for stage in before + 1..=st.h.max_stage {
-            if let Some(kind) = stage_event(&e.law, stage) {
-                ev.push(s.time, kind, nc + i);
+            if let Some(kind) = EventKind::of_stage(&e.law, stage) {
+                ev.push(s.time, kind, Site::Axial(i));
             }
         }
         let contact = matches!(
@@ -254,12 +251,12 @@ fn forces(m: &Model, s: &mut State, ev: &mut Events) {
         let now = loaded(st.f);
         if contact && was_loaded != now {
             let kind = match (e.kind, now) {
-                (AxialKind::LateralStop, true) => "lateral_stop_hit",
-                (AxialKind::LateralStop, false) => "lateral_stop_released",
-                (_, true) => "contact_closed",
-                (_, false) => "contact_opened",
+                (AxialKind::LateralStop, true) => EventKind::LateralStopHit,
+                (AxialKind::LateralStop, false) => EventKind::LateralStopReleased,
+                (_, true) => EventKind::ContactClosed,
+                (_, false) => EventKind::ContactOpened,
             };
-            ev.push(s.time, kind, nc + i);
+            ev.push(s.time, kind, Site::Axial(i));
         }
     }
     let onset_angle = m.criteria.onset_angle;
@@ -267,8 +264,8 @@ fn forces(m: &Model, s: &mut State, ev: &mut Events) {
         let before = st.h.max_stage;
         e.apply(&k, st, &mut out);
         for stage in before + 1..=st.h.max_stage {
-            if let Some(kind) = stage_event(&e.law, stage) {
-                ev.push(s.time, kind, i);
+            if let Some(kind) = EventKind::of_stage(&e.law, stage) {
+                ev.push(s.time, kind, Site::Coupler(i));
             }
         }
         let cs = &mut s.coupler_stats[i];
@@ -298,15 +295,14 @@ fn forces(m: &Model, s: &mut State, ev: &mut Events) {
         let buckling = st.h.stage == staged::stage::BUCKLING;
         if cs.onset.is_none() && st.f > 0.0 && (buckling || yawed > onset_angle) {
             cs.onset = Some([s.time, st.f, turned.1, turned.2]);
-            ev.push(s.time, "buckling_onset", i);
+            ev.push(s.time, EventKind::BucklingOnset, Site::Coupler(i));
         }
     }
-    let nw0 = nc + m.axials.len();
     for (i, (w, st)) in m.wheels.iter().zip(s.wheels.iter_mut()).enumerate() {
         let was = st.derailed;
         w.apply(&k, dt, s.time, st, &mut out);
         if st.derailed && !was {
-            ev.push(s.time, "derailed", nw0 + i);
+            ev.push(s.time, EventKind::Derailed, Site::Wheel(i));
         }
     }
     for b in &m.brakes {
@@ -560,11 +556,12 @@ fn check_finite(m: &Model, s: &State, ev: &mut Events) -> Result<()> {
                 .zip(&s.couplers)
                 .map(|(c, st)| (&c.name, &c.law, st.d)),
         );
-    // Event indices: couplers first, then axial elements (see `element_name`).
-    let index = (m.couplers.len()..m.couplers.len() + m.axials.len()).chain(0..m.couplers.len());
-    for ((name, law, d), i) in through.zip(index) {
+    let sites = (0..m.axials.len())
+        .map(Site::Axial)
+        .chain((0..m.couplers.len()).map(Site::Coupler));
+    for ((name, law, d), site) in through.zip(sites) {
         if crate::timestep::past_law_range(law, d) {
-            ev.push_once(s.time, crate::timestep::PAST_LAW_RANGE, i);
+            ev.push_once(s.time, EventKind::PastLawRange, site);
         }
         if let Some(what) = crate::timestep::crush_through(law, d, allowance) {
             return Err(Error::Diverged {
@@ -613,53 +610,57 @@ impl Output {
         self.events
             .list
             .iter()
-            .map(move |e| (e, element_name(m, e.element)))
+            .map(move |e| (e, element_name(m, e.site)))
     }
 }
 
-/// Run the model to its end time. `cancel` is polled between samples.
-pub fn run(m: &Model, cancel: &AtomicBool) -> Result<Output> {
-    let ns = m.clock.n_samples();
-    let mut rec = Recording::new(channel_names(m), &m.clock)?;
-    let buf = &mut rec.data;
-    let mut s = State::new(m);
-    let mut ev = Events::new();
-    forces(m, &mut s, &mut ev);
-    // The first force evaluation sets the elements' histories at the initial pose; work
-    // counts from there.
-    s.reset_work();
-    let r0 = Reference {
-        kinetic: s.balance_kinetic_energy(m),
-        whole_step_kinetic: s.kinetic_energy(m),
-        potential: s.potential_energy(m),
-        stored: s.stored_energy(m),
-    };
-    record(m, &s, &r0, buf, ns, 0);
-    for k in 1..ns {
-        for _ in 0..m.clock.sample_every {
-            step(m, &mut s, &mut ev);
-            // Polled every step (one relaxed load), so that a long sample interval
-            // does not make Ctrl-C wait for it.
-            if cancel.load(std::sync::atomic::Ordering::Relaxed) {
-                return Err(crate::Error::Cancelled);
-            }
-        }
-        check_finite(m, &s, &mut ev)?;
-        let err = record(m, &s, &r0, buf, ns, k);
-        crate::timestep::check_sample(
-            err.abs().max(r0.whole_step_error(m, &s).abs()),
-            m.clock.energy_limit,
-            s.time,
-            s.step,
-            m.clock.dt,
-            cancel,
-        )?;
+impl crate::driver::Engine for Model {
+    type State = State;
+    type Reference = Reference;
+    fn clock(&self) -> &crate::timestep::Clock {
+        &self.clock
     }
+    fn channel_names(&self) -> Vec<String> {
+        channel_names(self)
+    }
+    fn start(&self, ev: &mut Events) -> (State, Reference) {
+        let mut s = State::new(self);
+        forces(self, &mut s, ev);
+        // The first force evaluation sets the elements' histories at the initial pose;
+        // work counts from there.
+        s.reset_work();
+        let r0 = Reference {
+            kinetic: s.balance_kinetic_energy(self),
+            whole_step_kinetic: s.kinetic_energy(self),
+            potential: s.potential_energy(self),
+            stored: s.stored_energy(self),
+        };
+        (s, r0)
+    }
+    fn step(&self, s: &mut State, ev: &mut Events) {
+        step(self, s, ev);
+    }
+    fn check(&self, s: &State, ev: &mut Events) -> Result<()> {
+        check_finite(self, s, ev)
+    }
+    fn record(&self, s: &State, r0: &Reference, buf: &mut [f64], n: usize, k: usize) -> f64 {
+        let err = record(self, s, r0, buf, n, k);
+        // The guard also watches the whole-step form: it grows with an unstable step.
+        err.abs().max(r0.whole_step_error(self, s).abs())
+    }
+    fn time_and_step(s: &State) -> (f64, u64) {
+        (s.time, s.step)
+    }
+}
+
+/// Run the model to its end time. `cancel` is polled every step.
+pub fn run(m: &Model, cancel: &AtomicBool) -> Result<Output> {
+    let r = crate::driver::run(m, cancel)?;
     Ok(Output {
-        recording: rec,
-        state: s,
-        events: ev,
-        reference: r0,
+        recording: r.recording,
+        state: r.state,
+        events: r.events,
+        reference: r.reference,
         dt: m.clock.dt,
     })
 }

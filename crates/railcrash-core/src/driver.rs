@@ -1,0 +1,72 @@
+//! The one run loop both engines share: a clock, the samples, the checks between them,
+//! Ctrl-C. An engine says how to start, step, check, and record a sample; the driver
+//! does the rest, identically for both.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use crate::error::{Error, Result};
+use crate::events::Events;
+use crate::timestep::{check_sample, Clock, Recording};
+
+/// What an engine gives the driver. `State` is everything that changes during a run;
+/// `Reference` what the energy balance counts from.
+pub(crate) trait Engine {
+    type State;
+    type Reference;
+    fn clock(&self) -> &Clock;
+    fn channel_names(&self) -> Vec<String>;
+    /// The state at t = 0, its first forces evaluated, and the balance's reference.
+    fn start(&self, events: &mut Events) -> (Self::State, Self::Reference);
+    fn step(&self, s: &mut Self::State, events: &mut Events);
+    /// Between samples: a NaN, a crush through an element, and the warnings' events.
+    fn check(&self, s: &Self::State, events: &mut Events) -> Result<()>;
+    /// Record sample `k` into `buf` (channel-major, `n` samples); the balance error (a
+    /// fraction of the initial energy) the divergence guard watches.
+    fn record(
+        &self,
+        s: &Self::State,
+        r: &Self::Reference,
+        buf: &mut [f64],
+        n: usize,
+        k: usize,
+    ) -> f64;
+    /// Time (s) and step count of a state.
+    fn time_and_step(s: &Self::State) -> (f64, u64);
+}
+
+/// What a run leaves: its channels, its final state, the balance's reference, its events.
+pub(crate) struct Run<E: Engine> {
+    pub recording: Recording,
+    pub state: E::State,
+    pub reference: E::Reference,
+    pub events: Events,
+}
+
+/// Run `engine` to its clock's end time. `cancel` is polled every step (one relaxed load),
+/// so that a long sample interval does not make Ctrl-C wait for it.
+pub(crate) fn run<E: Engine>(engine: &E, cancel: &AtomicBool) -> Result<Run<E>> {
+    let clock = engine.clock();
+    let n = clock.n_samples();
+    let mut recording = Recording::new(engine.channel_names(), clock)?;
+    let mut events = Events::new();
+    let (mut s, reference) = engine.start(&mut events);
+    engine.record(&s, &reference, &mut recording.data, n, 0);
+    for k in 1..n {
+        for _ in 0..clock.sample_every {
+            engine.step(&mut s, &mut events);
+            if cancel.load(Ordering::Relaxed) {
+                return Err(Error::Cancelled);
+            }
+        }
+        engine.check(&s, &mut events)?;
+        let err = engine.record(&s, &reference, &mut recording.data, n, k);
+        let (time, step) = E::time_and_step(&s);
+        check_sample(err, clock.energy_limit, time, step, clock.dt, cancel)?;
+    }
+    Ok(Run {
+        recording,
+        state: s,
+        reference,
+        events,
+    })
+}
