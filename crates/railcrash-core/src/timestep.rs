@@ -6,6 +6,23 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use crate::error::{non_negative, positive, Error, Result};
 use crate::scenario::Scenario;
 
+/// Standard gravity, m/s² (both engines: the 3D weight, the 1D brakes' normal load).
+pub const GRAVITY: f64 = 9.80665;
+
+/// The stable step of central differences for a mode of circular frequency `omega`
+/// (rad/s) with damping `c_over_m` (1/s): (2/ω)(√(1 + ζ²) − ζ), ζ = c/(2mω); a purely
+/// damped one 2m/c; None for a mode with neither.
+pub fn damped_stable_step(omega: f64, c_over_m: f64) -> Option<f64> {
+    if omega > 0.0 {
+        let zeta = c_over_m / (2.0 * omega);
+        Some(2.0 / omega * ((1.0 + zeta * zeta).sqrt() - zeta))
+    } else if c_over_m > 0.0 {
+        Some(2.0 / c_over_m)
+    } else {
+        None
+    }
+}
+
 /// How a model runs in time: its step, where that step comes from, its samples and its
 /// stop conditions.
 #[derive(Clone, Debug, PartialEq)]

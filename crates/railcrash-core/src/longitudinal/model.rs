@@ -7,8 +7,7 @@ use crate::timestep::Clock;
 
 use super::spec::{self, Obstacle, Scenario};
 
-/// Standard gravity, m/s², for brake normal forces.
-pub const GRAVITY: f64 = 9.80665;
+pub use crate::timestep::GRAVITY;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Node {
@@ -562,12 +561,7 @@ pub fn stable_time_step(nodes: &[Node], elements: &[Element], brakes: &[Brake]) 
         }
         let omega = (k_row[i] * nodes[i].inv_mass).sqrt();
         let c_over_m = c_row[i] * nodes[i].inv_mass;
-        let dt = if omega > 0.0 {
-            let zeta = c_over_m / (2.0 * omega);
-            2.0 / omega * ((1.0 + zeta * zeta).sqrt() - zeta)
-        } else if c_over_m > 0.0 {
-            2.0 / c_over_m
-        } else {
+        let Some(dt) = crate::timestep::damped_stable_step(omega, c_over_m) else {
             continue;
         };
         if dt < best.0 {

@@ -14,7 +14,7 @@ use crate::timestep::Clock;
 use super::elements::{Axial, AxialKind, Body, Brake, Bushing, Coupler, Motion, V3};
 use super::wheel::Wheel;
 
-pub const GRAVITY: f64 = 9.80665;
+pub use crate::timestep::GRAVITY;
 
 /// Stiffness of a car end that has no end structure (rigid), N/m per side.
 const RIGID_END: f64 = 1e9;
@@ -1043,13 +1043,7 @@ fn stable_time_step(b: &Builder) -> (f64, String) {
     }
     let mut best = (f64::INFINITY, String::from("no element"));
     let mut consider = |omega2: f64, c_over_m: f64, i: usize, rows: &Rows| {
-        let omega = omega2.sqrt();
-        let dt = if omega > 0.0 {
-            let zeta = c_over_m / (2.0 * omega);
-            2.0 / omega * ((1.0 + zeta * zeta).sqrt() - zeta)
-        } else if c_over_m > 0.0 {
-            2.0 / c_over_m
-        } else {
+        let Some(dt) = crate::timestep::damped_stable_step(omega2.sqrt(), c_over_m) else {
             return;
         };
         if dt < best.0 {
