@@ -2,7 +2,7 @@
 
     python benches/bench_study.py [--repeats N]
 
-Times `railcrash.report.reference_study` end to end (the four models, the car-body test,
+Times `railcrash.study.report.reference_study` end to end (the four models, the car-body test,
 the hinge-restraint map, the figures and the files) and each part on its own, median of
 repeats (the map runs on every core, the rest on one).
 """
@@ -16,8 +16,8 @@ from _timing import median_time
 
 import railcrash
 from railcrash import presets
-from railcrash.report import reference_study
 from railcrash.study import car_body_test, joint_map
+from railcrash.study.report import reference_study
 
 
 def main() -> None:

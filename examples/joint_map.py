@@ -9,7 +9,7 @@ joint on a linear spring k and every interface's car bodies meeting after the ga
 never), the second car set 1 mm to the left or to the right at the start
 (``railcrash.study.joint_map``). The runs release the GIL and go one per core. No default is
 chosen from this map: it shows which unknowns the outcome hangs on, for the calibration to
-settle. The dashed line is the coupler check's kink load (``railcrash.design.kink_check``):
+settle. The dashed line is the coupler check's kink load (``railcrash.study.design.kink_check``):
 joints to its right hold the bar straight at the force it must carry, before any contact.
 """
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import railcrash
-from railcrash.calibration import PREDICTION_METRICS, SEEDS, STUDY_TARGETS, UNKNOWNS, evaluate, summary_metric
+from railcrash.study.calibration import PREDICTION_METRICS, SEEDS, STUDY_TARGETS, UNKNOWNS, evaluate, summary_metric
 
 pytest.importorskip("scipy")
 
@@ -70,7 +70,7 @@ def test_calibrate_fits_within_the_ranges_and_measures_how_well_the_targets_iden
     """A small budget: the fit stays in the ranges, every target has its residual, the
     sensitivity matrix has a rank between 0 and the number of unknowns, each band holds
     the fit, and the 0.8 s check ran."""
-    from railcrash.calibration import calibrate
+    from railcrash.study.calibration import calibrate
 
     c = calibrate(maxiter=1, popsize=2, band_scan=(3, 3))
     for u in UNKNOWNS:
@@ -101,7 +101,7 @@ def test_an_ensemble_gives_a_probability_with_its_interval_and_counts_every_run(
 def test_the_design_check_reports_the_margin_and_the_derailment_probability():
     """The study's design rule shown with what it buys: Model 4's coupler (below the ends'
     plastic onset) against Model 3's (above it), on the same samples."""
-    from railcrash.design import check_coupler_matching
+    from railcrash.study.design import check_coupler_matching
 
     m3 = check_coupler_matching(railcrash.presets.get("reference-model-3"), ensemble_runs=6)
     m4 = check_coupler_matching(railcrash.presets.get("reference-model-4"), ensemble_runs=6)

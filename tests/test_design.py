@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import railcrash
-from railcrash.design import check_coupler_matching, plastic_onset
 from railcrash.presets import CAR_BODY_PLASTIC_ONSET, FRONT_END_MAX, REAR_END_MAX, car_body_end
+from railcrash.study.design import check_coupler_matching, plastic_onset
 from railcrash.vehicle import Sides
 
 
@@ -73,8 +73,8 @@ def test_a_hardening_weakness_keeps_the_onset_and_scales_the_rise_past_it():
 def test_end_swing_is_the_closed_form_equilibrium_of_two_linear_halves():
     """Linear halves ½·k·strength: their forces N/2 ± M/(2s) (the hinge moment M resists
     the turn) give crushes F/(½·k·strength) and a turn (d_R − d_L)/(2s)."""
-    from railcrash.design import end_swing
     from railcrash.laws import PiecewiseLinear
+    from railcrash.study.design import end_swing
 
     k, s, pivot, n, m = 4e8, 0.35, 0.5, 3e6, 3e4
     law = PiecewiseLinear(points=[(0.0, 0.0), (1.0, k)])
@@ -95,8 +95,8 @@ def test_end_swing_matches_the_multibody_car_body_test():
     """The quasi-static equilibrium of the two halves against the multibody model's own
     slow car-body test (a frictionless platen, so that nothing but the halves holds the
     base): each half's crush at 3, 4.5 and 6 MN within 2 %."""
-    from railcrash.design import end_swing
     from railcrash.study import car_body_test
+    from railcrash.study.design import end_swing
 
     s = railcrash.presets.get("reference-3d")
     s = s.replace(vehicle=s.vehicle.replace(face_friction=0.0))
@@ -115,7 +115,7 @@ def test_end_swing_matches_the_multibody_car_body_test():
 def test_kink_load_with_bodies_held_in_yaw_is_twice_k_over_l_plus_the_ends_in_series():
     """Closed form: each end on two bogies of k_b (2·k_b), the two ends in series k_s = k_b:
     P_cr = 2k/L + k_s·L."""
-    from railcrash.design import critical_load
+    from railcrash.study.design import critical_load
 
     for k, L, kb in ((1e6, 2.0, 3.5e5), (4e6, 1.5, 1e6), (0.0, 2.0, 3.5e5)):
         assert critical_load(k, L, kb, 8.75, 11.5, body_yaw=False) == pytest.approx(2 * k / L + kb * L, rel=1e-12)
@@ -126,7 +126,7 @@ def test_kink_load_is_where_the_two_cars_energy_stops_being_a_minimum():
     (bogie springs at ±s under each body, the joints' springs on the bar's angle to each
     body, the compression's work P·L·(1 − cos φ)), its Hessian by finite differences, and
     the load at which its smallest eigenvalue crosses zero."""
-    from railcrash.design import critical_load
+    from railcrash.study.design import critical_load
 
     k, L, kb, s, a = 1e6, 2.0, 3.5e5, 8.75, 11.5
 

@@ -55,7 +55,7 @@ def test_study_set_changes_every_model_and_is_recorded(tmp_path):
     and the car-body test's swing is 1 m × its turn."""
     pytest.importorskip("matplotlib")
     import railcrash
-    from railcrash.design import check_coupler_matching
+    from railcrash.study.design import check_coupler_matching
 
     out = tmp_path / "report"
     assert (

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from . import laws, presets
 from ._core import __version__
-from .calibration import calibrate
 from .errors import (
     FileAccessError,
     RailcrashError,
@@ -24,6 +23,7 @@ from .multibody_result import MultibodyResult
 from .result import Event, Result
 from .run import model_info, run
 from .scenario import Car, Coupler, Device, FreeMass, Interface, RigidWall, Scenario, Train, TrainObstacle
+from .study.calibration import calibrate
 from .sweep import sweep
 from .vehicle import Vehicle
 

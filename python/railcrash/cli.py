@@ -383,7 +383,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
 
 
 def cmd_study(args: argparse.Namespace) -> int:
-    from .report import reference_study
+    from .study.report import reference_study
 
     values = {}
     for item in args.set or []:
@@ -412,7 +412,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         raise ScenarioError(
             "railcrash calibrate needs scipy: pip install 'railcrash[calibrate]' (or '.[calibrate]' in a checkout)"
         ) from None
-    from .calibration import calibrate
+    from .study.calibration import calibrate
 
     c = calibrate(maxiter=args.maxiter, popsize=args.popsize)
     print(c)

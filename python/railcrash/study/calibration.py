@@ -31,11 +31,11 @@ from typing import Any
 
 import numpy as np
 
-from .errors import RailcrashError
-from .run import run
-from .scenario import Scenario
-from .sweep import with_values
-from .vehicle import Imperfection
+from ..errors import RailcrashError
+from ..run import run
+from ..scenario import Scenario
+from ..sweep import with_values
+from ..vehicle import Imperfection
 
 __all__ = [
     "Unknown",
@@ -162,7 +162,7 @@ def summary_metric(summary: dict[str, Any], metric: str) -> Any:
 
 
 def _variant(preset: str, values: dict[str, float], seed: float, end_time: float | None) -> Scenario:
-    from . import presets
+    from .. import presets
 
     s = with_values(presets.get(preset), values)
     s = s.replace(imperfections=[] if seed == 0 else [Imperfection(car=s.train.cars[1].name, lateral=seed)])

@@ -21,13 +21,13 @@ from typing import Any
 
 import numpy as np
 
-from . import presets
-from ._io import make_dir, write_bytes_atomic, write_text_atomic
+from .. import presets
+from .._io import make_dir, write_bytes_atomic, write_text_atomic
+from ..run import run
+from ..sweep import with_values
 from .calibration import PREDICTION_METRICS, SEEDS, evaluate
+from .components import MapPoint, car_body_test, ensemble, joint_map, stability
 from .design import check_coupler_matching
-from .run import run
-from .study import MapPoint, car_body_test, ensemble, joint_map, stability
-from .sweep import with_values
 
 __all__ = ["reference_study"]
 
@@ -421,7 +421,7 @@ def _calibration_html(
     if rows:
         parts.append(
             "<p><b>Static stability margins</b> (Model 3's train; two neighbouring cars, "
-            "<code>railcrash.design.kink_check</code>): the coupler's kink load against the force it must carry. "
+            "<code>railcrash.study.design.kink_check</code>): the coupler's kink load against the force it must carry. "
             "A margin below 1: the bar kinks unless the car bodies meet first.</p>"
         )
         parts.append(

@@ -9,7 +9,7 @@ pivot). The rear end is tested by turning the car round, its left and right swap
 
 ``joint_map``: the reference train's lateral outcome as the unknowns that decide it vary:
 the coupler joints' yaw spring, the free gap at which neighbouring car bodies meet (or that
-they never do) and the sign of a seeded imperfection (see ``railcrash.design``: a bar under
+they never do) and the sign of a seeded imperfection (see ``railcrash.study.design``: a bar under
 compression kinks between its joints once the load passes what their springs and the car
 ends' suspensions hold; the car bodies' contact then holds neighbouring ends together).
 """
@@ -25,12 +25,12 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import RailcrashError, ScenarioError
+from ..laws import PiecewiseLinear
+from ..run import run
+from ..scenario import Device, RigidWall, Scenario, Train
+from ..vehicle import Push
 from .design import end_max_load
-from .errors import RailcrashError, ScenarioError
-from .laws import PiecewiseLinear
-from .run import run
-from .scenario import Device, RigidWall, Scenario, Train
-from .vehicle import Push
 
 __all__ = [
     "EndTest",
@@ -240,7 +240,7 @@ class MapPoint:
     max_wheel_lift: float
     """m"""
     kink_load: float
-    """The smallest kink load of the train's couplers (``railcrash.design.kink_check``), N."""
+    """The smallest kink load of the train's couplers (``railcrash.study.design.kink_check``), N."""
     check_force: float
     """The force the coupler check holds it against (the buckling load, or what the weaker
     end carries), N."""
@@ -294,10 +294,10 @@ def joint_map(
     ``values`` set as in ``railcrash.sweep.with_values``) at every combination of yaw-joint
     spring, end gap and seed: how far the train buckles, whether in a sawtooth, and whether
     it derails."""
-    from . import presets
+    from .. import presets
+    from ..sweep import with_values
+    from ..vehicle import Imperfection
     from .design import check_coupler_matching
-    from .sweep import with_values
-    from .vehicle import Imperfection
 
     def point(task: tuple[int, float, float | None, float]) -> MapPoint:
         n, k, gap, seed = task
@@ -431,8 +431,8 @@ def ensemble(
     outcome is a race between a growing mode and the moment the bodies meet, so one run is
     no answer: this gives P(derailment) with its interval, M2's buckling band and which
     input matters most. The same ``seed`` draws the same samples for every model."""
-    from . import presets
-    from .sweep import with_values
+    from .. import presets
+    from ..sweep import with_values
 
     scenarios = {m: with_values(presets.get(f"reference-model-{m}"), values or {}) for m in models}
     return ensemble_of(scenarios, n=n, seed=seed, uncertainty=uncertainty)
@@ -443,7 +443,7 @@ def ensemble_of(
 ) -> list[EnsembleResult]:
     """``ensemble`` for any multibody scenarios (keyed by a number that labels them), all
     over the same ``n`` samples; the second car's lateral buckling is the one reported."""
-    from .vehicle import Imperfection
+    from ..vehicle import Imperfection
 
     rng = np.random.default_rng(seed)
     names = [c.name for c in next(iter(scenarios.values())).train.cars]
@@ -565,7 +565,7 @@ def stability(scenario: Scenario, time: float) -> Stability:
     differences of every force, the symmetric tangent's modes, each with its modal
     damping). Yielding elements enter with the mean of their loading and unloading
     tangents, so a growth rate is if anything low."""
-    from . import _core
+    from .. import _core
     from .design import kink_check
 
     d = _core.linearize_multibody(scenario.replace(end_time=time).model_dump(), 10_000)

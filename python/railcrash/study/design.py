@@ -21,10 +21,10 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ScenarioError
-from .laws import AxialLaw, PiecewiseLinear, StagedCoupler
-from .scenario import Car, Scenario
-from .vehicle import Sides, Vehicle
+from ..errors import ScenarioError
+from ..laws import AxialLaw, PiecewiseLinear, StagedCoupler
+from ..scenario import Car, Scenario
+from ..vehicle import Sides, Vehicle
 
 __all__ = [
     "EndCheck",
@@ -432,7 +432,7 @@ def check_coupler_matching(scenario: Scenario, side_tolerance: float = 0.02, ens
         )
     derailment = None
     if ensemble_runs > 0:
-        from .study import ensemble_of
+        from .components import ensemble_of
 
         derailment = ensemble_of({0: scenario}, n=ensemble_runs)[0]
     return MatchingReport(out, derailment)

@@ -1,0 +1,20 @@
+"""The reference study (``docs/REFERENCE_STUDY.md``) as an application of the library: the
+code that is about that study, apart from the library it runs on.
+
+- ``components``: its component tests and maps, run in the multibody model (the car-body
+  test, the joint map, the ensemble, the linearised stability).
+- ``design``: its design rules as checks (a coupler's kink and buckling loads against the
+  car-body ends it sits between).
+- ``calibration``: calibrate the unknowns on two of its models, predict the other two.
+- ``report``: ``railcrash study reference``: everything run and reported.
+
+The components' names are importable from here (``railcrash.study.joint_map``).
+"""
+
+from __future__ import annotations
+
+from .components import *  # noqa: F403
+from .components import END_GAPS, INPUTS, JOINT_STIFFNESSES, SEEDS
+from .components import __all__ as _components
+
+__all__ = [*_components, "END_GAPS", "INPUTS", "JOINT_STIFFNESSES", "SEEDS"]
