@@ -1,5 +1,5 @@
-"""Write the scenarios the Rust benchmark runs (crates/railcrash-core/benches/fixtures/) from
-the presets, so that the Rust side never repeats the schema's defaults:
+"""Write the scenarios the Rust benchmark and tests run (crates/railcrash-core/benches/fixtures/)
+from the presets, so that the Rust side never repeats the schema's defaults:
 
     python benches/make_rust_fixtures.py
 """
@@ -16,7 +16,7 @@ FIXTURES = Path(__file__).resolve().parents[1] / "crates" / "railcrash-core" / "
 
 def main() -> None:
     FIXTURES.mkdir(parents=True, exist_ok=True)
-    for name in ("b1", "reference-1d", "reference-3d"):
+    for name in ("b1", "reference-1d", "reference-3d", "single-absorber"):
         spec = railcrash.presets.get(name).to_spec()
         (FIXTURES / f"{name}.json").write_text(json.dumps(spec, indent=None, sort_keys=True) + "\n")
         print("wrote", FIXTURES / f"{name}.json")

@@ -21,17 +21,13 @@ pub struct Scenario {
     pub output_interval: f64,
     /// Record the stored (and so the dissipated) energy at every sample; without it only
     /// the last sample has them. The balance is checked at every sample either way.
-    #[serde(default)]
     pub record_stored_energy: bool,
     /// Largest recording of channels a run may allocate, bytes.
-    #[serde(default = "default_max_recording_bytes")]
     pub max_recording_bytes: f64,
     /// How far an element may crush past the deflection its law describes before the run
     /// stops (it has crushed through the length it physically has), m.
-    #[serde(default = "default_crush_allowance")]
     pub crush_allowance: f64,
     /// The largest run a scenario may start, steps × (bodies + force elements).
-    #[serde(default = "default_max_element_steps")]
     pub max_element_steps: f64,
     /// Time step, s (None: the stable estimate × dt_safety).
     pub dt: Option<f64>,
@@ -42,10 +38,10 @@ pub struct Scenario {
     pub energy_limit: f64,
     /// Mass of the striker plates between two device stacks in series, kg.
     pub interface_mass: f64,
-    /// Vehicle data of the multibody model (bodies, suspensions, wheel–rail contact); the
-    /// Python schema supplies its documented defaults.
-    #[serde(default)]
-    pub vehicle: Option<Vehicle>,
+    /// Vehicle data (bodies, suspensions, wheel–rail contact, car ends): the Python schema
+    /// supplies it with its documented defaults, which the core never repeats. The 1D
+    /// engine reads its car ends' base mass and tension strength.
+    pub vehicle: Vehicle,
     /// Initial misalignments of whole cars (multibody model).
     #[serde(default)]
     pub imperfections: Vec<Imperfection>,
@@ -53,7 +49,6 @@ pub struct Scenario {
     #[serde(default)]
     pub push: Option<Push>,
     /// Thresholds that define a buckled connection and a coupler's buckling onset.
-    #[serde(default)]
     pub criteria: Criteria,
 }
 
@@ -103,10 +98,8 @@ pub struct Car {
     pub rear_structure: Option<AxialLaw>,
     /// Strength of the front end's left and right halves, as factors on half the
     /// structure's force.
-    #[serde(default)]
     pub front_sides: Sides,
     /// Strength of the rear end's left and right halves.
-    #[serde(default)]
     pub rear_sides: Sides,
 }
 
@@ -117,30 +110,18 @@ pub struct Sides {
     pub left: f64,
     pub right: f64,
     /// What a strength below 1 weakens.
-    #[serde(default)]
     pub weakens: Weakening,
 }
 
 /// What a car-end half's strength scales.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Weakening {
     /// The whole curve: the half carries strength × the law.
-    #[default]
     Load,
     /// Only the rise past the plastic onset: the half yields where the law does and
     /// carries strength × its hardening (a piecewise-linear law).
     Hardening,
-}
-
-impl Default for Sides {
-    fn default() -> Self {
-        Sides {
-            left: 1.0,
-            right: 1.0,
-            weakens: Weakening::Load,
-        }
-    }
 }
 
 impl Sides {
@@ -247,7 +228,6 @@ pub struct Coupler {
     /// kg
     pub mass: f64,
     /// Distance between the hinge points on the two mounting bases, m.
-    #[serde(default = "default_coupler_length")]
     pub length: f64,
     /// Pitch joint at each end (None: the vehicle's default).
     #[serde(default)]
@@ -274,10 +254,6 @@ impl HingeLaw {
             HingeLaw::Hinge(h) => h,
         }
     }
-}
-
-fn default_coupler_length() -> f64 {
-    2.0
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -392,7 +368,6 @@ pub struct Secondary {
     pub vertical_stop: AxialLaw,
     /// The air springs' extension limit: a stop against the car body lifting off its
     /// bogie frame (compression: the body rising), per bogie.
-    #[serde(default = "default_extension_stop")]
     pub extension_stop: AxialLaw,
 }
 
@@ -414,12 +389,9 @@ pub struct WheelRail {
     pub friction: f64,
     pub slip_velocity: f64,
     /// The flange contact point: inboard of the tread contact and below it, m.
-    #[serde(default = "default_flange_offset")]
     pub flange_offset: f64,
-    #[serde(default = "default_flange_drop")]
     pub flange_drop: f64,
     /// Tangential stiffness of the flange contact before it slips, N/m.
-    #[serde(default = "default_flange_shear_stiffness")]
     pub flange_shear_stiffness: f64,
     /// A spell of Y/Q above the Nadal limit this long is reported as exceeding it, s.
     pub nadal_time: f64,
@@ -427,23 +399,9 @@ pub struct WheelRail {
     pub rail_head_width: f64,
     pub rail_height: f64,
     /// Fall of the rail's flank per metre of lateral travel past the head, -.
-    #[serde(default = "default_rail_flank_slope")]
     pub rail_flank_slope: f64,
     /// Friction of a derailed wheel on the sleepers, -.
     pub sleeper_friction: f64,
-}
-
-fn default_flange_offset() -> f64 {
-    0.035
-}
-fn default_flange_drop() -> f64 {
-    0.01
-}
-fn default_flange_shear_stiffness() -> f64 {
-    1.0e8
-}
-fn default_rail_flank_slope() -> f64 {
-    2.5
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -466,48 +424,9 @@ pub struct CarEnd {
     pub rotational_damping: f64,
     /// Draw load the base and underframe carry elastically before they yield, N (a whole
     /// end, both halves together).
-    #[serde(default = "default_tension_strength")]
     pub tension_strength: f64,
     /// Lateral half-spacing at which neighbouring car bodies' end faces meet, m.
-    #[serde(default = "default_face_half_width")]
     pub face_half_width: f64,
-}
-
-/// `Secondary::extension_stop` of a file that does not give it (the schema's default).
-pub fn default_extension_stop() -> AxialLaw {
-    AxialLaw::BumpStop(crate::laws::BumpStop {
-        gap: 0.05,
-        ramp: 0.01,
-        stiffness: 10e6,
-        sides: crate::laws::StopSides::Compression,
-    })
-}
-
-/// `CarEnd::face_half_width` of a file that does not give it, m (the schema's default).
-pub fn default_face_half_width() -> f64 {
-    1.4
-}
-
-/// `Scenario::max_element_steps` of a file that does not give it: 2e10, about a quarter of
-/// an hour of a multibody run on a 2-core machine.
-pub fn default_max_element_steps() -> f64 {
-    2e10
-}
-
-/// `Scenario::crush_allowance` of a file that does not give it, m.
-pub fn default_crush_allowance() -> f64 {
-    1.0
-}
-
-/// `Scenario::max_recording_bytes` of a file that does not give it: 2 GiB.
-pub fn default_max_recording_bytes() -> f64 {
-    2.0 * 1024.0 * 1024.0 * 1024.0
-}
-
-/// `CarEnd::tension_strength` when the scenario has no vehicle data, N (the schema's
-/// default).
-pub fn default_tension_strength() -> f64 {
-    1.5e6
 }
 
 /// A car set off laterally and yawed at the start: the whole car, or its body only.
@@ -541,14 +460,4 @@ pub struct Criteria {
     /// A compressed coupler's buckling onset when its law has no buckling stage: its yaw to
     /// either car first exceeds this, rad.
     pub onset_angle: f64,
-}
-
-impl Default for Criteria {
-    fn default() -> Self {
-        Criteria {
-            buckled_angle: 3f64.to_radians(),
-            buckled_offset: 0.05,
-            onset_angle: 1f64.to_radians(),
-        }
-    }
 }

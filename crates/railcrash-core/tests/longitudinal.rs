@@ -3,7 +3,7 @@
 use std::sync::atomic::AtomicBool;
 
 use railcrash_core::laws::{AxialLaw, Crush, CrushParams};
-use railcrash_core::longitudinal::spec::{Car, Device, Obstacle, Scenario, Train};
+use railcrash_core::longitudinal::spec::Scenario;
 use railcrash_core::longitudinal::{run, Model};
 
 fn absorber(force: f64) -> AxialLaw {
@@ -22,44 +22,20 @@ fn absorber(force: f64) -> AxialLaw {
     )
 }
 
+/// The preset `single-absorber` (written by `benches/make_rust_fixtures.py`: the schema's
+/// defaults come from Python, never repeated here) with this mass, speed and absorber.
 fn one_mass(mass: f64, speed: f64, force: f64) -> Scenario {
-    Scenario {
-        name: "one".into(),
-        speed,
-        train: Train {
-            cars: vec![Car {
-                name: "M1".into(),
-                mass,
-                front_structure: None,
-                rear_structure: None,
-                front_sides: Default::default(),
-                rear_sides: Default::default(),
-            }],
-            interfaces: vec![],
-            front: vec![Device {
-                name: "absorber".into(),
-                law: absorber(force),
-                gap: 0.0,
-                y: 0.0,
-                z: None,
-            }],
-        },
-        obstacle: Obstacle::RigidWall { devices: vec![] },
-        end_time: 1.2 * mass * speed / force,
-        output_interval: 1e-4,
-        dt: None,
-        dt_safety: 0.9,
-        energy_limit: 0.05,
-        record_stored_energy: true,
-        max_recording_bytes: railcrash_core::scenario::default_max_recording_bytes(),
-        crush_allowance: 1.0,
-        max_element_steps: 1e12,
-        interface_mass: 200.0,
-        vehicle: None,
-        imperfections: vec![],
-        push: None,
-        criteria: Default::default(),
-    }
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/benches/fixtures/single-absorber.json"
+    );
+    let mut s: Scenario = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    s.speed = speed;
+    s.train.cars[0].mass = mass;
+    s.train.front[0].law = absorber(force);
+    s.end_time = 1.2 * mass * speed / force;
+    s.record_stored_energy = true;
+    s
 }
 
 #[test]

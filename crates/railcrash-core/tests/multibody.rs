@@ -647,7 +647,12 @@ mod linearised {
             wheelsets: vec![],
             push: None,
             brakes: vec![],
-            criteria: Criteria::default(),
+            // Not read by the tangent.
+            criteria: Criteria {
+                buckled_angle: 0.05,
+                buckled_offset: 0.05,
+                onset_angle: 0.02,
+            },
             clock: Clock {
                 dt: 1e-5,
                 dt_critical: 1e-5,

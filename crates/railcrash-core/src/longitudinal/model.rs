@@ -100,9 +100,6 @@ struct Builder {
     end_tension: f64,
 }
 
-/// Mounting-base mass when the scenario has no vehicle data, kg (the schema's default).
-const DEFAULT_BASE_MASS: f64 = 200.0;
-
 /// Which way a train faces: the moving train runs towards +x with its leading car first;
 /// the obstacle train faces it, its leading car nearest.
 #[derive(Clone, Copy, PartialEq)]
@@ -394,16 +391,8 @@ impl Model {
             elements: vec![],
             brakes: vec![],
             cars: vec![],
-            base_mass: s
-                .vehicle
-                .as_ref()
-                .map_or(DEFAULT_BASE_MASS, |v| v.car_end.base_mass),
-            end_tension: s
-                .vehicle
-                .as_ref()
-                .map_or_else(spec::default_tension_strength, |v| {
-                    v.car_end.tension_strength
-                }),
+            base_mass: s.vehicle.car_end.base_mass,
+            end_tension: s.vehicle.car_end.tension_strength,
         };
         positive("vehicle.car_end.base_mass", b.base_mass)?;
         let train_front = b.train(&s.train, "train", "", 0, speed, Facing::Forward)?;

@@ -682,9 +682,7 @@ impl Builder<'_> {
 
 impl Model {
     pub fn build(s: &Scenario) -> Result<Model> {
-        let veh = s.vehicle.as_ref().ok_or_else(|| {
-            Error::invalid("vehicle", "None", "vehicle data for the multibody model")
-        })?;
+        let veh = &s.vehicle;
         let speed = non_negative("speed", s.speed)?;
         let t = &s.train;
         let mut b = Builder {
