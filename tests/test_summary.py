@@ -142,3 +142,13 @@ def test_the_summary_keeps_its_key_names(preset, schema):
         if section != "top":
             rows = sm[section] if isinstance(sm[section], list) else [sm[section]]
             assert keys <= set(rows[0]), (section, keys - set(rows[0]))
+
+
+@pytest.mark.parametrize("preset", ["reference-1d", "reference-3d", "en15227-1-3d"])
+def test_every_channel_has_one_name(preset):
+    """Channels are declared once, as blocks that name them and place their values; a
+    sweep reads them by block while the summary reads them by name, and the sweep-row test
+    above finds the two equal. Here: no name is declared twice."""
+    r = railcrash.run(railcrash.presets.get(preset))
+    assert len(set(r.channel_names)) == len(r.channel_names)
+    assert r.data.shape[0] == len(r.channel_names)

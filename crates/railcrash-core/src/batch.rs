@@ -184,13 +184,10 @@ impl Metrics for longitudinal::Model {
         let front: Vec<usize> = (0..self.elements.len())
             .filter(|&i| self.elements[i].kind == ElementKind::FrontDevice)
             .collect();
+        let (rec, ch) = (&out.recording, self.channels());
         m.push(front_force(
-            out.recording.n_samples,
-            front.iter().map(|&i| {
-                out.recording
-                    .channel(&format!("force:{}", self.elements[i].name))
-                    .expect("front device force channel")
-            }),
+            rec.n_samples,
+            front.iter().map(|&i| rec.row(ch.force.at(i, 0))),
         ));
         m.push(
             front
@@ -198,26 +195,13 @@ impl Metrics for longitudinal::Model {
                 .map(|&i| s.stats[i].max_deflection)
                 .fold(0.0, f64::max),
         );
-        let time = out.recording.channel("time").expect("time channel");
+        let time = rec.row(ch.time);
         for c in &self.cars {
-            let v = out
-                .recording
-                .channel(&format!("velocity:{}", self.nodes[c.node].name))
-                .expect("car velocity channel");
-            m.push(max_deceleration(time, v));
+            let j = ch.moving[c.node].expect("a car is a moving node");
+            m.push(max_deceleration(time, rec.row(ch.velocity.at(j, 0))));
         }
-        let ch = |n: &str| {
-            *out.recording
-                .channel(n)
-                .expect("energy channel")
-                .last()
-                .expect("a sample")
-        };
-        m.extend([
-            ch("energy:kinetic"),
-            ch("energy:dissipated"),
-            ch("energy:balance_error"),
-        ]);
+        let last = |term: &str| *rec.row(ch.energy(term)).last().expect("a sample");
+        m.extend([last("kinetic"), last("dissipated"), last("balance_error")]);
         m
     }
 }
@@ -284,7 +268,7 @@ impl Metrics for multibody::Model {
     }
     fn values(&self, out: &multibody::Output) -> Vec<f64> {
         let s = &out.state;
-        let ch = |n: &str| out.recording.channel(n).expect("channel");
+        let (rec, ch) = (&out.recording, self.channels());
         let mut m = vec![];
         for (i, cs) in s.coupler_stats.iter().enumerate() {
             m.push(cs.max_force);
@@ -298,29 +282,31 @@ impl Metrics for multibody::Model {
             m.push(cs.onset.map_or(f64::NAN, |o| o[1]));
             m.push(cs.onset.map_or(f64::NAN, |o| o[0]));
         }
-        let front: Vec<&str> = self
+        // A front device is a face: its channels are the face block's.
+        let front: Vec<usize> = self
             .axials
             .iter()
-            .filter(|a| a.kind == AxialKind::FrontDevice)
-            .map(|a| a.name.as_str())
+            .zip(&ch.faces)
+            .filter(|(a, _)| a.kind == AxialKind::FrontDevice)
+            .map(|(_, f)| f.expect("a front device is a face"))
             .collect();
         m.push(front_force(
-            out.recording.n_samples,
-            front.iter().map(|n| ch(&format!("force:{n}"))),
+            rec.n_samples,
+            front.iter().map(|&j| rec.row(ch.face.at(j, 0))),
         ));
         m.push(
             front
                 .iter()
-                .map(|n| max_of(ch(&format!("deflection:{n}"))))
+                .map(|&j| max_of(rec.row(ch.face.at(j, 1))))
                 .fold(0.0, f64::max),
         );
-        let time = ch("time");
+        let time = rec.row(ch.time);
         let mut worst_buckling = 0.0f64;
-        for c in &self.cars {
-            m.push(max_deceleration(time, ch(&format!("velocity:{}", c.name))));
+        for i in 0..self.cars.len() {
+            m.push(max_deceleration(time, rec.row(ch.car(i, "velocity"))));
             let (f, r) = (
-                ch(&format!("base_y:{}.front", c.name)),
-                ch(&format!("base_y:{}.rear", c.name)),
+                rec.row(ch.car_end.at(2 * i, 0)),
+                rec.row(ch.car_end.at(2 * i + 1, 0)),
             );
             let b = f
                 .iter()
@@ -330,7 +316,7 @@ impl Metrics for multibody::Model {
             worst_buckling = worst_buckling.max(b);
             m.push(b);
             m.push(
-                ch(&format!("yaw:{}", c.name))
+                rec.row(ch.car(i, "yaw"))
                     .iter()
                     .fold(0.0f64, |a, y| a.max(y.abs())),
             );
@@ -346,12 +332,8 @@ impl Metrics for multibody::Model {
             m.push(f64::from(u8::from(off)));
         }
         m.extend([derailed, lift, worst_buckling]);
-        let e = |n: &str| *ch(n).last().expect("a sample");
-        m.extend([
-            e("energy:kinetic"),
-            e("energy:dissipated"),
-            e("energy:balance_error"),
-        ]);
+        let last = |term: &str| *rec.row(ch.energy(term)).last().expect("a sample");
+        m.extend([last("kinetic"), last("dissipated"), last("balance_error")]);
         m
     }
 }

@@ -192,6 +192,61 @@ pub fn check_sample(
     Ok(())
 }
 
+/// A block of channels: for each of `items` items the same quantities, item-major. Each
+/// engine declares its channels once as blocks (`ChannelList`): the blocks name the
+/// recording, place every value the recorder writes and find what a batch reads, so a
+/// name and its value cannot drift apart and nothing is looked up by a formatted name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Block {
+    pub offset: usize,
+    pub quantities: usize,
+    pub items: usize,
+}
+
+impl Block {
+    /// The channel of `quantity` (its index in the block's list) for `item`.
+    #[inline]
+    pub fn at(&self, item: usize, quantity: usize) -> usize {
+        debug_assert!(item < self.items && quantity < self.quantities);
+        self.offset + item * self.quantities + quantity
+    }
+}
+
+/// The channel names of a recording, declared block by block.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ChannelList {
+    pub names: Vec<String>,
+}
+
+impl ChannelList {
+    /// One channel, `name`.
+    pub fn single(&mut self, name: &str) -> usize {
+        self.names.push(name.to_string());
+        self.names.len() - 1
+    }
+
+    /// For each item, one channel per quantity, named `quantity:item`.
+    pub fn block<S: AsRef<str>>(
+        &mut self,
+        quantities: &[&str],
+        items: impl IntoIterator<Item = S>,
+    ) -> Block {
+        let offset = self.names.len();
+        let mut n = 0;
+        for item in items {
+            for q in quantities {
+                self.names.push(format!("{q}:{}", item.as_ref()));
+            }
+            n += 1;
+        }
+        Block {
+            offset,
+            quantities: quantities.len(),
+            items: n,
+        }
+    }
+}
+
 /// The channels of a run, channel-major (each channel contiguous), with their names.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Recording {
@@ -229,6 +284,11 @@ impl Recording {
 
     pub fn channel(&self, name: &str) -> Option<&[f64]> {
         let i = self.names.iter().position(|n| n == name)?;
-        Some(&self.data[i * self.n_samples..(i + 1) * self.n_samples])
+        Some(self.row(i))
+    }
+
+    /// Channel `i`'s samples (its index from the engine's blocks).
+    pub fn row(&self, i: usize) -> &[f64] {
+        &self.data[i * self.n_samples..(i + 1) * self.n_samples]
     }
 }

@@ -667,6 +667,7 @@ mod linearised {
                 crush_allowance: 1.0,
                 max_element_steps: 1e12,
             },
+            channels: Default::default(),
         }
     }
 

@@ -86,6 +86,8 @@ pub struct Model {
     pub brakes: Vec<Brake>,
     pub cars: Vec<CarInfo>,
     pub clock: Clock,
+    /// The recording's channels, declared once (`run::Channels`), made on first use.
+    pub channels: std::sync::OnceLock<super::run::Channels>,
 }
 
 struct Builder {
@@ -506,6 +508,7 @@ impl Model {
             brakes: b.brakes,
             cars: b.cars,
             clock,
+            channels: Default::default(),
         })
     }
 }

@@ -9,7 +9,7 @@ use std::sync::atomic::AtomicBool;
 use crate::error::{Error, Result};
 pub use crate::events::{Event, EventKind, Events, Site};
 use crate::laws::AxialHistory;
-use crate::timestep::Recording;
+use crate::timestep::{Block, ChannelList, Recording};
 
 use super::model::{ElementKind, Model};
 
@@ -203,33 +203,92 @@ pub fn step(model: &Model, s: &mut State, events: &mut Events) {
     }
 }
 
-/// Channel layout: time, then per element force and deflection, per free node
-/// displacement and velocity, then the energy terms.
+/// The energy terms of the recording, in order (`energy:<term>`).
+pub const ENERGY_TERMS: [&str; 6] = [
+    "kinetic",
+    "stored",
+    "work",
+    "dissipated",
+    "balance_error",
+    "balance_kinetic",
+];
+
+/// The recording's channels, declared once: `time`; per element `force:` then per element
+/// `deflection:`; per moving node `displacement:` then `velocity:`; `energy:` terms. The
+/// recorder writes through these blocks and a batch reads by them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Channels {
+    pub list: ChannelList,
+    pub time: usize,
+    pub force: Block,
+    pub deflection: Block,
+    pub displacement: Block,
+    pub velocity: Block,
+    pub energy: Block,
+    /// Each node's index among the moving nodes (None: a fixed node, not recorded).
+    pub moving: Vec<Option<usize>>,
+}
+
+impl Channels {
+    pub fn of(model: &Model) -> Self {
+        let mut list = ChannelList::default();
+        let elements: Vec<&str> = model.elements.iter().map(|e| e.name.as_str()).collect();
+        let moving_nodes: Vec<&str> = model
+            .nodes
+            .iter()
+            .filter(|n| n.inv_mass > 0.0)
+            .map(|n| n.name.as_str())
+            .collect();
+        let time = list.single("time");
+        let force = list.block(&["force"], &elements);
+        let deflection = list.block(&["deflection"], &elements);
+        let displacement = list.block(&["displacement"], &moving_nodes);
+        let velocity = list.block(&["velocity"], &moving_nodes);
+        let energy = list.block(&["energy"], ENERGY_TERMS);
+        let mut j = 0;
+        let moving = model
+            .nodes
+            .iter()
+            .map(|n| {
+                (n.inv_mass > 0.0).then(|| {
+                    j += 1;
+                    j - 1
+                })
+            })
+            .collect();
+        Channels {
+            list,
+            time,
+            force,
+            deflection,
+            displacement,
+            velocity,
+            energy,
+            moving,
+        }
+    }
+
+    /// The channel of energy term `name` (one of `ENERGY_TERMS`).
+    pub fn energy(&self, name: &str) -> usize {
+        let i = ENERGY_TERMS
+            .iter()
+            .position(|t| *t == name)
+            .expect("one of ENERGY_TERMS");
+        self.energy.at(i, 0)
+    }
+}
+
+impl Model {
+    /// The recording's channels (made once, on first use).
+    pub fn channels(&self) -> &Channels {
+        self.channels.get_or_init(|| Channels::of(self))
+    }
+}
+
+/// Channel names: time, per-element force and deflection, per-node displacement and
+/// velocity, and the energy terms (`Channels`).
 pub fn channel_names(model: &Model) -> Vec<String> {
-    let mut names = vec!["time".to_string()];
-    for e in &model.elements {
-        names.push(format!("force:{}", e.name));
-    }
-    for e in &model.elements {
-        names.push(format!("deflection:{}", e.name));
-    }
-    for n in model.nodes.iter().filter(|n| n.inv_mass > 0.0) {
-        names.push(format!("displacement:{}", n.name));
-    }
-    for n in model.nodes.iter().filter(|n| n.inv_mass > 0.0) {
-        names.push(format!("velocity:{}", n.name));
-    }
-    for e in [
-        "kinetic",
-        "stored",
-        "work",
-        "dissipated",
-        "balance_error",
-        "balance_kinetic",
-    ] {
-        names.push(format!("energy:{e}"));
-    }
-    names
+    model.channels().list.names.clone()
 }
 
 /// The outcome of a run.
@@ -256,26 +315,22 @@ impl Output {
 }
 
 fn record(model: &Model, s: &State, e0: f64, buf: &mut [f64], n_samples: usize, k: usize) -> f64 {
-    let mut c = 0;
-    let mut put = |v: f64| {
-        buf[c * n_samples + k] = v;
-        c += 1;
-    };
-    put(s.time);
-    for f in &s.element_force {
-        put(*f);
+    let ch = model.channels();
+    let mut put = |channel: usize, v: f64| buf[channel * n_samples + k] = v;
+    put(ch.time, s.time);
+    for (i, (f, d)) in s
+        .element_force
+        .iter()
+        .zip(&s.element_deflection)
+        .enumerate()
+    {
+        put(ch.force.at(i, 0), *f);
+        put(ch.deflection.at(i, 0), *d);
     }
-    for d in &s.element_deflection {
-        put(*d);
-    }
-    for (i, n) in model.nodes.iter().enumerate() {
-        if n.inv_mass > 0.0 {
-            put(s.x[i]);
-        }
-    }
-    for (i, n) in model.nodes.iter().enumerate() {
-        if n.inv_mass > 0.0 {
-            put(s.v[i]);
+    for (i, moving) in ch.moving.iter().enumerate() {
+        if let Some(j) = *moving {
+            put(ch.displacement.at(j, 0), s.x[i]);
+            put(ch.velocity.at(j, 0), s.v[i]);
         }
     }
     let ke = s.kinetic_energy(model);
@@ -293,12 +348,18 @@ fn record(model: &Model, s: &State, e0: f64, buf: &mut [f64], n_samples: usize, 
     } else {
         (0.0, 0.0)
     };
-    put(ke);
-    put(stored);
-    put(work);
-    put(work - stored);
-    put(err);
-    put(s.balance_kinetic_energy(model));
+    // In the order of ENERGY_TERMS.
+    let terms = [
+        ke,
+        stored,
+        work,
+        work - stored,
+        err,
+        s.balance_kinetic_energy(model),
+    ];
+    for (i, v) in terms.into_iter().enumerate() {
+        put(ch.energy.at(i, 0), v);
+    }
     // The guard against a blow-up watches the whole-step energy: the difference between
     // the two, dt²F²/(8m), grows with the forces of an unstable step.
     err.abs().max(err_whole.abs())

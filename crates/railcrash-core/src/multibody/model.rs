@@ -62,6 +62,8 @@ pub struct Model {
     pub brakes: Vec<Brake>,
     pub criteria: spec::Criteria,
     pub clock: Clock,
+    /// The recording's channels, declared once (`run::Channels`), made on first use.
+    pub channels: std::sync::OnceLock<super::run::Channels>,
 }
 
 struct Builder<'a> {
@@ -939,6 +941,7 @@ impl Model {
             brakes,
             criteria: s.criteria.clone(),
             clock,
+            channels: Default::default(),
         })
     }
 }

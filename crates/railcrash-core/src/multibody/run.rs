@@ -11,7 +11,7 @@ use nalgebra::UnitQuaternion;
 use crate::error::{Error, Result};
 pub use crate::events::{Event, EventKind, Events, Site};
 use crate::laws::staged;
-use crate::timestep::Recording;
+use crate::timestep::{Block, ChannelList, Recording};
 
 use super::elements::{
     AxialKind, AxialState, BushingState, CouplerState, Kinematics, Loads, Motion, M3, V3,
@@ -367,66 +367,141 @@ pub fn step(m: &Model, s: &mut State, ev: &mut Events) {
     }
 }
 
-/// Channel layout (each name's unit in brackets is SI): time; per coupler force, stroke,
-/// stage and the bar's pitch and yaw to car a and car b; per car the body's position,
-/// attitude and speed, its mounting bases' lateral position and yaw on the body, the
-/// underframe's vertical deflection and the crush of each end side; per wheel its lift;
-/// per wheelset its lateral position and its spin about the track's y axis (rad/s); per device and car-end contact force and
-/// deflection; the energy terms.
+/// The energy terms of the recording, in order (`energy:<term>`).
+pub const ENERGY_TERMS: [&str; 8] = [
+    "kinetic",
+    "potential",
+    "stored",
+    "work",
+    "dissipated",
+    "external",
+    "balance_error",
+    "balance_kinetic",
+];
+
+/// The recording's channels, declared once (each name's unit is SI): time; per coupler
+/// its force, stroke, stage and the bar's pitch and yaw to car a and car b; per car the
+/// body's position, attitude and speed; per car end (`M1.front`) its mounting base's
+/// lateral position and yaw on the body and the underframe's vertical deflection; per end
+/// side (`M1.front.left`) its crush; per wheel its lift; per wheelset its lateral position,
+/// then its spin about the track's y axis (rad/s); per device and car-end contact its force
+/// and deflection; the energy terms. The recorder writes through these blocks and a batch
+/// reads by them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Channels {
+    pub list: ChannelList,
+    pub time: usize,
+    pub coupler: Block,
+    pub car: Block,
+    pub car_end: Block,
+    pub crush: Block,
+    pub lift: Block,
+    pub lateral: Block,
+    pub spin: Block,
+    pub face: Block,
+    pub energy: Block,
+    /// Each axial element's index among the faces (None: not a device or contact).
+    pub faces: Vec<Option<usize>>,
+}
+
+/// The quantities of a car's block, in order.
+pub const CAR_QUANTITIES: [&str; 7] = ["x", "y", "z", "roll", "pitch", "yaw", "velocity"];
+
+impl Channels {
+    pub fn of(m: &Model) -> Self {
+        let mut list = ChannelList::default();
+        let ends: Vec<String> = m
+            .cars
+            .iter()
+            .flat_map(|c| ["front", "rear"].map(|e| format!("{}.{e}", c.name)))
+            .collect();
+        let sides: Vec<String> = ends
+            .iter()
+            .flat_map(|e| ["left", "right"].map(|s| format!("{e}.{s}")))
+            .collect();
+        let time = list.single("time");
+        let coupler = list.block(
+            &[
+                "force",
+                "deflection",
+                "stage",
+                "pitch_a",
+                "yaw_a",
+                "pitch_b",
+                "yaw_b",
+            ],
+            m.couplers.iter().map(|c| c.name.as_str()),
+        );
+        let car = list.block(&CAR_QUANTITIES, m.cars.iter().map(|c| c.name.as_str()));
+        let car_end = list.block(&["base_y", "base_yaw", "underframe_z"], &ends);
+        let crush = list.block(&["crush"], &sides);
+        let lift = list.block(&["lift"], m.wheels.iter().map(|w| w.name.as_str()));
+        let lateral = list.block(&["lateral"], m.wheelsets.iter().map(|w| w.name.as_str()));
+        let spin = list.block(&["spin"], m.wheelsets.iter().map(|w| w.name.as_str()));
+        let face = list.block(
+            &["force", "deflection"],
+            m.axials
+                .iter()
+                .filter(|a| is_face(a.kind))
+                .map(|a| a.name.as_str()),
+        );
+        let energy = list.block(&["energy"], ENERGY_TERMS);
+        let mut j = 0;
+        let faces = m
+            .axials
+            .iter()
+            .map(|a| {
+                is_face(a.kind).then(|| {
+                    j += 1;
+                    j - 1
+                })
+            })
+            .collect();
+        Channels {
+            list,
+            time,
+            coupler,
+            car,
+            car_end,
+            crush,
+            lift,
+            lateral,
+            spin,
+            face,
+            energy,
+            faces,
+        }
+    }
+
+    /// The channel of car `i`'s quantity `name` (one of `CAR_QUANTITIES`).
+    pub fn car(&self, i: usize, name: &str) -> usize {
+        let q = CAR_QUANTITIES
+            .iter()
+            .position(|c| *c == name)
+            .expect("one of CAR_QUANTITIES");
+        self.car.at(i, q)
+    }
+
+    /// The channel of energy term `name` (one of `ENERGY_TERMS`).
+    pub fn energy(&self, name: &str) -> usize {
+        let i = ENERGY_TERMS
+            .iter()
+            .position(|t| *t == name)
+            .expect("one of ENERGY_TERMS");
+        self.energy.at(i, 0)
+    }
+}
+
+impl Model {
+    /// The recording's channels (made once, on first use).
+    pub fn channels(&self) -> &Channels {
+        self.channels.get_or_init(|| Channels::of(self))
+    }
+}
+
+/// The channel names (`Channels`).
 pub fn channel_names(m: &Model) -> Vec<String> {
-    let mut n = vec!["time".to_string()];
-    for c in &m.couplers {
-        for q in [
-            "force",
-            "deflection",
-            "stage",
-            "pitch_a",
-            "yaw_a",
-            "pitch_b",
-            "yaw_b",
-        ] {
-            n.push(format!("{q}:{}", c.name));
-        }
-    }
-    for c in &m.cars {
-        for q in ["x", "y", "z", "roll", "pitch", "yaw", "velocity"] {
-            n.push(format!("{q}:{}", c.name));
-        }
-        for end in ["front", "rear"] {
-            n.push(format!("base_y:{}.{end}", c.name));
-            n.push(format!("base_yaw:{}.{end}", c.name));
-            n.push(format!("underframe_z:{}.{end}", c.name));
-            for side in ["left", "right"] {
-                n.push(format!("crush:{}.{end}.{side}", c.name));
-            }
-        }
-    }
-    for w in &m.wheels {
-        n.push(format!("lift:{}", w.name));
-    }
-    for w in &m.wheelsets {
-        n.push(format!("lateral:{}", w.name));
-    }
-    for w in &m.wheelsets {
-        n.push(format!("spin:{}", w.name));
-    }
-    for a in m.axials.iter().filter(|a| is_face(a.kind)) {
-        n.push(format!("force:{}", a.name));
-        n.push(format!("deflection:{}", a.name));
-    }
-    for e in [
-        "kinetic",
-        "potential",
-        "stored",
-        "work",
-        "dissipated",
-        "external",
-        "balance_error",
-        "balance_kinetic",
-    ] {
-        n.push(format!("energy:{e}"));
-    }
-    n
+    m.channels().list.names.clone()
 }
 
 fn is_face(k: AxialKind) -> bool {
@@ -472,55 +547,60 @@ impl Reference {
 }
 
 fn record(m: &Model, s: &State, r0: &Reference, buf: &mut [f64], ns: usize, k: usize) -> f64 {
-    let mut c = 0;
-    let mut put = |v: f64| {
-        buf[c * ns + k] = v;
-        c += 1;
-    };
-    put(s.time);
-    for st in &s.couplers {
-        put(st.f);
-        put(st.d);
-        put(st.h.stage as f64);
-        for end in &st.ends {
-            put(end.pitch.angle);
-            put(end.yaw.angle);
+    let ch = m.channels();
+    let mut put = |channel: usize, v: f64| buf[channel * ns + k] = v;
+    put(ch.time, s.time);
+    for (i, st) in s.couplers.iter().enumerate() {
+        let at = |q| ch.coupler.at(i, q);
+        put(at(0), st.f);
+        put(at(1), st.d);
+        put(at(2), st.h.stage as f64);
+        for (je, end) in st.ends.iter().enumerate() {
+            put(at(3 + 2 * je), end.pitch.angle);
+            put(at(4 + 2 * je), end.yaw.angle);
         }
     }
-    for car in &m.cars {
+    for (i, car) in m.cars.iter().enumerate() {
         let b = car.body;
-        put(s.x[b].x - m.x0[b].x);
-        put(s.x[b].y);
-        put(s.x[b].z - m.x0[b].z);
         let (roll, pitch, yaw) = s.q[b].euler_angles();
-        put(roll);
-        put(pitch);
-        put(yaw);
-        put(s.v[b].x);
+        let values = [
+            s.x[b].x - m.x0[b].x,
+            s.x[b].y,
+            s.x[b].z - m.x0[b].z,
+            roll,
+            pitch,
+            yaw,
+            s.v[b].x,
+        ];
+        for (q, v) in values.into_iter().enumerate() {
+            put(ch.car.at(i, q), v);
+        }
         for je in 0..2 {
+            let end = 2 * i + je;
             let base = car.bases[je];
-            put(s.x[base].y);
+            put(ch.car_end.at(end, 0), s.x[base].y);
             let rel = s.r[b].transpose() * s.r[base];
-            put(rel[(1, 0)].atan2(rel[(0, 0)]));
-            let tie = &s.bushings[car.ties[je]];
-            put(tie.d.z);
-            put(s.axials[car.crush[2 * je]].d);
-            put(s.axials[car.crush[2 * je + 1]].d);
+            put(ch.car_end.at(end, 1), rel[(1, 0)].atan2(rel[(0, 0)]));
+            put(ch.car_end.at(end, 2), s.bushings[car.ties[je]].d.z);
+            for side in 0..2 {
+                put(
+                    ch.crush.at(2 * end + side, 0),
+                    s.axials[car.crush[2 * je + side]].d,
+                );
+            }
         }
     }
-    for w in &s.wheels {
-        put(w.lift);
+    for (i, w) in s.wheels.iter().enumerate() {
+        put(ch.lift.at(i, 0), w.lift);
     }
-    for w in &m.wheelsets {
-        put(s.x[w.body].y);
+    for (i, w) in m.wheelsets.iter().enumerate() {
+        put(ch.lateral.at(i, 0), s.x[w.body].y);
+        put(ch.spin.at(i, 0), s.w_world[w.body].y);
     }
-    for w in &m.wheelsets {
-        put(s.w_world[w.body].y);
-    }
-    for (a, st) in m.axials.iter().zip(&s.axials) {
-        if is_face(a.kind) {
-            put(st.f);
-            put(st.d);
+    for (face, st) in ch.faces.iter().zip(&s.axials) {
+        if let Some(j) = *face {
+            put(ch.face.at(j, 0), st.f);
+            put(ch.face.at(j, 1), st.d);
         }
     }
     let ke = s.kinetic_energy(m);
@@ -532,14 +612,20 @@ fn record(m: &Model, s: &State, r0: &Reference, buf: &mut [f64], ns: usize, k: u
     };
     let work = s.work();
     let err = r0.error(m, s);
-    put(ke);
-    put(pe);
-    put(stored);
-    put(work);
-    put(work - (stored - r0.stored));
-    put(s.external_work);
-    put(err);
-    put(s.balance_kinetic_energy(m));
+    // In the order of ENERGY_TERMS.
+    let terms = [
+        ke,
+        pe,
+        stored,
+        work,
+        work - (stored - r0.stored),
+        s.external_work,
+        err,
+        s.balance_kinetic_energy(m),
+    ];
+    for (i, v) in terms.into_iter().enumerate() {
+        put(ch.energy.at(i, 0), v);
+    }
     err
 }
 
