@@ -212,6 +212,14 @@ impl Block {
     }
 }
 
+/// The position of `name` in a declared list of quantities or terms (a name not in it is
+/// a bug in the caller, not an input).
+pub fn position_in(list: &[&str], name: &str) -> usize {
+    list.iter()
+        .position(|t| *t == name)
+        .unwrap_or_else(|| panic!("{name} is not one of {list:?}"))
+}
+
 /// The channel names of a recording, declared block by block.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ChannelList {

@@ -9,7 +9,7 @@ use std::sync::atomic::AtomicBool;
 use crate::error::{Error, Result};
 pub use crate::events::{Event, EventKind, Events, Site};
 use crate::laws::AxialHistory;
-use crate::timestep::{Block, ChannelList, Recording};
+use crate::timestep::{position_in, Block, ChannelList, Recording};
 
 use super::model::{ElementKind, Model};
 
@@ -270,11 +270,7 @@ impl Channels {
 
     /// The channel of energy term `name` (one of `ENERGY_TERMS`).
     pub fn energy(&self, name: &str) -> usize {
-        let i = ENERGY_TERMS
-            .iter()
-            .position(|t| *t == name)
-            .expect("one of ENERGY_TERMS");
-        self.energy.at(i, 0)
+        self.energy.at(position_in(&ENERGY_TERMS, name), 0)
     }
 }
 

@@ -11,7 +11,7 @@ use nalgebra::UnitQuaternion;
 use crate::error::{Error, Result};
 pub use crate::events::{Event, EventKind, Events, Site};
 use crate::laws::staged;
-use crate::timestep::{Block, ChannelList, Recording};
+use crate::timestep::{position_in, Block, ChannelList, Recording};
 
 use super::elements::{
     AxialKind, AxialState, BushingState, CouplerState, Kinematics, Loads, Motion, M3, V3,
@@ -475,20 +475,12 @@ impl Channels {
 
     /// The channel of car `i`'s quantity `name` (one of `CAR_QUANTITIES`).
     pub fn car(&self, i: usize, name: &str) -> usize {
-        let q = CAR_QUANTITIES
-            .iter()
-            .position(|c| *c == name)
-            .expect("one of CAR_QUANTITIES");
-        self.car.at(i, q)
+        self.car.at(i, position_in(&CAR_QUANTITIES, name))
     }
 
     /// The channel of energy term `name` (one of `ENERGY_TERMS`).
     pub fn energy(&self, name: &str) -> usize {
-        let i = ENERGY_TERMS
-            .iter()
-            .position(|t| *t == name)
-            .expect("one of ENERGY_TERMS");
-        self.energy.at(i, 0)
+        self.energy.at(position_in(&ENERGY_TERMS, name), 0)
     }
 }
 
