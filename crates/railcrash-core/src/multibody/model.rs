@@ -66,6 +66,53 @@ pub struct Model {
     pub channels: std::sync::OnceLock<super::run::Channels>,
 }
 
+/// An axial element to build: between a point on body `a` and one on body `b` (world
+/// points at the initial pose), acting along `axis` of `a`'s frame with `sign` (+1: `b`
+/// ahead of `a` compresses it), its law scaled by `scale`, free until `gap` has closed, with
+/// Coulomb `friction` across its face (0: none).
+struct AxialSpec {
+    name: String,
+    kind: AxialKind,
+    a: (usize, V3),
+    b: (usize, V3),
+    axis: usize,
+    sign: f64,
+    law: AxialLaw,
+    gap: f64,
+    scale: f64,
+    friction: f64,
+}
+
+impl AxialSpec {
+    /// Along x, compressed by `b` moving ahead of `a`, unscaled, no gap, no friction.
+    fn new(name: String, kind: AxialKind, a: (usize, V3), b: (usize, V3), law: AxialLaw) -> Self {
+        AxialSpec {
+            name,
+            kind,
+            a,
+            b,
+            axis: 0,
+            sign: 1.0,
+            law,
+            gap: 0.0,
+            scale: 1.0,
+            friction: 0.0,
+        }
+    }
+    fn along(self, axis: usize, sign: f64) -> Self {
+        AxialSpec { axis, sign, ..self }
+    }
+    fn scaled(self, scale: f64) -> Self {
+        AxialSpec { scale, ..self }
+    }
+    fn with_gap(self, gap: f64) -> Self {
+        AxialSpec { gap, ..self }
+    }
+    fn with_friction(self, friction: f64) -> Self {
+        AxialSpec { friction, ..self }
+    }
+}
+
 struct Builder<'a> {
     veh: &'a Vehicle,
     bodies: Vec<Body>,
@@ -145,20 +192,19 @@ impl Builder<'_> {
         self.bushings.len() - 1
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn axial(
-        &mut self,
-        name: String,
-        kind: AxialKind,
-        (a, at_a): (usize, V3),
-        (b, at_b): (usize, V3),
-        axis: usize,
-        sign: f64,
-        law: AxialLaw,
-        gap: f64,
-        scale: f64,
-        friction: f64,
-    ) -> usize {
+    fn axial(&mut self, spec: AxialSpec) -> usize {
+        let AxialSpec {
+            name,
+            kind,
+            a: (a, at_a),
+            b: (b, at_b),
+            axis,
+            sign,
+            law,
+            gap,
+            scale,
+            friction,
+        } = spec;
         let s0 = (at_b - at_a)[axis];
         self.axials.push(Axial {
             name,
@@ -359,16 +405,14 @@ impl Builder<'_> {
                 ),
             ] {
                 self.axial(
-                    format!("{bname}.{what}"),
-                    kind,
-                    (body, pin),
-                    (bogie, pin),
-                    axis,
-                    sign,
-                    law.clone(),
-                    0.0,
-                    1.0,
-                    0.0,
+                    AxialSpec::new(
+                        format!("{bname}.{what}"),
+                        kind,
+                        (body, pin),
+                        (bogie, pin),
+                        law.clone(),
+                    )
+                    .along(axis, sign),
                 );
             }
         }
@@ -449,16 +493,15 @@ impl Builder<'_> {
                 let pt = at + V3::new(0.0, side * hs, 0.0);
                 // Compression: the base moves towards the car's centre.
                 crush[2 * je + js] = self.axial(
-                    format!("{}.{what}.{sname}", c.name),
-                    AxialKind::EndCrush,
-                    (body, pt),
-                    (base, pt),
-                    0,
-                    -sigma,
-                    law.clone(),
-                    0.0,
-                    0.5 * factor,
-                    0.0,
+                    AxialSpec::new(
+                        format!("{}.{what}.{sname}", c.name),
+                        AxialKind::EndCrush,
+                        (body, pt),
+                        (base, pt),
+                        law.clone(),
+                    )
+                    .along(0, -sigma)
+                    .scaled(0.5 * factor),
                 );
             }
         }
@@ -573,16 +616,16 @@ impl Builder<'_> {
                 for (side, s) in [(1.0, "L"), (-1.0, "R")] {
                     let pt = V3::new(x_face, side * half_width, veh.coupler_height);
                     self.axial(
-                        format!("{name}.ends.{s}"),
-                        AxialKind::EndContact,
-                        (ba, pt),
-                        (bb, pt),
-                        0,
-                        1.0,
-                        law.clone(),
-                        gap,
-                        0.5,
-                        veh.face_friction,
+                        AxialSpec::new(
+                            format!("{name}.ends.{s}"),
+                            AxialKind::EndContact,
+                            (ba, pt),
+                            (bb, pt),
+                            law.clone(),
+                        )
+                        .with_gap(gap)
+                        .scaled(0.5)
+                        .with_friction(veh.face_friction),
                     );
                 }
             }
@@ -666,16 +709,15 @@ impl Builder<'_> {
             let z = d.z.unwrap_or(zc) + raise;
             let pt = V3::new(face_x, d.y, z);
             self.axial(
-                format!("{prefix}{}", d.name),
-                kind,
-                (a, pt),
-                (b, pt),
-                0,
-                1.0,
-                d.law.clone(),
-                gap,
-                1.0,
-                self.veh.face_friction,
+                AxialSpec::new(
+                    format!("{prefix}{}", d.name),
+                    kind,
+                    (a, pt),
+                    (b, pt),
+                    d.law.clone(),
+                )
+                .with_gap(gap)
+                .with_friction(self.veh.face_friction),
             );
         }
         Ok(())
