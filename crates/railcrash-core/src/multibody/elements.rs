@@ -45,7 +45,7 @@ pub struct Kinematics<'a> {
 
 impl Kinematics<'_> {
     /// World position and velocity of a point given in body `b`'s frame.
-    #[inline]
+    #[inline(always)]
     pub fn point(&self, b: usize, local: &V3) -> (V3, V3) {
         let arm = self.r[b] * local;
         (self.x[b] + arm, self.v[b] + self.w[b].cross(&arm))
@@ -61,7 +61,7 @@ pub struct Loads<'a> {
 
 impl Loads<'_> {
     /// Apply a world force at world point `p` on body `b` whose centre is at `x`.
-    #[inline]
+    #[inline(always)]
     pub fn at(&mut self, b: usize, x: &V3, p: &V3, force: &V3) {
         self.f[b] += force;
         self.t[b] += (p - x).cross(force);
