@@ -192,6 +192,73 @@ impl Builder<'_> {
         self.bushings.len() - 1
     }
 
+    /// Imperfections: whole cars (or their bodies only) moved rigidly off the perfect line,
+    /// turning their orientations in `q0`; each must keep the wheelsets within the
+    /// flangeway clearance.
+    fn imperfections(
+        &mut self,
+        imperfections: &[spec::Imperfection],
+        q0: &mut [UnitQuaternion<f64>],
+    ) -> Result<()> {
+        for (k, imp) in imperfections.iter().enumerate() {
+            let Some(car) = self.cars.iter().find(|c| c.name == imp.car) else {
+                return Err(Error::invalid(
+                    format!("imperfections[{k}].car"),
+                    &imp.car,
+                    format!(
+                        "one of the train's cars ({})",
+                        self.cars
+                            .iter()
+                            .map(|c| c.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            };
+            let xc = self.x0[car.body].x;
+            // The car moves with its wheelsets: past the flangeway clearance they would
+            // start inside the rails and be thrown off by the flange at once.
+            let clearance = self.veh.wheel_rail.flange_clearance;
+            let worst = car
+                .wheelsets
+                .iter()
+                .map(|&w| (imp.lateral + (self.x0[w].x - xc) * imp.yaw.sin()).abs())
+                .fold(0.0, f64::max);
+            // Written so that a NaN offset is refused too.
+            if !imp.body_only && worst.partial_cmp(&clearance) != Some(std::cmp::Ordering::Less) {
+                return Err(Error::invalid(
+                    format!("imperfections[{k}].lateral"),
+                    imp.lateral,
+                    format!(
+                        "an offset that keeps every wheelset within the flangeway clearance \
+                         ({clearance} m; its wheelsets would be {worst:.4} m off)"
+                    ),
+                ));
+            }
+            let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), imp.yaw);
+            // A body-only imperfection leaves the bogies on the track and starts the
+            // secondary suspension deflected.
+            let running_gear: Vec<usize> = if imp.body_only {
+                vec![]
+            } else {
+                car.bogies.into_iter().chain(car.wheelsets).collect()
+            };
+            let parts: Vec<usize> = [car.body]
+                .into_iter()
+                .chain(car.bases)
+                .chain(running_gear)
+                .collect();
+            for p in parts {
+                let rel = self.x0[p] - V3::new(xc, 0.0, 0.0);
+                self.x0[p] = V3::new(xc, imp.lateral, 0.0) + rot * rel;
+                q0[p] = rot * q0[p];
+                self.v0[p] = rot * self.v0[p];
+            }
+        }
+
+        Ok(())
+    }
+
     fn axial(&mut self, spec: AxialSpec) -> usize {
         let AxialSpec {
             name,
@@ -890,68 +957,14 @@ impl Model {
             }
         }
 
-        // Imperfections: whole cars moved rigidly off the perfect line.
         let mut q0 = vec![UnitQuaternion::identity(); b.bodies.len()];
         if let Some((lo, hi)) = second {
+            // The second train was built facing +x: turned half a turn about z.
             let half_turn =
                 UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI);
             q0[lo..hi].fill(half_turn);
         }
-        for (k, imp) in s.imperfections.iter().enumerate() {
-            let Some(car) = b.cars.iter().find(|c| c.name == imp.car) else {
-                return Err(Error::invalid(
-                    format!("imperfections[{k}].car"),
-                    &imp.car,
-                    format!(
-                        "one of the train's cars ({})",
-                        t.cars
-                            .iter()
-                            .map(|c| c.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                ));
-            };
-            let xc = b.x0[car.body].x;
-            // The car moves with its wheelsets: past the flangeway clearance they would
-            // start inside the rails and be thrown off by the flange at once.
-            let clearance = veh.wheel_rail.flange_clearance;
-            let worst = car
-                .wheelsets
-                .iter()
-                .map(|&w| (imp.lateral + (b.x0[w].x - xc) * imp.yaw.sin()).abs())
-                .fold(0.0, f64::max);
-            // Written so that a NaN offset is refused too.
-            if !imp.body_only && worst.partial_cmp(&clearance) != Some(std::cmp::Ordering::Less) {
-                return Err(Error::invalid(
-                    format!("imperfections[{k}].lateral"),
-                    imp.lateral,
-                    format!(
-                        "an offset that keeps every wheelset within the flangeway clearance \
-                         ({clearance} m; its wheelsets would be {worst:.4} m off)"
-                    ),
-                ));
-            }
-            let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), imp.yaw);
-            // A body-only imperfection leaves the bogies on the track and starts the
-            // secondary suspension deflected.
-            let running_gear: Vec<usize> = if imp.body_only {
-                vec![]
-            } else {
-                car.bogies.into_iter().chain(car.wheelsets).collect()
-            };
-            let parts: Vec<usize> = [car.body]
-                .into_iter()
-                .chain(car.bases)
-                .chain(running_gear)
-                .collect();
-            for p in parts {
-                let rel = b.x0[p] - V3::new(xc, 0.0, 0.0);
-                b.x0[p] = V3::new(xc, imp.lateral, 0.0) + rot * rel;
-                q0[p] = rot * q0[p];
-                b.v0[p] = rot * b.v0[p];
-            }
-        }
+        b.imperfections(&s.imperfections, &mut q0)?;
 
         let push = match &s.push {
             Some(p) => Some((
