@@ -152,3 +152,21 @@ def test_every_channel_has_one_name(preset):
     r = railcrash.run(railcrash.presets.get(preset))
     assert len(set(r.channel_names)) == len(r.channel_names)
     assert r.data.shape[0] == len(r.channel_names)
+
+
+@pytest.mark.parametrize("preset", ["reference-1d", "reference-3d"])
+def test_a_compiled_scenario_and_its_variants_answer_as_a_run_of_each(preset):
+    """compile() reads and builds once; run() is railcrash.run's answer, and a variant
+    (changed by sweep paths, built in Rust) is railcrash.run's answer for the scenario
+    with those fields set, to the bit."""
+    from railcrash.sweep import with_values
+
+    s = railcrash.presets.get(preset)
+    compiled = railcrash.compile(s)
+    assert compiled.run().summary() == railcrash.run(s).summary()
+    changes = {"speed": 0.9 * s.speed, "couplers.buckling_force": 4.5e6}
+    variant = compiled.run(changes)
+    assert variant.summary() == railcrash.run(with_values(s, changes)).summary()
+    assert variant.scenario.speed == pytest.approx(0.9 * s.speed)
+    with pytest.raises(railcrash.ScenarioError, match="changes"):
+        compiled.run({"speeed": 1.0})

@@ -21,7 +21,7 @@ from .errors import (
 )
 from .multibody_result import MultibodyResult
 from .result import Event, Result
-from .run import model_info, run
+from .run import CompiledScenario, compile, model_info, run
 from .scenario import Car, Coupler, Device, FreeMass, Interface, RigidWall, Scenario, Train, TrainObstacle
 from .study.calibration import calibrate
 from .sweep import sweep
@@ -36,6 +36,8 @@ __all__ = [
     "laws",
     "presets",
     "run",
+    "compile",
+    "CompiledScenario",
     "model_info",
     "Result",
     "Event",

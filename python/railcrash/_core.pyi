@@ -1,6 +1,6 @@
 """Type stubs of the Rust extension (the binding crate railcrash-py). SI units throughout."""
 
-from typing import Any, TypeAlias
+from typing import Any, TypeAlias, final
 
 import numpy as np
 import numpy.typing as npt
@@ -24,6 +24,7 @@ __all__ = [
     "linearize_multibody",
     "run_batch",
     "_panic_for_test",
+    "CompiledScenario",
 ]
 
 __version__: str
@@ -58,3 +59,9 @@ def run_batch(
     every: int = 1,
 ) -> dict[str, Any]: ...
 def buckling_load(params: dict[str, Any], angle: _Array) -> _Array: ...
+
+@final
+class CompiledScenario:
+    def __new__(cls, scenario: dict[str, Any]) -> CompiledScenario: ...
+    def run(self) -> dict[str, Any]: ...
+    def run_with(self, paths: list[str], values: list[float]) -> dict[str, Any]: ...

@@ -6,6 +6,7 @@ buckling. SI units (angles in rad unless a key ends in ``_deg``)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -28,7 +29,7 @@ class MultibodyResult(Result):
     ``lateral:<wheelset>`` (m); ``force|deflection:<device>``; ``energy:<term>`` (J).
     """
 
-    def __init__(self, scenario: Scenario, raw: dict[str, Any]) -> None:
+    def __init__(self, scenario: Scenario | Callable[[], Scenario], raw: dict[str, Any]) -> None:
         self._init_channels(scenario, raw)
         self.couplers: list[dict[str, Any]] = list(raw["coupler_stats"])
         self.wheels: dict[str, dict[str, Any]] = {w["name"]: w for w in raw["wheel_stats"]}

@@ -4,6 +4,7 @@ copied), events, and a JSON-ready summary in SI units."""
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -42,14 +43,24 @@ class Result:
     ½m·v₋·v₊ that the central-difference scheme conserves with the elements' work).
     """
 
-    def __init__(self, scenario: Scenario, raw: dict[str, Any]) -> None:
+    _scenario: Scenario | Callable[[], Scenario]
+
+    @property
+    def scenario(self) -> Scenario:
+        """The scenario this run simulated."""
+        if not isinstance(self._scenario, Scenario):
+            self._scenario = self._scenario()
+        return self._scenario
+
+    def __init__(self, scenario: Scenario | Callable[[], Scenario], raw: dict[str, Any]) -> None:
         self._init_channels(scenario, raw)
         self.elements: list[dict[str, Any]] = [
             {**e, **s} for e, s in zip(raw["elements"], raw["element_stats"], strict=True)
         ]
 
-    def _init_channels(self, scenario: Scenario, raw: dict[str, Any]) -> None:
-        self.scenario = scenario
+    def _init_channels(self, scenario: Scenario | Callable[[], Scenario], raw: dict[str, Any]) -> None:
+        # A compiled run's variant is validated in Python only when something asks for it.
+        self._scenario = scenario
         self._raw = raw
         data: np.ndarray = raw["channels"]
         data.flags.writeable = False

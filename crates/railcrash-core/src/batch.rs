@@ -378,11 +378,13 @@ fn failed(e: Error, width: usize) -> Outcome {
     }
 }
 
-fn is_multibody(tree: &Value) -> bool {
+/// Whether a scenario tree is for the multibody engine.
+pub fn is_multibody(tree: &Value) -> bool {
     tree.get("model").and_then(Value::as_str) == Some("multibody")
 }
 
-fn parse(tree: Value) -> Result<Scenario> {
+/// A scenario tree (a variant) read into the core's types.
+pub fn parse(tree: Value) -> Result<Scenario> {
     serde_json::from_value(tree)
         .map_err(|e| Error::invalid("scenario", "the variant", e.to_string()))
 }

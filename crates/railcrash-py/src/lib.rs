@@ -3,6 +3,7 @@
 //! (moved, not copied) and core errors into `railcrash.errors` exceptions. No physics here.
 
 mod batch;
+mod compiled;
 mod errors;
 mod interrupt;
 mod multibody;
@@ -19,7 +20,7 @@ use serde::de::DeserializeOwned;
 
 /// Deserialise a Python object (a dict from pydantic's `model_dump`) into a core type;
 /// failures name the path inside `what`.
-fn from_py<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
+pub(crate) fn from_py<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
     let mut de = pythonize::Depythonizer::from_object(obj);
     railcrash_core::error::take_deserialization_error(); // nothing stale from before
     serde_path_to_error::deserialize(&mut de).map_err(|e| errors::input_error(obj.py(), what, e))
@@ -46,7 +47,7 @@ fn map_array<'py>(
 }
 
 /// Run `f`, turning a panic into a `RailcrashError`.
-fn guarded<T>(py: Python<'_>, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+pub(crate) fn guarded<T>(py: Python<'_>, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
     match catch_unwind(AssertUnwindSafe(f)) {
         Ok(r) => r,
         Err(payload) => Err(errors::panic_to_py(py, payload)),
@@ -321,11 +322,21 @@ fn run_longitudinal<'py>(
     guarded(py, || {
         let spec: longitudinal::Scenario = from_py(scenario, "")?;
         let model = longitudinal::Model::build(&spec).map_err(errors::CoreError)?;
-        let out = interrupt::run_detached(py, |cancel| longitudinal::run(&model, cancel))?;
-        let d = model_dict(py, &model)?;
+        run_longitudinal_model(py, &model)
+    })
+}
+
+/// Run a built longitudinal model without the GIL: the dict `railcrash.Result` reads.
+pub(crate) fn run_longitudinal_model<'py>(
+    py: Python<'py>,
+    model: &longitudinal::Model,
+) -> PyResult<Bound<'py, PyDict>> {
+    {
+        let out = interrupt::run_detached(py, |cancel| longitudinal::run(model, cancel))?;
+        let d = model_dict(py, model)?;
         d.set_item("initial_energy", out.initial_energy)?;
         let events = PyList::empty(py);
-        for (e, name) in out.named_events(&model) {
+        for (e, name) in out.named_events(model) {
             events.append((e.time, e.kind.as_str(), name))?;
         }
         d.set_item("events", events)?;
@@ -348,7 +359,7 @@ fn run_longitudinal<'py>(
         d.set_item("brake_work", out.state.brake_work.iter().sum::<f64>())?;
         put_recording(py, &d, out.recording)?;
         Ok(d)
-    })
+    }
 }
 
 /// A deliberate panic, so that tests can check that no panic ever reaches Python as
@@ -377,6 +388,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(multibody::run_multibody, m)?)?;
     m.add_function(wrap_pyfunction!(multibody::linearize_multibody, m)?)?;
     m.add_function(wrap_pyfunction!(batch::run_batch, m)?)?;
+    m.add_class::<compiled::CompiledScenario>()?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     Ok(())
 }

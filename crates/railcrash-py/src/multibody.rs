@@ -156,12 +156,19 @@ pub fn run_multibody<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    guarded(py, || {
-        let model = build(scenario)?;
-        let out = interrupt::run_detached(py, |cancel| multibody::run(&model, cancel))?;
-        let d = model_dict(py, &model)?;
+    guarded(py, || run_multibody_model(py, &build(scenario)?))
+}
+
+/// Run a built multibody model without the GIL: the dict `railcrash.MultibodyResult` reads.
+pub(crate) fn run_multibody_model<'py>(
+    py: Python<'py>,
+    model: &Model,
+) -> PyResult<Bound<'py, PyDict>> {
+    {
+        let out = interrupt::run_detached(py, |cancel| multibody::run(model, cancel))?;
+        let d = model_dict(py, model)?;
         let events = PyList::empty(py);
-        for (e, name) in out.named_events(&model) {
+        for (e, name) in out.named_events(model) {
             events.append((e.time, e.kind.as_str(), name))?;
         }
         d.set_item("events", events)?;
@@ -171,11 +178,11 @@ pub fn run_multibody<'py>(
         let energy = PyDict::new(py);
         energy.set_item("initial_kinetic", r.whole_step_kinetic)?;
         energy.set_item("initial_stored", r.stored)?;
-        energy.set_item("final_kinetic", s.kinetic_energy(&model))?;
-        energy.set_item("final_stored", s.stored_energy(&model))?;
-        energy.set_item("potential_change", s.potential_energy(&model) - r.potential)?;
+        energy.set_item("final_kinetic", s.kinetic_energy(model))?;
+        energy.set_item("final_stored", s.stored_energy(model))?;
+        energy.set_item("potential_change", s.potential_energy(model) - r.potential)?;
         energy.set_item("external_work", s.external_work)?;
-        energy.set_item("balance_error", r.error(&model, s))?;
+        energy.set_item("balance_error", r.error(model, s))?;
         // Work taken by each kind of element (stored and dissipated together), J.
         let by_kind = PyDict::new(py);
         by_kind.set_item("couplers", s.couplers.iter().map(|c| c.work).sum::<f64>())?;
@@ -245,5 +252,5 @@ pub fn run_multibody<'py>(
         d.set_item("final_spring_deflection", springs)?;
         crate::put_recording(py, &d, out.recording)?;
         Ok(d)
-    })
+    }
 }

@@ -1,0 +1,78 @@
+//! A scenario parsed and built once (`railcrash.compile`): each run pays no conversion
+//! from Python and no model build; a run with changed fields (sweep paths, SI) applies
+//! them to the core's own copy of the scenario and builds that variant in Rust.
+
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use railcrash_core::scenario::Scenario;
+use railcrash_core::{batch, longitudinal, multibody};
+use serde_json::Value;
+
+use crate::{errors, from_py, guarded};
+
+#[derive(Debug)]
+enum Built {
+    Longitudinal(Box<longitudinal::Model>),
+    Multibody(Box<multibody::Model>),
+}
+
+/// The built model of a scenario and the scenario as the core read it.
+#[pyclass(frozen, module = "railcrash._core")]
+#[derive(Debug)]
+pub struct CompiledScenario {
+    spec: Value,
+    built: Built,
+}
+
+fn build(s: &Scenario, multibody: bool) -> Result<Built, railcrash_core::Error> {
+    Ok(if multibody {
+        Built::Multibody(Box::new(multibody::Model::build(s)?))
+    } else {
+        Built::Longitudinal(Box::new(longitudinal::Model::build(s)?))
+    })
+}
+
+fn run<'py>(py: Python<'py>, built: &Built) -> PyResult<Bound<'py, PyDict>> {
+    match built {
+        Built::Longitudinal(m) => crate::run_longitudinal_model(py, m),
+        Built::Multibody(m) => crate::multibody::run_multibody_model(py, m),
+    }
+}
+
+#[pymethods]
+impl CompiledScenario {
+    #[new]
+    fn new(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<Self> {
+        guarded(py, || {
+            // Errors name the field, as a run's would.
+            let spec: Value = from_py(scenario, "")?;
+            let s: Scenario = from_py(scenario, "")?;
+            let built = build(&s, batch::is_multibody(&spec)).map_err(errors::CoreError)?;
+            Ok(CompiledScenario { spec, built })
+        })
+    }
+
+    /// Run the built model (the dict a run returns).
+    fn run<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        guarded(py, || run(py, &self.built))
+    }
+
+    /// Run a variant: the scenario with `values` at `paths` (concrete paths, as a sweep's).
+    fn run_with<'py>(
+        &self,
+        py: Python<'py>,
+        paths: Vec<String>,
+        values: Vec<f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        guarded(py, || {
+            let mut spec = self.spec.clone();
+            for (p, v) in paths.iter().zip(&values) {
+                batch::set_path(&mut spec, p, *v).map_err(errors::CoreError)?;
+            }
+            let s = batch::parse(spec).map_err(errors::CoreError)?;
+            let built =
+                build(&s, matches!(self.built, Built::Multibody(_))).map_err(errors::CoreError)?;
+            run(py, &built)
+        })
+    }
+}
