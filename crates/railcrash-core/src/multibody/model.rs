@@ -113,6 +113,14 @@ impl AxialSpec {
     }
 }
 
+/// What `Builder::obstacle` made: the body the train meets, the second train's bodies
+/// (`lo..hi`, still facing +x) and its brakes.
+struct ObstacleParts {
+    body: usize,
+    second: Option<(usize, usize)>,
+    brakes: Vec<Brake>,
+}
+
 struct Builder<'a> {
     veh: &'a Vehicle,
     bodies: Vec<Body>,
@@ -190,6 +198,97 @@ impl Builder<'_> {
             tilt_only: false,
         });
         self.bushings.len() - 1
+    }
+
+    /// The obstacle's body: a fixed wall, a free mass or a second train's leading front
+    /// base (the second train built facing +x like the first, its bodies `second`; turned
+    /// later by `turn_second_train`), with the second train's brakes.
+    fn obstacle(&mut self, obstacle: &Obstacle, at: V3) -> Result<ObstacleParts> {
+        let mut brakes = vec![];
+        let mut second = None;
+        let none = V3::new(f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        let body = match obstacle {
+            Obstacle::Train {
+                train,
+                speed: vb,
+                brake_deceleration,
+                brake_slip_velocity,
+                ..
+            } => {
+                let vb = non_negative("obstacle.speed", *vb)?;
+                let first_body = self.bodies.len();
+                let first_car = self.train(train, "obstacle.train", "B.", vb)?;
+                second = Some((first_body, self.bodies.len()));
+                if let Some(decel) = brake_deceleration {
+                    let decel = non_negative("obstacle.brake_deceleration", *decel)?;
+                    let vs = positive("obstacle.brake_slip_velocity", *brake_slip_velocity)?;
+                    // Each wheelset brakes a quarter of its car's mass at the deceleration.
+                    for (c, spec_car) in self.cars[first_car..].to_vec().iter().zip(&train.cars) {
+                        for (j, &ws) in c.wheelsets.iter().enumerate() {
+                            brakes.push(Brake {
+                                wheelset: ws,
+                                bogie: c.bogies[j / 2],
+                                torque: spec_car.mass * decel / 4.0
+                                    * self.veh.wheel_rail.wheel_radius,
+                                slip_velocity: vs,
+                                radius: self.veh.wheel_rail.wheel_radius,
+                            });
+                        }
+                    }
+                }
+                self.cars[first_car].bases[0]
+            }
+            Obstacle::FreeMass {
+                name,
+                mass,
+                speed: vm,
+                ..
+            } => {
+                let m = positive("obstacle.mass", *mass)?;
+                let vm = non_negative("obstacle.speed", *vm)?;
+                self.body(
+                    name.clone(),
+                    m,
+                    none,
+                    Motion::AxialOnly,
+                    at,
+                    V3::new(-vm, 0.0, 0.0),
+                )
+            }
+            _ => self.body(
+                "wall".into(),
+                f64::INFINITY,
+                none,
+                Motion::Fixed,
+                at,
+                V3::zeros(),
+            ),
+        };
+        Ok(ObstacleParts {
+            body,
+            second,
+            brakes,
+        })
+    }
+
+    /// Turn the second train (bodies `lo..hi`) half a turn about the vertical through the
+    /// meeting plane at `face_x`: positions mirrored, velocities reversed, and the devices
+    /// between it and the first train (or the plate) made to act along its own axis, which
+    /// now points −x, meeting the other body at their point's new place.
+    fn turn_second_train(&mut self, (lo, hi): (usize, usize), face_x: f64) {
+        let shift = 2.0 * face_x;
+        for p in lo..hi {
+            let x = self.x0[p];
+            self.x0[p] = V3::new(shift - x.x, -x.y, x.z);
+            self.v0[p] = -self.v0[p];
+        }
+        for a in self.axials.iter_mut() {
+            if (lo..hi).contains(&a.a) && !(lo..hi).contains(&a.b) {
+                a.sign = -a.sign;
+                let at = self.x0[a.a] + V3::new(-a.pa.x, -a.pa.y, a.pa.z);
+                a.pb = at - self.x0[a.b];
+            }
+        }
     }
 
     /// Imperfections: whole cars (or their bodies only) moved rigidly off the perfect line,
@@ -829,70 +928,17 @@ impl Model {
         let at = V3::new(face_x, 0.0, veh.coupler_height);
         // A second train is built like the first, facing +x, and then turned half a turn
         // about z so that its leading car's front base meets the first train's.
-        let mut second: Option<(usize, usize)> = None;
         let raise = match &s.obstacle {
             Obstacle::Train {
                 vertical_offset, ..
             } => *vertical_offset,
             _ => 0.0,
         };
-        let mut brakes = vec![];
-        let obstacle = match &s.obstacle {
-            Obstacle::Train {
-                train,
-                speed: vb,
-                brake_deceleration,
-                brake_slip_velocity,
-                ..
-            } => {
-                let vb = non_negative("obstacle.speed", *vb)?;
-                let first_body = b.bodies.len();
-                let first_car = b.train(train, "obstacle.train", "B.", vb)?;
-                second = Some((first_body, b.bodies.len()));
-                if let Some(decel) = brake_deceleration {
-                    let decel = non_negative("obstacle.brake_deceleration", *decel)?;
-                    let vs = positive("obstacle.brake_slip_velocity", *brake_slip_velocity)?;
-                    // Each wheelset brakes a quarter of its car's mass at the deceleration.
-                    for (c, spec_car) in b.cars[first_car..].to_vec().iter().zip(&train.cars) {
-                        for (j, &ws) in c.wheelsets.iter().enumerate() {
-                            brakes.push(Brake {
-                                wheelset: ws,
-                                bogie: c.bogies[j / 2],
-                                torque: spec_car.mass * decel / 4.0 * veh.wheel_rail.wheel_radius,
-                                slip_velocity: vs,
-                                radius: veh.wheel_rail.wheel_radius,
-                            });
-                        }
-                    }
-                }
-                b.cars[first_car].bases[0]
-            }
-            Obstacle::FreeMass {
-                name,
-                mass,
-                speed: vm,
-                ..
-            } => {
-                let m = positive("obstacle.mass", *mass)?;
-                let vm = non_negative("obstacle.speed", *vm)?;
-                b.body(
-                    name.clone(),
-                    m,
-                    none,
-                    Motion::AxialOnly,
-                    at,
-                    V3::new(-vm, 0.0, 0.0),
-                )
-            }
-            _ => b.body(
-                "wall".into(),
-                f64::INFINITY,
-                none,
-                Motion::Fixed,
-                at,
-                V3::zeros(),
-            ),
-        };
+        let ObstacleParts {
+            body: obstacle,
+            second,
+            brakes,
+        } = b.obstacle(&s.obstacle, at)?;
         let (ahead_of_train, behind_obstacle) = if obstacle_devices.is_empty() || t.front.is_empty()
         {
             (obstacle, front_base)
@@ -938,23 +984,8 @@ impl Model {
             0.0,
         )?;
 
-        if let Some((lo, hi)) = second {
-            let shift = 2.0 * face_x;
-            for p in lo..hi {
-                let x = b.x0[p];
-                b.x0[p] = V3::new(shift - x.x, -x.y, x.z);
-                b.v0[p] = -b.v0[p];
-            }
-            // Devices between the second train and the first (or the plate) act along the
-            // second train's own axis, which now points −x, and meet the other body at
-            // their point's new place.
-            for a in b.axials.iter_mut() {
-                if (lo..hi).contains(&a.a) && !(lo..hi).contains(&a.b) {
-                    a.sign = -a.sign;
-                    let at = b.x0[a.a] + V3::new(-a.pa.x, -a.pa.y, a.pa.z);
-                    a.pb = at - b.x0[a.b];
-                }
-            }
+        if let Some(bodies) = second {
+            b.turn_second_train(bodies, face_x);
         }
 
         let mut q0 = vec![UnitQuaternion::identity(); b.bodies.len()];
