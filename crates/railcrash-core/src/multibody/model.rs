@@ -407,8 +407,8 @@ impl Builder<'_> {
     ) -> Result<()> {
         let veh = self.veh;
         let g = GRAVITY;
-        let (mb, ib) = inertia("vehicle.bogie", &veh.bogie)?;
-        let (mw, iw) = inertia("vehicle.wheelset", &veh.wheelset)?;
+        let (mb, _) = inertia("vehicle.bogie", &veh.bogie)?;
+        let (mw, _) = inertia("vehicle.wheelset", &veh.wheelset)?;
         let end = &veh.car_end;
         let base_mass = [
             positive("vehicle.car_end.base_mass", end.base_mass)? + 0.5 * coupler_masses[0],
@@ -430,9 +430,6 @@ impl Builder<'_> {
             positive("vehicle.body_iyy", veh.body_iyy)?,
             positive("vehicle.body_izz", veh.body_izz)?,
         );
-        let wr = &veh.wheel_rail;
-        let r = positive("vehicle.wheel_rail.wheel_radius", wr.wheel_radius)?;
-        let kn = positive("vehicle.wheel_rail.normal_stiffness", wr.normal_stiffness)?;
         let zc = positive("vehicle.coupler_height", veh.coupler_height)?;
         let vel = V3::new(v, 0.0, 0.0);
 
@@ -454,134 +451,7 @@ impl Builder<'_> {
             V3::new(xc, 0.0, veh.body_cog_height),
             vel,
         );
-        let mut bogies = [0; 2];
-        let mut wheelsets = [0; 4];
-        let p = &veh.primary;
-        let s = &veh.secondary;
-        for (jb, sb) in [1.0, -1.0].into_iter().enumerate() {
-            let xb = xc + sb * 0.5 * veh.bogie_spacing;
-            let air = 0.5 * bogie_load[jb];
-            let primary = (mb * g + 2.0 * air) / 4.0;
-            let wheel_load = (mw * g + 2.0 * primary) / 2.0;
-            let bname = format!("{}-B{}", c.name, jb + 1);
-            let bogie = self.body(
-                bname.clone(),
-                mb,
-                ib,
-                Motion::Free,
-                V3::new(xb, 0.0, veh.bogie_cog_height),
-                vel,
-            );
-            bogies[jb] = bogie;
-            for (jw, sw) in [1.0, -1.0].into_iter().enumerate() {
-                let xw = xb + sw * 0.5 * veh.wheelbase;
-                let wname = format!("{bname}-W{}", jw + 1);
-                let ws = self.body(
-                    wname.clone(),
-                    mw,
-                    iw,
-                    Motion::Free,
-                    V3::new(xw, 0.0, r - wheel_load / kn),
-                    vel,
-                );
-                self.w0[ws] = V3::new(0.0, v / r, 0.0);
-                wheelsets[2 * jb + jw] = ws;
-                let mut wheel_ids = [0; 2];
-                for (k, side) in [1.0, -1.0].into_iter().enumerate() {
-                    let at = V3::new(xw, side * veh.primary_half_spacing, self.x0[ws].z);
-                    self.bushing(
-                        format!("{wname}.primary.{}", if side > 0.0 { "L" } else { "R" }),
-                        bogie,
-                        ws,
-                        at,
-                        V3::new(p.kx, p.ky, p.kz),
-                        V3::new(0.0, 0.0, p.cz),
-                        V3::new(0.0, 0.0, -primary),
-                    );
-                    wheel_ids[k] = self.wheel(
-                        format!("{wname}.{}", if side > 0.0 { "L" } else { "R" }),
-                        ws,
-                        side,
-                    )?;
-                }
-                self.wheelsets.push(WheelsetInfo {
-                    name: wname,
-                    body: ws,
-                    wheels: wheel_ids,
-                });
-            }
-            for side in [1.0, -1.0] {
-                let at = V3::new(
-                    xb,
-                    side * veh.air_spring_half_spacing,
-                    veh.air_spring_height,
-                );
-                self.bushing(
-                    format!("{bname}.air_spring.{}", if side > 0.0 { "L" } else { "R" }),
-                    body,
-                    bogie,
-                    at,
-                    V3::new(s.kx, s.ky, s.kz),
-                    V3::new(0.0, s.cy, s.cz),
-                    V3::new(0.0, 0.0, -air),
-                );
-                let at = V3::new(xb, side * veh.yaw_damper_half_spacing, veh.bogie_cog_height);
-                self.bushing(
-                    format!("{bname}.yaw_damper.{}", if side > 0.0 { "L" } else { "R" }),
-                    body,
-                    bogie,
-                    at,
-                    V3::zeros(),
-                    V3::new(s.yaw_damping, 0.0, 0.0),
-                    V3::zeros(),
-                );
-            }
-            let pin = V3::new(xb, 0.0, veh.bogie_cog_height);
-            self.bushing(
-                format!("{bname}.traction_rod"),
-                body,
-                bogie,
-                pin,
-                V3::new(s.traction_stiffness, 0.0, 0.0),
-                V3::zeros(),
-                V3::zeros(),
-            );
-            // The extension stop acts the other way: its compression is the body rising.
-            for (axis, sign, kind, law, what) in [
-                (
-                    1,
-                    1.0,
-                    AxialKind::LateralStop,
-                    &s.lateral_stop,
-                    "lateral_stop",
-                ),
-                (
-                    2,
-                    1.0,
-                    AxialKind::VerticalStop,
-                    &s.vertical_stop,
-                    "vertical_stop",
-                ),
-                (
-                    2,
-                    -1.0,
-                    AxialKind::VerticalStop,
-                    &s.extension_stop,
-                    "extension_stop",
-                ),
-            ] {
-                self.axial(
-                    AxialSpec::new(
-                        format!("{bname}.{what}"),
-                        kind,
-                        (body, pin),
-                        (bogie, pin),
-                        law.clone(),
-                    )
-                    .along(axis, sign),
-                );
-            }
-        }
+        let (bogies, wheelsets) = self.running_gear(&c.name, body, xc, vel, bogie_load)?;
 
         // Car-body ends: a mounting base at each end, tied to the body by a left and a
         // right longitudinal structure element and lateral, vertical, roll and pitch ties.
@@ -681,6 +551,156 @@ impl Builder<'_> {
             ties,
         });
         Ok(())
+    }
+
+    /// A car's running gear under `body` (centred at `xc`, moving at `vel`): two bogies on
+    /// their air springs, dampers, traction rods and lateral, vertical and extension stops,
+    /// each on two wheelsets in their axle boxes and on their wheels, preloaded so that the
+    /// car stands at rest with `bogie_load` (N) on each bogie's air springs.
+    fn running_gear(
+        &mut self,
+        car: &str,
+        body: usize,
+        xc: f64,
+        vel: V3,
+        bogie_load: [f64; 2],
+    ) -> Result<([usize; 2], [usize; 4])> {
+        let veh = self.veh;
+        let g = GRAVITY;
+        let (mb, ib) = inertia("vehicle.bogie", &veh.bogie)?;
+        let (mw, iw) = inertia("vehicle.wheelset", &veh.wheelset)?;
+        let wr = &veh.wheel_rail;
+        let r = positive("vehicle.wheel_rail.wheel_radius", wr.wheel_radius)?;
+        let kn = positive("vehicle.wheel_rail.normal_stiffness", wr.normal_stiffness)?;
+        let mut bogies = [0; 2];
+        let mut wheelsets = [0; 4];
+        let p = &veh.primary;
+        let s = &veh.secondary;
+        for (jb, sb) in [1.0, -1.0].into_iter().enumerate() {
+            let xb = xc + sb * 0.5 * veh.bogie_spacing;
+            let air = 0.5 * bogie_load[jb];
+            let primary = (mb * g + 2.0 * air) / 4.0;
+            let wheel_load = (mw * g + 2.0 * primary) / 2.0;
+            let bname = format!("{}-B{}", car, jb + 1);
+            let bogie = self.body(
+                bname.clone(),
+                mb,
+                ib,
+                Motion::Free,
+                V3::new(xb, 0.0, veh.bogie_cog_height),
+                vel,
+            );
+            bogies[jb] = bogie;
+            for (jw, sw) in [1.0, -1.0].into_iter().enumerate() {
+                let xw = xb + sw * 0.5 * veh.wheelbase;
+                let wname = format!("{bname}-W{}", jw + 1);
+                let ws = self.body(
+                    wname.clone(),
+                    mw,
+                    iw,
+                    Motion::Free,
+                    V3::new(xw, 0.0, r - wheel_load / kn),
+                    vel,
+                );
+                self.w0[ws] = V3::new(0.0, vel.x / r, 0.0);
+                wheelsets[2 * jb + jw] = ws;
+                let mut wheel_ids = [0; 2];
+                for (k, side) in [1.0, -1.0].into_iter().enumerate() {
+                    let at = V3::new(xw, side * veh.primary_half_spacing, self.x0[ws].z);
+                    self.bushing(
+                        format!("{wname}.primary.{}", if side > 0.0 { "L" } else { "R" }),
+                        bogie,
+                        ws,
+                        at,
+                        V3::new(p.kx, p.ky, p.kz),
+                        V3::new(0.0, 0.0, p.cz),
+                        V3::new(0.0, 0.0, -primary),
+                    );
+                    wheel_ids[k] = self.wheel(
+                        format!("{wname}.{}", if side > 0.0 { "L" } else { "R" }),
+                        ws,
+                        side,
+                    )?;
+                }
+                self.wheelsets.push(WheelsetInfo {
+                    name: wname,
+                    body: ws,
+                    wheels: wheel_ids,
+                });
+            }
+            for side in [1.0, -1.0] {
+                let at = V3::new(
+                    xb,
+                    side * veh.air_spring_half_spacing,
+                    veh.air_spring_height,
+                );
+                self.bushing(
+                    format!("{bname}.air_spring.{}", if side > 0.0 { "L" } else { "R" }),
+                    body,
+                    bogie,
+                    at,
+                    V3::new(s.kx, s.ky, s.kz),
+                    V3::new(0.0, s.cy, s.cz),
+                    V3::new(0.0, 0.0, -air),
+                );
+                let at = V3::new(xb, side * veh.yaw_damper_half_spacing, veh.bogie_cog_height);
+                self.bushing(
+                    format!("{bname}.yaw_damper.{}", if side > 0.0 { "L" } else { "R" }),
+                    body,
+                    bogie,
+                    at,
+                    V3::zeros(),
+                    V3::new(s.yaw_damping, 0.0, 0.0),
+                    V3::zeros(),
+                );
+            }
+            let pin = V3::new(xb, 0.0, veh.bogie_cog_height);
+            self.bushing(
+                format!("{bname}.traction_rod"),
+                body,
+                bogie,
+                pin,
+                V3::new(s.traction_stiffness, 0.0, 0.0),
+                V3::zeros(),
+                V3::zeros(),
+            );
+            // The extension stop acts the other way: its compression is the body rising.
+            for (axis, sign, kind, law, what) in [
+                (
+                    1,
+                    1.0,
+                    AxialKind::LateralStop,
+                    &s.lateral_stop,
+                    "lateral_stop",
+                ),
+                (
+                    2,
+                    1.0,
+                    AxialKind::VerticalStop,
+                    &s.vertical_stop,
+                    "vertical_stop",
+                ),
+                (
+                    2,
+                    -1.0,
+                    AxialKind::VerticalStop,
+                    &s.extension_stop,
+                    "extension_stop",
+                ),
+            ] {
+                self.axial(
+                    AxialSpec::new(
+                        format!("{bname}.{what}"),
+                        kind,
+                        (body, pin),
+                        (bogie, pin),
+                        law.clone(),
+                    )
+                    .along(axis, sign),
+                );
+            }
+        }
+        Ok((bogies, wheelsets))
     }
 
     /// A train's cars, couplers and car-end contacts, laid out facing +x with its leading
