@@ -113,6 +113,14 @@ impl AxialSpec {
     }
 }
 
+/// A car's ends as `Builder::car_ends` made them: the mounting bases, the four end-half
+/// crush elements (front left, front right, rear left, rear right) and the two tilt ties.
+struct CarEnds {
+    bases: [usize; 2],
+    crush: [usize; 4],
+    ties: [usize; 2],
+}
+
 /// What `Builder::obstacle` made: the body the train meets, the second train's bodies
 /// (`lo..hi`, still facing +x) and its brakes.
 struct ObstacleParts {
@@ -453,8 +461,35 @@ impl Builder<'_> {
         );
         let (bogies, wheelsets) = self.running_gear(&c.name, body, xc, vel, bogie_load)?;
 
-        // Car-body ends: a mounting base at each end, tied to the body by a left and a
-        // right longitudinal structure element and lateral, vertical, roll and pitch ties.
+        let ends = self.car_ends(path, c, body, [xc, zc], vel, base_offsets, base_mass)?;
+        self.cars.push(CarParts {
+            name: c.name.clone(),
+            body,
+            bogies,
+            wheelsets,
+            bases: ends.bases,
+            crush: ends.crush,
+            ties: ends.ties,
+        });
+        Ok(())
+    }
+
+    /// A car's two ends: a mounting base at each (`base_offsets` from the car's centre
+    /// `xc`, at the coupler height `zc`), tied to `body` by a left and a right longitudinal
+    /// structure element (the car-end halves, their strengths from `c`'s sides) and by
+    /// lateral, vertical and tilt ties.
+    fn car_ends(
+        &mut self,
+        path: &str,
+        c: &spec::Car,
+        body: usize,
+        [xc, zc]: [f64; 2],
+        vel: V3,
+        base_offsets: [f64; 2],
+        base_mass: [f64; 2],
+    ) -> Result<CarEnds> {
+        let end = &self.veh.car_end;
+        let g = GRAVITY;
         let hs = positive("vehicle.car_end.half_spacing", end.half_spacing)?;
         let mut bases = [0; 2];
         let mut crush = [0; 4];
@@ -541,16 +576,7 @@ impl Builder<'_> {
                 );
             }
         }
-        self.cars.push(CarParts {
-            name: c.name.clone(),
-            body,
-            bogies,
-            wheelsets,
-            bases,
-            crush,
-            ties,
-        });
-        Ok(())
+        Ok(CarEnds { bases, crush, ties })
     }
 
     /// A car's running gear under `body` (centred at `xc`, moving at `vel`): two bogies on
