@@ -33,3 +33,9 @@ repos:
         language: system
         types_or: [python, pyi]
         pass_filenames: false
+      - id: stubtest
+        name: mypy.stubtest railcrash._core (the installed extension against its stub)
+        entry: python -m mypy.stubtest railcrash._core
+        language: system
+        files: ^(python/railcrash/_core\.pyi|crates/railcrash-py/)
+        pass_filenames: false
