@@ -262,22 +262,27 @@ def test_cli_failures_through_a_real_process_are_one_stderr_line(tmp_path, argv,
     assert ".tmp" not in p.stderr  # the path the user gave, not a temporary file's
 
 
-def test_a_warning_on_the_cli_is_one_line_and_the_run_still_succeeds(tmp_path):
-    """A scenario whose curve is too short for its crash: exit 0, and the warning is one
-    "railcrash: warning:" line naming the device, without Python's source line."""
-    import subprocess
-    import sys
-
+def short_curve_crash(speed: float) -> railcrash.Scenario:
+    """One 40 t car into a wall on a 1 MN plateau curve that ends at 0.2 m: ½mv² = 1 MN ×
+    crush puts it at 0.1 m at 2.24 m/s (inside the curve) and 0.4 m at 4.47 m/s (twice it)."""
     from railcrash import Car, Device, Train
     from railcrash.laws import PiecewiseLinear
 
     end = railcrash.presets.car_body_end(8e6)
     car = Car(name="C", mass=40_000.0, front_structure=end, rear_structure=end)
     curve = PiecewiseLinear(points=[(0.0, 0.0), (0.01, 1e6), (0.2, 1e6)])
-    s = railcrash.Scenario(
-        name="short curve", speed=4.47, end_time=0.5, train=Train(cars=[car], front=[Device(name="block", law=curve)])
+    return railcrash.Scenario(
+        name="short curve", speed=speed, end_time=0.5, train=Train(cars=[car], front=[Device(name="block", law=curve)])
     )
-    s.to_toml(tmp_path / "short.toml")
+
+
+def test_a_warning_on_the_cli_is_one_line_and_the_run_still_succeeds(tmp_path):
+    """A scenario whose curve is too short for its crash: exit 0, and the warning is one
+    "railcrash: warning:" line naming the device, without Python's source line."""
+    import subprocess
+    import sys
+
+    short_curve_crash(4.47).to_toml(tmp_path / "short.toml")
     p = subprocess.run(
         [sys.executable, "-m", "railcrash.cli", "run", str(tmp_path / "short.toml")],
         capture_output=True,
@@ -291,32 +296,11 @@ def test_a_warning_on_the_cli_is_one_line_and_the_run_still_succeeds(tmp_path):
 
 def test_a_crush_far_past_a_curve_s_last_point_warns_and_one_within_it_does_not():
     """A measured curve ends where the test ended: past its last point the law's force is
-    its last segment extrapolated. A single car into a wall on a 0.2 m curve: the energy
-    ½mv² sets the crush, past 0.22 m it warns naming the device; well inside, no warning."""
-    from railcrash import Car, Device, Train
-    from railcrash.laws import PiecewiseLinear
-
-    mass = 40_000.0
-    curve = PiecewiseLinear(points=[(0.0, 0.0), (0.01, 1e6), (0.2, 1e6)])
-    car = Car(
-        name="C",
-        mass=mass,
-        front_structure=railcrash.presets.car_body_end(8e6),
-        rear_structure=railcrash.presets.car_body_end(8e6),
-    )
-
-    def crash(speed: float) -> railcrash.Scenario:
-        return railcrash.Scenario(
-            name="short curve",
-            speed=speed,
-            end_time=0.5,
-            train=Train(cars=[car], front=[Device(name="block", law=curve)]),
-        )
-
-    # ½mv² = 1 MN × crush: 0.1 m at 2.24 m/s (inside), 0.4 m at 4.47 m/s (twice the range).
-    railcrash.run(crash(2.24))  # pytest turns any warning into an error
+    its last segment extrapolated. Crushed to 0.4 m on a 0.2 m curve it warns naming the
+    device; at 0.1 m, well inside, no warning."""
+    railcrash.run(short_curve_crash(2.24))  # pytest turns any warning into an error
     with pytest.warns(railcrash.RailcrashWarning, match=r"front\.block .*last point of its force curve"):
-        r = railcrash.run(crash(4.47))
+        r = railcrash.run(short_curve_crash(4.47))
     assert r.warnings and "front.block" in r.warnings[0]
 
 

@@ -63,63 +63,20 @@ def test_a_sweep_row_is_the_single_run_summary_exactly(name):
 
 
 # The keys a user's script or a calibration reads: renaming one breaks them.
+COMMON_TOP = {
+    "scenario", "model", "end_time", "dt", "dt_critical", "dt_limited_by", "steps",
+    "couplers", "front", "cars", "energy", "en15227", "events", "events_dropped",
+}  # fmt: skip
+COUPLER_KEYS = {"name", "max_force", "time_of_max_force", "max_stroke", "stage_reached"}
 LONGITUDINAL_KEYS = {
-    "top": {
-        "scenario",
-        "model",
-        "end_time",
-        "dt",
-        "dt_critical",
-        "dt_limited_by",
-        "steps",
-        "couplers",
-        "front",
-        "cars",
-        "structures",
-        "end_contacts",
-        "obstacle_devices",
-        "energy",
-        "en15227",
-        "events",
-        "events_dropped",
-    },
-    "couplers": {"name", "max_force", "time_of_max_force", "max_stroke", "stage_reached", "energy_dissipated"},
+    "top": COMMON_TOP | {"structures", "end_contacts", "obstacle_devices"},
+    "couplers": COUPLER_KEYS | {"energy_dissipated"},
     "cars": {"name", "max_deceleration", "mean_deceleration", "final_velocity"},
     "front": {"max_force", "crush", "devices"},
 }
 MULTIBODY_KEYS = {
-    "top": {
-        "scenario",
-        "model",
-        "end_time",
-        "dt",
-        "dt_critical",
-        "dt_limited_by",
-        "steps",
-        "couplers",
-        "front",
-        "cars",
-        "wheelsets",
-        "en15227",
-        "derailed_wheelsets",
-        "connections",
-        "buckled_connections",
-        "sawtooth",
-        "energy",
-        "events",
-        "events_dropped",
-    },
-    "couplers": {
-        "name",
-        "max_force",
-        "time_of_max_force",
-        "max_stroke",
-        "stage_reached",
-        "buckling_onset",
-        "pitch_max",
-        "yaw_max",
-        "drawbar_kink_deg",
-    },
+    "top": COMMON_TOP | {"wheelsets", "derailed_wheelsets", "connections", "buckled_connections", "sawtooth"},
+    "couplers": COUPLER_KEYS | {"buckling_onset", "pitch_max", "yaw_max", "drawbar_kink_deg"},
     "wheelsets": {
         "name",
         "max_lift",
@@ -130,7 +87,7 @@ MULTIBODY_KEYS = {
         "nadal_exceeded",
         "derailed",
         "derail_time",
-    },
+    },  # fmt: skip
 }
 
 
