@@ -87,6 +87,9 @@ pub struct Event {
 pub struct Events {
     pub list: Vec<Event>,
     pub dropped: u64,
+    /// The (kind, site) pairs `push_once` has recorded: checked at every sample, so a
+    /// short list of its own rather than a scan of every event.
+    once: Vec<(EventKind, Site)>,
 }
 
 impl Events {
@@ -96,6 +99,7 @@ impl Events {
         Events {
             list: Vec::with_capacity(Self::CAPACITY),
             dropped: 0,
+            once: Vec::new(),
         }
     }
 
@@ -111,7 +115,8 @@ impl Events {
     /// Push an event unless this site already has one of this kind (rare events, checked
     /// at samples, not in the step).
     pub(crate) fn push_once(&mut self, time: f64, kind: EventKind, site: Site) {
-        if !self.list.iter().any(|e| e.kind == kind && e.site == site) {
+        if !self.once.contains(&(kind, site)) {
+            self.once.push((kind, site));
             self.push(time, kind, site);
         }
     }
