@@ -181,7 +181,7 @@ impl PiecewiseLinear {
                 through_origin()?;
                 let k = positive("unloading.stiffness", *stiffness)?;
                 let steepest = curve.max_abs_slope();
-                if check_stiffness(k, steepest, "unloading.stiffness").is_ok() {
+                if stiff_enough(k, steepest) {
                     Rule::Stiffness {
                         stiffness: k,
                         tension: 0.0,
@@ -610,14 +610,20 @@ fn last_nonpositive(u: &Curve) -> f64 {
     }
 }
 
+/// Whether an elastic stiffness is at least the steepest loading slope (within the
+/// slopes' round-off), as the incremental hysteresis rule needs.
+fn stiff_enough(k: f64, steepest: f64) -> bool {
+    k >= steepest * (1.0 - 1e-12)
+}
+
 pub(crate) fn check_stiffness(k: f64, steepest: f64, field: &str) -> Result<()> {
-    if k < steepest * (1.0 - 1e-12) {
+    if stiff_enough(k, steepest) {
+        Ok(())
+    } else {
         Err(Error::invalid(
             field,
             k,
             format!("at least the steepest loading slope, {steepest} N/m"),
         ))
-    } else {
-        Ok(())
     }
 }
