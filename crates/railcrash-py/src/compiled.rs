@@ -44,10 +44,15 @@ impl CompiledScenario {
     #[new]
     fn new(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<Self> {
         guarded(py, || {
-            // Errors name the field, as a run's would.
-            let spec: Value = from_py(scenario, "")?;
+            // Read once (errors name the field, as a run's would); the tree the variants
+            // are set on is the core's own scenario written back, not a second read.
             let s: Scenario = from_py(scenario, "")?;
-            let built = build(&s, batch::is_multibody(&spec)).map_err(errors::CoreError)?;
+            let spec = serde_json::to_value(&s).map_err(|e| {
+                pyo3::exceptions::PyRuntimeError::new_err(format!("scenario to tree: {e}"))
+            })?;
+            // The engine is the schema's `model` field, which the core's types do not keep.
+            let model: String = scenario.get_item("model")?.extract()?;
+            let built = build(&s, model == "multibody").map_err(errors::CoreError)?;
             Ok(CompiledScenario { spec, built })
         })
     }
