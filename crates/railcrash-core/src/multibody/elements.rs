@@ -97,7 +97,8 @@ pub struct Bushing {
 pub struct BushingState {
     /// Relative displacement of b's point from a's, a's frame, m.
     pub d: V3,
-    /// Relative rotation (small-angle vector), a's frame, rad.
+    /// Relative rotation (small-angle vector), a's frame, rad (not kept by a tilt-only
+    /// tie: its energy is `tilt`).
     pub rot: V3,
     /// Force the element exerts on b (a's frame), N, and moment, N·m.
     pub f: V3,
@@ -126,8 +127,6 @@ impl Bushing {
         s.d = d;
         s.f = f;
         if self.tilt_only {
-            let rel = ra.transpose() * k.r[self.b];
-            s.rot = 0.5 * V3::new(rel[(2, 1)] - rel[(1, 2)], rel[(0, 2)] - rel[(2, 0)], 0.0);
             let (az, bz) = (
                 ra.column(2).into_owned(),
                 k.r[self.b].column(2).into_owned(),
