@@ -1,10 +1,12 @@
 """One answer whichever way a run is made: for every preset, each metric of a sweep row
-equals the single-run summary's value exactly (the two are computed in different places,
-and used to disagree), and the summary's key names stay what scripts read."""
+equals the single-run summary's value exactly (both are read from the one summary the core
+computes; they used to be computed in two languages, and disagreed), and the summary's key
+names stay what scripts read."""
 
 from __future__ import annotations
 
 import math
+import pickle
 from typing import Any
 
 import numpy as np
@@ -127,3 +129,16 @@ def test_a_compiled_scenario_and_its_variants_answer_as_a_run_of_each(preset):
     assert variant.scenario.speed == pytest.approx(0.9 * s.speed)
     with pytest.raises(railcrash.ScenarioError, match="changes"):
         compiled.run({"speeed": 1.0})
+
+
+@pytest.mark.parametrize("name", ["reference-1d", "reference-3d"])
+def test_a_summary_is_a_fresh_dict_and_survives_pickling(name):
+    """A caller may edit the dict it gets; the result's summary stays as the run left it,
+    and a pickled result (a Dask worker's) gives the same summary."""
+    s = railcrash.presets.get(name).model_copy(update={"end_time": 0.02})
+    r = railcrash.run(s)
+    first = r.summary()
+    first["couplers"].clear()
+    assert r.summary()["couplers"], "the edit reached the result"
+    again = pickle.loads(pickle.dumps(r))
+    assert again.summary() == r.summary()

@@ -25,9 +25,12 @@ __all__ = [
     "run_batch",
     "_panic_for_test",
     "CompiledScenario",
+    "Summary",
+    "COUPLER_STAGES",
 ]
 
 __version__: str
+COUPLER_STAGES: list[str]
 
 _Array: TypeAlias = npt.NDArray[np.float64]
 
@@ -65,3 +68,9 @@ class CompiledScenario:
     def __new__(cls, scenario: dict[str, Any]) -> CompiledScenario: ...
     def run(self) -> dict[str, Any]: ...
     def run_with(self, paths: list[str], values: list[float]) -> dict[str, Any]: ...
+
+@final
+class Summary:
+    """A run's summary as the core computed it (``Result.summary()`` reads it)."""
+
+    def to_dict(self) -> dict[str, Any]: ...

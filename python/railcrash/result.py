@@ -3,6 +3,7 @@ copied), events, and a JSON-ready summary in SI units."""
 
 from __future__ import annotations
 
+import copy
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -11,13 +12,14 @@ from typing import Any
 
 import numpy as np
 
+from . import _core
 from ._io import make_dir, write_text_atomic
 from .scenario import Scenario
 
 __all__ = ["Event", "Result"]
 
-COUPLER_STAGES = {0: "idle", 1: "buffer", 2: "tube", 3: "rigid", 4: "buckling", 5: "failed"}
-"""Names of the staged coupler's stages (`stage_reached`)."""
+COUPLER_STAGES: dict[int, str] = dict(enumerate(_core.COUPLER_STAGES))
+"""Names of the staged coupler's stages (`stage_reached`), by number."""
 
 
 @dataclass(frozen=True)
@@ -62,6 +64,7 @@ class Result:
         # A compiled run's variant is validated in Python only when something asks for it.
         self._scenario = scenario
         self._raw = raw
+        self._summary: _core.Summary | dict[str, Any] = raw["summary"]
         data: np.ndarray = raw["channels"]
         data.flags.writeable = False
         self.data = data
@@ -92,6 +95,7 @@ class Result:
     def __getstate__(self) -> dict[str, Any]:
         raw = dict(self._raw)
         raw["channels"] = np.array(self.data)
+        raw["summary"] = self.summary()
         return {"scenario": self.scenario, "raw": raw}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -114,152 +118,12 @@ class Result:
         return [e for e in self.elements if e["kind"] == kind]
 
     # --- summary -----------------------------------------------------------------------
-    def _acceptance(
-        self, cars: list[dict[str, Any]], ends: list[tuple[str, float]], extra: dict[str, Any]
-    ) -> dict[str, Any]:
-        """The ``en15227`` section: each car's mean deceleration and each car end's crush
-        against the scenario's acceptance limits (plus ``extra``, e.g. wheel lift)."""
-        a = self.scenario.acceptance
-        decel = [
-            {
-                "name": c["name"],
-                "mean_deceleration": c["mean_deceleration"],
-                "limit": a.max_mean_deceleration,
-                "passed": c["mean_deceleration"] <= a.max_mean_deceleration,
-            }
-            for c in cars
-        ]
-        intrusion = [
-            {
-                "name": n,
-                "crush": crush,
-                "crush_zone": a.crush_zone,
-                "intrusion": max(crush - a.crush_zone, 0.0),
-                "passed": crush <= a.crush_zone,
-            }
-            for n, crush in ends
-        ]
-        passed = (
-            all(d["passed"] for d in decel) and all(i["passed"] for i in intrusion) and extra.get("within_limit", True)
-        )
-        # A verdict on a collision still going on at end_time is not a verdict: say so.
-        contact = [
-            np.asarray(self.channels[f"force:{e['name']}"], dtype=float)
-            for kind in ("front_device", "obstacle_device")
-            for e in self.elements_of(kind)
-            if f"force:{e['name']}" in self.channels
-        ]
-        peak = max((float(np.abs(f).max()) for f in contact), default=0.0)
-        complete = all(abs(float(f[-1])) <= 1e-6 * peak for f in contact)
-        return {
-            "decelerations": decel,
-            "survival_space": intrusion,
-            **extra,
-            "passed": bool(passed),
-            "complete": bool(complete),
-        }
-
-    def _run_info(self) -> dict[str, Any]:
-        return {
-            "scenario": self.scenario.name,
-            "model": self.scenario.model,
-            "end_time": float(self.time[-1]),
-            "dt": self.dt,
-            "dt_critical": self.dt_critical,
-            "dt_limited_by": self._raw["dt_limited_by"],
-            "steps": int(self._raw["n_steps"]),
-        }
-
-    def _car_decelerations(self, node: str) -> tuple[float, float]:
-        v = self.velocity(node)
-        t = self.time
-        if len(t) < 2:
-            return 0.0, 0.0
-        # Deceleration averaged over each output interval (the interval acts as the filter).
-        decel = -np.diff(v) / np.diff(t)
-        # Mean deceleration over the collision: from the start to the time the car's speed
-        # reaches its minimum.
-        k = int(np.argmin(v))
-        mean = float((v[0] - v[k]) / t[k]) if t[k] > 0 else 0.0
-        return float(decel.max()), mean
-
     def summary(self) -> dict[str, Any]:
-        """A JSON-ready dict in SI units: couplers, front, cars, structures, energy, events."""
-        couplers = []
-        for e in self.elements_of("coupler"):
-            staged = e["law"].get("kind") == "staged_coupler"
-            couplers.append(
-                {
-                    "name": e["name"],
-                    "max_force": e["max_force"],
-                    "time_of_max_force": e["time_of_max_force"],
-                    "max_stroke": e["max_deflection"],
-                    "stage_reached": COUPLER_STAGES.get(e["max_stage"], str(e["max_stage"])) if staged else None,
-                    "energy_dissipated": e["work"] - e["stored"],
-                }
-            )
-        front_devices = self.elements_of("front_device")
-        front_force = sum((self.force(e["name"]) for e in front_devices), np.zeros_like(self.time))
-        front = {
-            "max_force": float(front_force.max()) if front_devices else 0.0,
-            "crush": max((e["max_deflection"] for e in front_devices), default=0.0),
-            "devices": [
-                {"name": e["name"], "max_force": e["max_force"], "crush": e["max_deflection"]} for e in front_devices
-            ],
-        }
-        obstacle_devices = [
-            {"name": e["name"], "max_force": e["max_force"], "crush": e["max_deflection"]}
-            for e in self.elements_of("obstacle_device")
-        ]
-        cars = []
-        for c in self._raw["cars"]:
-            peak, mean = self._car_decelerations(c["node"])
-            v = self.velocity(c["node"])
-            cars.append(
-                {
-                    "name": c["name"],
-                    "max_deceleration": peak,
-                    "mean_deceleration": mean,
-                    "final_velocity": float(v[-1]),
-                }
-            )
-        structures = [
-            {"name": e["name"], "max_force": e["max_force"], "crush": e["max_deflection"]}
-            for e in self.elements_of("structure")
-        ]
-        end_contacts = [
-            {"name": e["name"], "max_force": e["max_force"], "crush": max(e["max_deflection"], 0.0)}
-            for e in self.elements_of("end_contact")
-        ]
-        by_kind: dict[str, float] = {}
-        for e in self.elements:
-            by_kind[e["kind"]] = by_kind.get(e["kind"], 0.0) + e["work"] - e["stored"]
-        by_kind["brakes"] = float(self._raw["brake_work"])
-        ch = self.channels
-        initial = float(self._raw["initial_energy"])
-        energy = {
-            "initial": initial,
-            "final_kinetic": float(ch["energy:kinetic"][-1]),
-            "balance_kinetic": float(ch["energy:balance_kinetic"][-1]),
-            "stored": float(ch["energy:stored"][-1]),
-            "dissipated": float(ch["energy:dissipated"][-1]),
-            "dissipated_by_kind": by_kind,
-            "balance_error": float(ch["energy:balance_error"][-1]),
-            "max_balance_error": float(np.abs(ch["energy:balance_error"]).max()),
-        }
-        return {
-            **self._run_info(),
-            "couplers": couplers,
-            "front": front,
-            "obstacle_devices": obstacle_devices,
-            "cars": cars,
-            "structures": structures,
-            "end_contacts": end_contacts,
-            "energy": energy,
-            "en15227": self._acceptance(cars, [(e["name"], e["crush"]) for e in structures], {}),
-            "events": [e.as_dict() for e in self.events],
-            "events_dropped": int(self._raw["events_dropped"]),
-        }
+        """A new JSON-ready dict in SI units, computed by the core at the end of the run (the
+        very numbers a sweep's row holds): run info, couplers, front, cars, structures,
+        energy, the ``en15227`` acceptance section, events."""
+        s = self._summary
+        return copy.deepcopy(s) if isinstance(s, dict) else s.to_dict()
 
     # --- export ------------------------------------------------------------------------
     def to_dataframe(self) -> Any:

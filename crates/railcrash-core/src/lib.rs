@@ -12,6 +12,7 @@ pub mod laws;
 pub mod longitudinal;
 pub mod multibody;
 pub mod scenario;
+pub mod summary;
 pub mod timestep;
 
 pub use error::{Error, Result};

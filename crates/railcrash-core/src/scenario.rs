@@ -50,6 +50,19 @@ pub struct Scenario {
     pub push: Option<Push>,
     /// Thresholds that define a buckled connection and a coupler's buckling onset.
     pub criteria: Criteria,
+    /// The summary's EN 15227-style acceptance limits.
+    pub acceptance: Acceptance,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Acceptance {
+    /// Limit on each car's mean longitudinal deceleration, m/s².
+    pub max_mean_deceleration: f64,
+    /// Limit on wheel lift as a fraction of the flange height, -.
+    pub wheel_lift_fraction: f64,
+    /// Crushable length of each car-body end, m: crush beyond it intrudes into the
+    /// survival space.
+    pub crush_zone: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

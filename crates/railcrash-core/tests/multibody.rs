@@ -595,7 +595,7 @@ mod linearised {
     use railcrash_core::multibody::linear::{growing_modes, tangent};
     use railcrash_core::multibody::run::forces_at;
     use railcrash_core::multibody::{Model, State};
-    use railcrash_core::scenario::Criteria;
+    use railcrash_core::scenario::{Acceptance, Criteria};
     use railcrash_core::timestep::Clock;
 
     fn body(name: &str, mass: f64, inertia: f64, motion: Motion) -> Body {
@@ -652,6 +652,11 @@ mod linearised {
                 buckled_angle: 0.05,
                 buckled_offset: 0.05,
                 onset_angle: 0.02,
+            },
+            acceptance: Acceptance {
+                max_mean_deceleration: 50.0,
+                wheel_lift_fraction: 0.75,
+                crush_zone: 0.1,
             },
             clock: Clock {
                 dt: 1e-5,

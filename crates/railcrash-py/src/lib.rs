@@ -7,6 +7,7 @@ mod compiled;
 mod errors;
 mod interrupt;
 mod multibody;
+mod summary;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -334,7 +335,8 @@ pub(crate) fn run_longitudinal_model<'py>(
     {
         let out = interrupt::run_detached(py, |cancel| longitudinal::run(model, cancel))?;
         let d = model_dict(py, model)?;
-        d.set_item("initial_energy", out.initial_energy)?;
+        let summary = summary::Summary::from(longitudinal::Summary::of(model, &out));
+        d.set_item("summary", Py::new(py, summary)?)?;
         let events = PyList::empty(py);
         for (e, name) in out.named_events(model) {
             events.append((e.time, e.kind.as_str(), name))?;
@@ -356,7 +358,6 @@ pub(crate) fn run_longitudinal_model<'py>(
             stats.append(sd)?;
         }
         d.set_item("element_stats", stats)?;
-        d.set_item("brake_work", out.state.brake_work.iter().sum::<f64>())?;
         put_recording(py, &d, out.recording)?;
         Ok(d)
     }
@@ -389,6 +390,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(multibody::linearize_multibody, m)?)?;
     m.add_function(wrap_pyfunction!(batch::run_batch, m)?)?;
     m.add_class::<compiled::CompiledScenario>()?;
+    m.add_class::<summary::Summary>()?;
+    m.add(
+        "COUPLER_STAGES",
+        railcrash_core::summary::COUPLER_STAGES.to_vec(),
+    )?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     Ok(())
 }

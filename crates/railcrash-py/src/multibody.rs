@@ -2,7 +2,7 @@
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use railcrash_core::multibody::{self, elements::AxialKind, Model};
+use railcrash_core::multibody::{self, Model};
 use railcrash_core::scenario::Scenario;
 
 use crate::{errors, from_py, guarded, interrupt};
@@ -10,17 +10,6 @@ use crate::{errors, from_py, guarded, interrupt};
 fn build(scenario: &Bound<'_, PyAny>) -> PyResult<Model> {
     let spec: Scenario = from_py(scenario, "")?;
     Ok(Model::build(&spec).map_err(errors::CoreError)?)
-}
-
-fn axial_kind(k: AxialKind) -> &'static str {
-    match k {
-        AxialKind::EndCrush => "end_crush",
-        AxialKind::LateralStop => "lateral_stop",
-        AxialKind::VerticalStop => "vertical_stop",
-        AxialKind::FrontDevice => "front_device",
-        AxialKind::ObstacleDevice => "obstacle_device",
-        AxialKind::EndContact => "end_contact",
-    }
 }
 
 fn model_dict<'py>(py: Python<'py>, m: &Model) -> PyResult<Bound<'py, PyDict>> {
@@ -74,7 +63,7 @@ fn model_dict<'py>(py: Python<'py>, m: &Model) -> PyResult<Bound<'py, PyDict>> {
     for a in &m.axials {
         let ad = PyDict::new(py);
         ad.set_item("name", &a.name)?;
-        ad.set_item("kind", axial_kind(a.kind))?;
+        ad.set_item("kind", a.kind.as_str())?;
         axials.append(ad)?;
     }
     d.set_item("axials", axials)?;
@@ -167,6 +156,8 @@ pub(crate) fn run_multibody_model<'py>(
     {
         let out = interrupt::run_detached(py, |cancel| multibody::run(model, cancel))?;
         let d = model_dict(py, model)?;
+        let summary = crate::summary::Summary::from(multibody::Summary::of(model, &out));
+        d.set_item("summary", Py::new(py, summary)?)?;
         let events = PyList::empty(py);
         for (e, name) in out.named_events(model) {
             events.append((e.time, e.kind.as_str(), name))?;
@@ -174,32 +165,6 @@ pub(crate) fn run_multibody_model<'py>(
         d.set_item("events", events)?;
         d.set_item("events_dropped", out.events.dropped)?;
         let s = &out.state;
-        let r = &out.reference;
-        let energy = PyDict::new(py);
-        energy.set_item("initial_kinetic", r.whole_step_kinetic)?;
-        energy.set_item("initial_stored", r.stored)?;
-        energy.set_item("final_kinetic", s.kinetic_energy(model))?;
-        energy.set_item("final_stored", s.stored_energy(model))?;
-        energy.set_item("potential_change", s.potential_energy(model) - r.potential)?;
-        energy.set_item("external_work", s.external_work)?;
-        energy.set_item("balance_error", r.error(model, s))?;
-        // Work taken by each kind of element (stored and dissipated together), J.
-        let by_kind = PyDict::new(py);
-        by_kind.set_item("couplers", s.couplers.iter().map(|c| c.work).sum::<f64>())?;
-        by_kind.set_item("suspension", s.bushings.iter().map(|b| b.work).sum::<f64>())?;
-        by_kind.set_item("wheel_rail", s.wheels.iter().map(|w| w.work).sum::<f64>())?;
-        by_kind.set_item("brakes", s.brake_work)?;
-        for (a, st) in model.axials.iter().zip(&s.axials) {
-            let k = axial_kind(a.kind);
-            let prev: f64 = by_kind
-                .get_item(k)?
-                .map(|v| v.extract())
-                .transpose()?
-                .unwrap_or(0.0);
-            by_kind.set_item(k, prev + st.work)?;
-        }
-        energy.set_item("work_by_kind", by_kind)?;
-        d.set_item("energy", energy)?;
         let couplers = PyList::empty(py);
         for ((c, st), cs) in model.couplers.iter().zip(&s.coupler_stats).zip(&s.couplers) {
             let cd = PyDict::new(py);
@@ -244,7 +209,6 @@ pub(crate) fn run_multibody_model<'py>(
             wheels.append(wd)?;
         }
         d.set_item("wheel_stats", wheels)?;
-        d.set_item("wheelset_max_lateral", s.max_lateral.clone())?;
         let springs = PyDict::new(py);
         for (b, st) in model.bushings.iter().zip(&s.bushings) {
             springs.set_item(&b.name, b.deflection(st).as_slice().to_vec())?;

@@ -3,8 +3,10 @@
 
 pub mod model;
 pub mod run;
+pub mod summary;
 pub use crate::scenario as spec;
 
 pub use model::{ElementKind, Model};
 pub use run::{run, Output, State};
 pub use spec::Scenario;
+pub use summary::Summary;

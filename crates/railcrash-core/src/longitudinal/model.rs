@@ -85,6 +85,8 @@ pub struct Model {
     pub elements: Vec<Element>,
     pub brakes: Vec<Brake>,
     pub cars: Vec<CarInfo>,
+    /// The summary's acceptance limits.
+    pub acceptance: super::spec::Acceptance,
     pub clock: Clock,
     /// The recording's channels, declared once (`run::Channels`), made on first use.
     pub channels: std::sync::OnceLock<super::run::Channels>,
@@ -507,6 +509,7 @@ impl Model {
             elements: b.elements,
             brakes: b.brakes,
             cars: b.cars,
+            acceptance: s.acceptance.clone(),
             clock,
             channels: Default::default(),
         })

@@ -247,6 +247,20 @@ pub enum AxialKind {
     EndContact,
 }
 
+impl AxialKind {
+    /// The name Python sees (the model's `axials[].kind`, the summary's work by kind).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            AxialKind::EndCrush => "end_crush",
+            AxialKind::LateralStop => "lateral_stop",
+            AxialKind::VerticalStop => "vertical_stop",
+            AxialKind::FrontDevice => "front_device",
+            AxialKind::ObstacleDevice => "obstacle_device",
+            AxialKind::EndContact => "end_contact",
+        }
+    }
+}
+
 /// A force law acting along one axis of body `a`'s frame between a point on `a` and one
 /// on `b`. Its deflection is `sign` × the change of the points' separation along that axis,
 /// less `gap`; compression (positive) pushes the points apart. Faces in contact

@@ -10,7 +10,9 @@ pub mod elements;
 pub mod linear;
 pub mod model;
 pub mod run;
+pub mod summary;
 pub mod wheel;
 
 pub use model::Model;
 pub use run::{run, Output, State};
+pub use summary::Summary;

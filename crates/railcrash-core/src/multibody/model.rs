@@ -61,6 +61,8 @@ pub struct Model {
     pub push: Option<(usize, f64, f64)>,
     pub brakes: Vec<Brake>,
     pub criteria: spec::Criteria,
+    /// The summary's acceptance limits.
+    pub acceptance: spec::Acceptance,
     pub clock: Clock,
     /// The recording's channels, declared once (`run::Channels`), made on first use.
     pub channels: std::sync::OnceLock<super::run::Channels>,
@@ -1072,6 +1074,7 @@ impl Model {
             push,
             brakes,
             criteria: s.criteria.clone(),
+            acceptance: s.acceptance.clone(),
             clock,
             channels: Default::default(),
         })

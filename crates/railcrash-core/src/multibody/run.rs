@@ -406,6 +406,18 @@ pub struct Channels {
 
 /// The quantities of a car's block, in order.
 pub const CAR_QUANTITIES: [&str; 7] = ["x", "y", "z", "roll", "pitch", "yaw", "velocity"];
+/// The quantities of a coupler's block (`a`: the end on the car ahead).
+pub const COUPLER_QUANTITIES: [&str; 7] = [
+    "force",
+    "deflection",
+    "stage",
+    "pitch_a",
+    "yaw_a",
+    "pitch_b",
+    "yaw_b",
+];
+/// The quantities of a car end's block (its items: each car's front, then rear).
+pub const CAR_END_QUANTITIES: [&str; 3] = ["base_y", "base_yaw", "underframe_z"];
 
 impl Channels {
     pub fn of(m: &Model) -> Self {
@@ -421,19 +433,11 @@ impl Channels {
             .collect();
         let time = list.single("time");
         let coupler = list.block(
-            &[
-                "force",
-                "deflection",
-                "stage",
-                "pitch_a",
-                "yaw_a",
-                "pitch_b",
-                "yaw_b",
-            ],
+            &COUPLER_QUANTITIES,
             m.couplers.iter().map(|c| c.name.as_str()),
         );
         let car = list.block(&CAR_QUANTITIES, m.cars.iter().map(|c| c.name.as_str()));
-        let car_end = list.block(&["base_y", "base_yaw", "underframe_z"], &ends);
+        let car_end = list.block(&CAR_END_QUANTITIES, &ends);
         let crush = list.block(&["crush"], &sides);
         let lift = list.block(&["lift"], m.wheels.iter().map(|w| w.name.as_str()));
         let lateral = list.block(&["lateral"], m.wheelsets.iter().map(|w| w.name.as_str()));
@@ -476,6 +480,24 @@ impl Channels {
     /// The channel of car `i`'s quantity `name` (one of `CAR_QUANTITIES`).
     pub fn car(&self, i: usize, name: &str) -> usize {
         self.car.at(i, position_in(&CAR_QUANTITIES, name))
+    }
+
+    /// The channel of coupler `i`'s quantity `name` (one of `COUPLER_QUANTITIES`).
+    pub fn coupler(&self, i: usize, name: &str) -> usize {
+        self.coupler.at(i, position_in(&COUPLER_QUANTITIES, name))
+    }
+
+    /// The channel of car `i`'s end `end` (0: front, 1: rear) quantity `name` (one of
+    /// `CAR_END_QUANTITIES`).
+    pub fn car_end(&self, i: usize, end: usize, name: &str) -> usize {
+        self.car_end
+            .at(2 * i + end, position_in(&CAR_END_QUANTITIES, name))
+    }
+
+    /// The channel of the crush of car `i`'s end `end` (0: front, 1: rear) on `side` (0:
+    /// left, 1: right).
+    pub fn crush(&self, i: usize, end: usize, side: usize) -> usize {
+        self.crush.at(4 * i + 2 * end + side, 0)
     }
 
     /// The channel of energy term `name` (one of `ENERGY_TERMS`).

@@ -1,0 +1,204 @@
+//! The longitudinal run's summary (`Result.summary()`) and the batch metrics read from it.
+
+use serde::Serialize;
+
+use super::{ElementKind, Model, Output};
+use crate::laws::AxialLaw;
+use crate::summary::{
+    event_rows, max_abs, stage_name, stage_number, summed_peak, ByKind, CarMotion, CouplerPeaks,
+    En15227, EventRow, Metric, RunInfo,
+};
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    #[serde(flatten)]
+    pub run: RunInfo,
+    pub couplers: Vec<Coupler>,
+    pub front: Front,
+    pub obstacle_devices: Vec<Part>,
+    pub cars: Vec<CarMotion>,
+    pub structures: Vec<Part>,
+    pub end_contacts: Vec<Part>,
+    pub energy: Energy,
+    pub en15227: En15227,
+    pub events: Vec<EventRow>,
+    pub events_dropped: u64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Coupler {
+    #[serde(flatten)]
+    pub peaks: CouplerPeaks,
+    /// Work done on it less the energy it still stores, J.
+    pub energy_dissipated: f64,
+}
+
+/// An element's peak force (N) and deflection (m).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Part {
+    pub name: String,
+    pub max_force: f64,
+    pub crush: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Front {
+    /// Largest sum of the front devices' forces, N.
+    pub max_force: f64,
+    /// Largest crush of a front device, m.
+    pub crush: f64,
+    pub devices: Vec<Part>,
+}
+
+/// The energy account at the end, J (`balance_error` a fraction of the initial energy).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Energy {
+    pub initial: f64,
+    pub final_kinetic: f64,
+    pub balance_kinetic: f64,
+    pub stored: f64,
+    pub dissipated: f64,
+    pub dissipated_by_kind: ByKind,
+    pub balance_error: f64,
+    pub max_balance_error: f64,
+}
+
+impl Summary {
+    pub fn of(m: &Model, out: &Output) -> Self {
+        let (s, rec, ch) = (&out.state, &out.recording, m.channels());
+        let time = rec.row(ch.time);
+        let part = |i: usize| Part {
+            name: m.elements[i].name.clone(),
+            max_force: s.stats[i].max_force,
+            crush: s.stats[i].max_deflection,
+        };
+        let of_kind =
+            |k: ElementKind| (0..m.elements.len()).filter(move |&i| m.elements[i].kind == k);
+        let couplers = of_kind(ElementKind::Coupler)
+            .map(|i| {
+                let e = &m.elements[i];
+                Coupler {
+                    peaks: CouplerPeaks {
+                        name: e.name.clone(),
+                        max_force: s.stats[i].max_force,
+                        time_of_max_force: s.stats[i].time_of_max_force,
+                        max_stroke: s.stats[i].max_deflection,
+                        stage_reached: stage_name(
+                            matches!(e.law, AxialLaw::StagedCoupler(_)),
+                            s.history[i].max_stage,
+                        ),
+                    },
+                    energy_dissipated: s.element_work[i] - e.law.stored_energy(&s.history[i]),
+                }
+            })
+            .collect();
+        let devices: Vec<Part> = of_kind(ElementKind::FrontDevice).map(part).collect();
+        let front = Front {
+            max_force: summed_peak(
+                rec.n_samples,
+                of_kind(ElementKind::FrontDevice).map(|i| rec.row(ch.force.at(i, 0))),
+            ),
+            crush: devices
+                .iter()
+                .map(|d| d.crush)
+                .reduce(f64::max)
+                .unwrap_or(0.0),
+            devices,
+        };
+        let cars: Vec<CarMotion> = m
+            .cars
+            .iter()
+            .map(|c| {
+                let j = ch.moving[c.node].expect("a car is a moving node");
+                CarMotion::new(&c.name, time, rec.row(ch.velocity.at(j, 0)))
+            })
+            .collect();
+        let structures: Vec<Part> = of_kind(ElementKind::Structure).map(part).collect();
+        let mut by_kind = ByKind::default();
+        for (i, e) in m.elements.iter().enumerate() {
+            let total = by_kind.entry(e.kind.as_str());
+            *total = *total + s.element_work[i] - e.law.stored_energy(&s.history[i]);
+        }
+        *by_kind.entry("brakes") = s.brake_work.iter().sum();
+        let last = |term: &str| rec.row(ch.energy(term))[rec.n_samples - 1];
+        let energy = Energy {
+            initial: out.initial_energy,
+            final_kinetic: last("kinetic"),
+            balance_kinetic: last("balance_kinetic"),
+            stored: last("stored"),
+            dissipated: last("dissipated"),
+            dissipated_by_kind: by_kind,
+            balance_error: last("balance_error"),
+            max_balance_error: max_abs(rec.row(ch.energy("balance_error"))),
+        };
+        let contact = of_kind(ElementKind::FrontDevice)
+            .chain(of_kind(ElementKind::ObstacleDevice))
+            .map(|i| rec.row(ch.force.at(i, 0)));
+        let en15227 = En15227::new(
+            &m.acceptance,
+            cars.iter().map(|c| (c.name.as_str(), c.mean_deceleration)),
+            structures.iter().map(|p| (p.name.clone(), p.crush)),
+            contact,
+            None,
+        );
+        Summary {
+            run: RunInfo::new(&m.name, "longitudinal", &m.clock, time),
+            couplers,
+            front,
+            obstacle_devices: of_kind(ElementKind::ObstacleDevice).map(part).collect(),
+            cars,
+            structures,
+            end_contacts: of_kind(ElementKind::EndContact)
+                .map(|i| Part {
+                    crush: s.stats[i].max_deflection.max(0.0),
+                    ..part(i)
+                })
+                .collect(),
+            energy,
+            en15227,
+            events: event_rows(out.named_events(m)),
+            events_dropped: out.events.dropped,
+        }
+    }
+}
+
+type M = Metric<Summary>;
+
+/// The columns of a batch's table, each read from the summary.
+pub fn metrics(m: &Model) -> Vec<Metric<Summary>> {
+    let mut t = vec![];
+    let couplers = m.elements.iter().filter(|e| e.kind == ElementKind::Coupler);
+    for (i, e) in couplers.enumerate() {
+        let name = |q: &str| format!("couplers.{}.{q}", e.name);
+        t.push(M::new(name("max_force"), i, |s, i| {
+            s.couplers[i].peaks.max_force
+        }));
+        t.push(M::new(name("max_stroke"), i, |s, i| {
+            s.couplers[i].peaks.max_stroke
+        }));
+        t.push(M::new(name("stage_reached"), i, |s, i| {
+            stage_number(&s.couplers[i].peaks.stage_reached)
+        }));
+    }
+    t.push(M::new("front.max_force".into(), 0, |s, _| {
+        s.front.max_force
+    }));
+    t.push(M::new("front.crush".into(), 0, |s, _| s.front.crush));
+    for (i, c) in m.cars.iter().enumerate() {
+        t.push(M::new(
+            format!("cars.{}.max_deceleration", c.name),
+            i,
+            |s, i| s.cars[i].max_deceleration,
+        ));
+    }
+    t.push(M::new("energy.final_kinetic".into(), 0, |s, _| {
+        s.energy.final_kinetic
+    }));
+    t.push(M::new("energy.dissipated".into(), 0, |s, _| {
+        s.energy.dissipated
+    }));
+    t.push(M::new("energy.balance_error".into(), 0, |s, _| {
+        s.energy.balance_error
+    }));
+    t
+}

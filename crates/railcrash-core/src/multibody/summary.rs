@@ -1,0 +1,496 @@
+//! The multibody run's summary (`MultibodyResult.summary()`) and the batch metrics read
+//! from it: the longitudinal summary's couplers, front, cars and energy, plus coupler
+//! angles and buckling onset, lateral buckling of the car bodies, underframe crush per
+//! side, wheel lift, derailment and sawtooth buckling. SI units (angles in rad unless a key
+//! ends in `_deg`).
+
+use serde::Serialize;
+
+use super::elements::AxialKind;
+use super::{Model, Output};
+use crate::laws::AxialLaw;
+use crate::summary::{
+    event_rows, max_abs, max_of, stage_name, stage_number, summed_peak, ByKind, CarMotion,
+    CouplerPeaks, En15227, EventRow, Metric, RunInfo, WheelLift,
+};
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    #[serde(flatten)]
+    pub run: RunInfo,
+    pub couplers: Vec<Coupler>,
+    pub front: Front,
+    pub cars: Vec<Car>,
+    pub wheelsets: Vec<Wheelset>,
+    pub en15227: En15227,
+    pub derailed_wheelsets: Vec<String>,
+    pub connections: Vec<Connection>,
+    pub buckled_connections: Vec<String>,
+    pub sawtooth: Sawtooth,
+    pub energy: Energy,
+    pub events: Vec<EventRow>,
+    pub events_dropped: u64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Coupler {
+    #[serde(flatten)]
+    pub peaks: CouplerPeaks,
+    pub buckling_onset: Option<Onset>,
+    /// Largest pitch of the bar to either car, rad.
+    pub pitch_max: f64,
+    /// Largest yaw of the bar to either car, rad.
+    pub yaw_max: f64,
+    /// The drawbar's plastic hinge angle, degrees.
+    pub drawbar_kink_deg: f64,
+}
+
+/// When and how a compressed coupler began to buckle: s, N and degrees.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Onset {
+    pub time: f64,
+    pub force: f64,
+    pub pitch_deg: f64,
+    pub yaw_deg: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Front {
+    /// Largest sum of the front devices' forces, N.
+    pub max_force: f64,
+    /// Largest crush of a front device, m.
+    pub crush: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Car {
+    #[serde(flatten)]
+    pub motion: CarMotion,
+    /// Largest lateral offset between the front and rear mounting bases, m.
+    pub lateral_buckling: f64,
+    /// Its sign (+1: the front base further left).
+    pub lateral_buckling_sign: f64,
+    /// Largest lateral displacement of the car body, m.
+    pub max_lateral: f64,
+    pub underframe_crush: UnderframeCrush,
+    /// rad
+    pub yaw_max: f64,
+    /// Largest lateral displacement of one of its wheelsets on the track, m.
+    pub max_wheelset_lateral: f64,
+    pub derailed: bool,
+}
+
+/// Largest crush of each end's side (m) and its underframe's vertical deflection (m).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct UnderframeCrush {
+    pub front_left: f64,
+    pub front_right: f64,
+    pub rear_left: f64,
+    pub rear_right: f64,
+    pub front_vertical: f64,
+    pub rear_vertical: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Wheelset {
+    pub name: String,
+    /// Largest lift of the left and right wheel above the rail top, m.
+    pub max_lift: Vec<f64>,
+    /// m
+    pub max_lateral: f64,
+    pub max_y_over_q: f64,
+    /// Longest time above the Nadal limit, s.
+    pub max_nadal_time: f64,
+    /// Longest distance rolled above it, m.
+    pub max_climb_distance: f64,
+    pub nadal_exceeded: bool,
+    pub derailed: bool,
+    /// s
+    pub derail_time: Option<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Connection {
+    pub name: String,
+    /// The car ahead and the car behind.
+    pub cars: Vec<String>,
+    /// Largest yaw of the coupler to either car, rad.
+    pub max_yaw: f64,
+    /// Largest lateral offset between the two mounting bases, m.
+    pub max_offset: f64,
+    /// Either passed the scenario's `criteria`.
+    pub buckled: bool,
+}
+
+/// Two or more neighbouring buckled connections.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Sawtooth {
+    pub detected: bool,
+    pub connections: Vec<String>,
+    pub cars: Vec<String>,
+}
+
+/// The energy account at the end, J (`balance_error` a fraction of the energy put in).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Energy {
+    pub initial: f64,
+    pub final_kinetic: f64,
+    pub balance_kinetic: f64,
+    pub stored: f64,
+    pub dissipated: f64,
+    pub potential_change: f64,
+    pub external_work: f64,
+    /// Work taken by each kind of element (stored and dissipated together).
+    pub work_by_kind: ByKind,
+    pub balance_error: f64,
+    pub max_balance_error: f64,
+}
+
+impl Summary {
+    pub fn of(m: &Model, out: &Output) -> Self {
+        let (s, rec, ch) = (&out.state, &out.recording, m.channels());
+        let time = rec.row(ch.time);
+        let car_of = |base: usize| {
+            m.cars
+                .iter()
+                .position(|car| car.bases.contains(&base))
+                .expect("a coupler joins two cars' bases")
+        };
+        let couplers = m
+            .couplers
+            .iter()
+            .zip(&s.coupler_stats)
+            .zip(&s.couplers)
+            .map(|((c, st), cs)| Coupler {
+                peaks: CouplerPeaks {
+                    name: c.name.clone(),
+                    max_force: st.max_force,
+                    time_of_max_force: st.time_of_max_force,
+                    max_stroke: st.max_deflection,
+                    stage_reached: stage_name(
+                        matches!(c.law, AxialLaw::StagedCoupler(_)),
+                        cs.h.max_stage,
+                    ),
+                },
+                buckling_onset: st.onset.map(|o| Onset {
+                    time: o[0],
+                    force: o[1],
+                    pitch_deg: o[2].to_degrees(),
+                    yaw_deg: o[3].to_degrees(),
+                }),
+                pitch_max: st.max_pitch,
+                yaw_max: st.max_yaw,
+                drawbar_kink_deg: st.kink.to_degrees(),
+            })
+            .collect();
+        let of_kind = |k: AxialKind| {
+            (0..m.axials.len())
+                .filter(move |&i| m.axials[i].kind == k)
+                .map(|i| ch.faces[i].expect("a device is a face"))
+        };
+        let front = Front {
+            max_force: summed_peak(
+                rec.n_samples,
+                of_kind(AxialKind::FrontDevice).map(|j| rec.row(ch.face.at(j, 0))),
+            ),
+            crush: of_kind(AxialKind::FrontDevice)
+                .map(|j| max_of(rec.row(ch.face.at(j, 1))))
+                .reduce(f64::max)
+                .unwrap_or(0.0),
+        };
+        let wheelsets: Vec<Wheelset> = m
+            .wheelsets
+            .iter()
+            .zip(&s.max_lateral)
+            .map(|(w, &max_lateral)| {
+                let [l, r] = w.wheels.map(|i| &s.wheels[i]);
+                let nadal = m.wheels[w.wheels[0]].nadal_time;
+                let max_nadal_time = l.max_over_nadal.max(r.max_over_nadal);
+                let derail_time = [l, r]
+                    .iter()
+                    .filter(|x| x.derailed)
+                    .map(|x| x.derail_time)
+                    .reduce(f64::min);
+                Wheelset {
+                    name: w.name.clone(),
+                    max_lift: vec![l.max_lift, r.max_lift],
+                    max_lateral,
+                    max_y_over_q: l.max_y_over_q.max(r.max_y_over_q),
+                    max_nadal_time,
+                    max_climb_distance: l.max_climb_distance.max(r.max_climb_distance),
+                    nadal_exceeded: max_nadal_time >= nadal && nadal > 0.0,
+                    derailed: derail_time.is_some(),
+                    derail_time,
+                }
+            })
+            .collect();
+        let cars: Vec<Car> = m
+            .cars
+            .iter()
+            .enumerate()
+            .map(|(i, car)| {
+                let front_y = rec.row(ch.car_end(i, 0, "base_y"));
+                let rear_y = rec.row(ch.car_end(i, 1, "base_y"));
+                // The first largest |front - rear| and its sign (numpy's argmax and sign).
+                let (mut buckling, mut sign) = (f64::NEG_INFINITY, 0.0);
+                for (f, r) in front_y.iter().zip(rear_y) {
+                    if (f - r).abs() > buckling {
+                        buckling = (f - r).abs();
+                        sign = if f - r == 0.0 { 0.0 } else { (f - r).signum() };
+                    }
+                }
+                let crush = |end, side| max_of(rec.row(ch.crush(i, end, side)));
+                let mine = wheelsets
+                    .iter()
+                    .zip(&m.wheelsets)
+                    .filter(|(_, w)| car.wheelsets.contains(&w.body))
+                    .map(|(ws, _)| ws);
+                Car {
+                    motion: CarMotion::new(&car.name, time, rec.row(ch.car(i, "velocity"))),
+                    lateral_buckling: buckling,
+                    lateral_buckling_sign: sign,
+                    max_lateral: max_abs(rec.row(ch.car(i, "y"))),
+                    underframe_crush: UnderframeCrush {
+                        front_left: crush(0, 0),
+                        front_right: crush(0, 1),
+                        rear_left: crush(1, 0),
+                        rear_right: crush(1, 1),
+                        front_vertical: max_abs(rec.row(ch.car_end(i, 0, "underframe_z"))),
+                        rear_vertical: max_abs(rec.row(ch.car_end(i, 1, "underframe_z"))),
+                    },
+                    yaw_max: max_abs(rec.row(ch.car(i, "yaw"))),
+                    max_wheelset_lateral: mine
+                        .clone()
+                        .map(|w| w.max_lateral)
+                        .reduce(f64::max)
+                        .unwrap_or(0.0),
+                    derailed: mine.clone().any(|w| w.derailed),
+                }
+            })
+            .collect();
+        let crit = &m.criteria;
+        let connections: Vec<Connection> = m
+            .couplers
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let (a, b) = (car_of(c.a), car_of(c.b));
+                // Lateral buckling: the yaw of the coupler to either car (a pitching coupler
+                // is not a buckled connection; its pitch is reported as pitch_max).
+                let max_yaw = max_abs(rec.row(ch.coupler(i, "yaw_a")))
+                    .max(max_abs(rec.row(ch.coupler(i, "yaw_b"))));
+                let (ra, fb) = (
+                    rec.row(ch.car_end(a, 1, "base_y")),
+                    rec.row(ch.car_end(b, 0, "base_y")),
+                );
+                let max_offset = ra
+                    .iter()
+                    .zip(fb)
+                    .fold(f64::NEG_INFINITY, |x, (p, q)| x.max((p - q).abs()));
+                Connection {
+                    name: c.name.clone(),
+                    cars: vec![m.cars[a].name.clone(), m.cars[b].name.clone()],
+                    max_yaw,
+                    max_offset,
+                    buckled: max_yaw > crit.buckled_angle || max_offset > crit.buckled_offset,
+                }
+            })
+            .collect();
+        let lift_limit = m.acceptance.wheel_lift_fraction * m.wheels[0].flange_height;
+        let peak_lift = |w: &Wheelset| w.max_lift[0].max(w.max_lift[1]);
+        let wheel_lift = WheelLift {
+            wheel_lift_limit: lift_limit,
+            max_wheel_lift: wheelsets
+                .iter()
+                .map(peak_lift)
+                .fold(f64::NEG_INFINITY, f64::max),
+            within_limit: wheelsets.iter().all(|w| peak_lift(w) <= lift_limit),
+        };
+        let ends = cars.iter().flat_map(|c| {
+            let u = &c.underframe_crush;
+            [
+                (
+                    format!("{}.front", c.motion.name),
+                    u.front_left.max(u.front_right),
+                ),
+                (
+                    format!("{}.rear", c.motion.name),
+                    u.rear_left.max(u.rear_right),
+                ),
+            ]
+        });
+        let contact = of_kind(AxialKind::FrontDevice)
+            .chain(of_kind(AxialKind::ObstacleDevice))
+            .map(|j| rec.row(ch.face.at(j, 0)));
+        let en15227 = En15227::new(
+            &m.acceptance,
+            cars.iter()
+                .map(|c| (c.motion.name.as_str(), c.motion.mean_deceleration)),
+            ends,
+            contact,
+            Some(wheel_lift),
+        );
+        let r = &out.reference;
+        let mut work_by_kind = ByKind::default();
+        *work_by_kind.entry("couplers") = s.couplers.iter().map(|c| c.work).sum();
+        *work_by_kind.entry("suspension") = s.bushings.iter().map(|b| b.work).sum();
+        *work_by_kind.entry("wheel_rail") = s.wheels.iter().map(|w| w.work).sum();
+        *work_by_kind.entry("brakes") = s.brake_work;
+        for (a, st) in m.axials.iter().zip(&s.axials) {
+            *work_by_kind.entry(a.kind.as_str()) += st.work;
+        }
+        let last = |term: &str| rec.row(ch.energy(term))[rec.n_samples - 1];
+        let energy = Energy {
+            initial: r.whole_step_kinetic,
+            final_kinetic: s.kinetic_energy(m),
+            balance_kinetic: last("balance_kinetic"),
+            stored: s.stored_energy(m) - r.stored,
+            dissipated: last("dissipated"),
+            potential_change: s.potential_energy(m) - r.potential,
+            external_work: s.external_work,
+            work_by_kind,
+            balance_error: r.error(m, s),
+            max_balance_error: max_abs(rec.row(ch.energy("balance_error"))),
+        };
+        Summary {
+            run: RunInfo::new(&m.name, "multibody", &m.clock, time),
+            couplers,
+            front,
+            derailed_wheelsets: wheelsets
+                .iter()
+                .filter(|w| w.derailed)
+                .map(|w| w.name.clone())
+                .collect(),
+            buckled_connections: connections
+                .iter()
+                .filter(|c| c.buckled)
+                .map(|c| c.name.clone())
+                .collect(),
+            sawtooth: Sawtooth::of(&connections, m),
+            connections,
+            wheelsets,
+            cars,
+            en15227,
+            energy,
+            events: event_rows(out.named_events(m)),
+            events_dropped: out.events.dropped,
+        }
+    }
+}
+
+impl Sawtooth {
+    /// Runs of two or more neighbouring buckled connections and the cars they join (in the
+    /// train's order).
+    fn of(connections: &[Connection], m: &Model) -> Self {
+        let mut runs: Vec<Vec<&Connection>> = vec![];
+        for (i, c) in connections.iter().enumerate() {
+            if !c.buckled {
+                continue;
+            }
+            match runs.last_mut() {
+                Some(run) if i > 0 && connections[i - 1].buckled => run.push(c),
+                _ => runs.push(vec![c]),
+            }
+        }
+        runs.retain(|r| r.len() >= 2);
+        let joined = |car: &str| {
+            runs.iter()
+                .flatten()
+                .any(|c| c.cars.iter().any(|n| n == car))
+        };
+        Sawtooth {
+            detected: !runs.is_empty(),
+            connections: runs.iter().flatten().map(|c| c.name.clone()).collect(),
+            cars: m
+                .cars
+                .iter()
+                .filter(|car| joined(&car.name))
+                .map(|car| car.name.clone())
+                .collect(),
+        }
+    }
+}
+
+type M = Metric<Summary>;
+
+/// The columns of a batch's table, each read from the summary.
+pub fn metrics(m: &Model) -> Vec<Metric<Summary>> {
+    let mut t = vec![];
+    for (i, c) in m.couplers.iter().enumerate() {
+        let name = |q: &str| format!("couplers.{}.{q}", c.name);
+        t.extend([
+            M::new(name("max_force"), i, |s, i| s.couplers[i].peaks.max_force),
+            M::new(name("max_stroke"), i, |s, i| s.couplers[i].peaks.max_stroke),
+            M::new(name("stage_reached"), i, |s, i| {
+                stage_number(&s.couplers[i].peaks.stage_reached)
+            }),
+            M::new(name("pitch_max"), i, |s, i| s.couplers[i].pitch_max),
+            M::new(name("yaw_max"), i, |s, i| s.couplers[i].yaw_max),
+            M::new(name("onset_force"), i, |s, i| {
+                s.couplers[i]
+                    .buckling_onset
+                    .as_ref()
+                    .map_or(f64::NAN, |o| o.force)
+            }),
+            M::new(name("onset_time"), i, |s, i| {
+                s.couplers[i]
+                    .buckling_onset
+                    .as_ref()
+                    .map_or(f64::NAN, |o| o.time)
+            }),
+        ]);
+    }
+    t.push(M::new("front.max_force".into(), 0, |s, _| {
+        s.front.max_force
+    }));
+    t.push(M::new("front.crush".into(), 0, |s, _| s.front.crush));
+    for (i, c) in m.cars.iter().enumerate() {
+        let name = |q: &str| format!("cars.{}.{q}", c.name);
+        t.extend([
+            M::new(name("max_deceleration"), i, |s, i| {
+                s.cars[i].motion.max_deceleration
+            }),
+            M::new(name("lateral_buckling"), i, |s, i| {
+                s.cars[i].lateral_buckling
+            }),
+            M::new(name("yaw_max"), i, |s, i| s.cars[i].yaw_max),
+        ]);
+    }
+    for (i, w) in m.wheelsets.iter().enumerate() {
+        let name = |q: &str| format!("wheelsets.{}.{q}", w.name);
+        t.extend([
+            M::new(name("max_lift"), i, |s, i| {
+                s.wheelsets[i].max_lift[0].max(s.wheelsets[i].max_lift[1])
+            }),
+            M::new(name("max_lateral"), i, |s, i| s.wheelsets[i].max_lateral),
+            M::new(name("derailed"), i, |s, i| {
+                f64::from(u8::from(s.wheelsets[i].derailed))
+            }),
+        ]);
+    }
+    t.extend([
+        M::new("derailed_wheelsets".into(), 0, |s, _| {
+            s.derailed_wheelsets.len() as f64
+        }),
+        M::new("max_wheel_lift".into(), 0, |s, _| {
+            s.en15227
+                .wheel_lift
+                .as_ref()
+                .map_or(f64::NAN, |w| w.max_wheel_lift)
+        }),
+        M::new("max_lateral_buckling".into(), 0, |s, _| {
+            s.cars
+                .iter()
+                .map(|c| c.lateral_buckling)
+                .fold(0.0, f64::max)
+        }),
+        M::new("energy.final_kinetic".into(), 0, |s, _| {
+            s.energy.final_kinetic
+        }),
+        M::new("energy.dissipated".into(), 0, |s, _| s.energy.dissipated),
+        M::new("energy.balance_error".into(), 0, |s, _| {
+            s.energy.balance_error
+        }),
+    ]);
+    t
+}
