@@ -108,6 +108,23 @@ impl Curve {
         self.ys[i] + self.ks[i] * (x - self.xs[i])
     }
 
+    /// `eval(x)`, its segment searched from `hint` (the one used last, which a
+    /// deflection that moves a little per step seldom leaves) and left there: the same
+    /// segment as `segment(x)`, so the same force to the bit.
+    #[inline(always)]
+    pub fn eval_near(&self, x: f64, hint: &mut u32) -> f64 {
+        let n = self.xs.len();
+        let mut i = (*hint as usize).min(n - 2);
+        while i > 0 && x <= self.xs[i] {
+            i -= 1;
+        }
+        while i + 2 < n && x > self.xs[i + 1] {
+            i += 1;
+        }
+        *hint = i as u32;
+        self.ys[i] + self.ks[i] * (x - self.xs[i])
+    }
+
     /// Slope of the segment used at x.
     pub fn slope(&self, x: f64) -> f64 {
         self.ks[self.segment(x)]
@@ -257,6 +274,29 @@ mod tests {
         assert_eq!(c.eval(-1.0), -2.0);
         assert_eq!(c.integral(0.0, 2.0), 1.0 + 2.0);
         assert_eq!(c.integral(2.0, 0.0), -3.0);
+    }
+
+    #[test]
+    fn a_lookup_from_any_hint_finds_the_segment_a_scan_finds() {
+        // Breakpoints, points between them and beyond both ends, from every hint (one past
+        // the last segment too): the same segment, so the same force to the bit.
+        let c = Curve::new([
+            (0.0, 0.0),
+            (0.06, 1e6),
+            (0.061, 1.5e6),
+            (0.56, 1.5e6),
+            (0.64, 5e6),
+        ])
+        .unwrap();
+        let mut xs = c.xs().to_vec();
+        xs.extend([-0.1, 0.03, 0.0605, 0.3, 0.6, 0.9]);
+        for x in xs {
+            for start in 0..6 {
+                let mut hint = start;
+                assert_eq!(c.eval_near(x, &mut hint).to_bits(), c.eval(x).to_bits());
+                assert_eq!(hint as usize, c.segment(x), "x = {x}, from {start}");
+            }
+        }
     }
 
     #[test]

@@ -45,6 +45,9 @@ pub struct AxialHistory {
     pub max_stage: u8,
     /// The element has failed and carries nothing.
     pub failed: bool,
+    /// The segment of its curve the law used last: where the next lookup starts (a
+    /// hint for speed, no physics).
+    pub segment: u32,
 }
 
 /// Any law acting along one axis (a coupler, a crush zone, a spring, a stop).

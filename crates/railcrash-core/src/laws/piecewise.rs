@@ -444,7 +444,7 @@ impl PiecewiseLinear {
     #[inline(always)]
     fn spring(&self, h: &mut AxialHistory, d: f64) -> f64 {
         let f = match &self.rule {
-            Rule::Elastic => self.curve.eval(d),
+            Rule::Elastic => self.curve.eval_near(d, &mut h.segment),
             Rule::Quadratic { offset, .. } => {
                 if d >= h.max_deflection {
                     // The permanent set is offset × dmax, or more where a parabola that wide
@@ -477,17 +477,19 @@ impl PiecewiseLinear {
                 let (x0, f0) = Bounds::origin(h.deflection, h.force, h.set);
                 let trial = f0 + stiffness * (d - x0);
                 h.max_deflection = h.max_deflection.max(d);
-                let f = trial.max(-tension).min(self.compression.eval(d));
+                let f = trial
+                    .max(-tension)
+                    .min(self.compression.eval_near(d, &mut h.segment));
                 h.set = hysteresis::set_after(*stiffness, h.deflection, h.force, h.set, f);
                 f
             }
             Rule::FromPeak { stiffness, .. } => {
                 // B1's rule: the memory moves first, so a new largest deflection is on the
-                // curve and anything below it on the line from there.
+                // curve and anything below it on the line from there. (Its set, the line's
+                // zero, is derived where it is needed, not kept: a division a step.)
                 if d >= h.max_deflection {
                     h.max_deflection = d;
-                    h.peak_force = self.compression.eval(d);
-                    h.set = h.max_deflection - h.peak_force / stiffness;
+                    h.peak_force = self.compression.eval_near(d, &mut h.segment);
                 }
                 (h.peak_force - stiffness * (h.max_deflection - d)).max(0.0)
             }
