@@ -5,8 +5,9 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::error::{Error, Result};
-use crate::events::Events;
-use crate::timestep::{check_sample, Clock, Recording};
+use crate::events::{EventKind, Events, Site};
+use crate::laws::AxialLaw;
+use crate::timestep::{crush_through, past_law_range, Clock, Recording};
 
 /// What an engine gives the driver. `State` is everything that changes during a run;
 /// `Reference` what the energy balance counts from.
@@ -61,7 +62,21 @@ pub(crate) fn run<E: Engine>(engine: &E, cancel: &AtomicBool) -> Result<Run<E>> 
         engine.check(&s, &mut events)?;
         let err = engine.record(&s, &reference, &mut recording.data, n, k);
         let (time, step) = E::time_and_step(&s);
-        check_sample(err, clock.energy_limit, time, step, clock.dt, cancel)?;
+        let at = At {
+            time,
+            step,
+            dt: clock.dt,
+        };
+        if err.abs() > clock.energy_limit {
+            return Err(at.diverged(
+                "the whole model",
+                "energy balance error (fraction of the initial energy)",
+                err,
+            ));
+        }
+        if cancel.load(Ordering::Relaxed) {
+            return Err(Error::Cancelled);
+        }
     }
     Ok(Run {
         recording,
@@ -69,4 +84,54 @@ pub(crate) fn run<E: Engine>(engine: &E, cancel: &AtomicBool) -> Result<Run<E>> 
         reference,
         events,
     })
+}
+
+/// Where a run is, for the error that stops it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct At {
+    pub time: f64,
+    pub step: u64,
+    pub dt: f64,
+}
+
+impl At {
+    pub fn diverged(self, element: &str, quantity: &str, value: f64) -> Error {
+        Error::Diverged {
+            time: self.time,
+            step: self.step,
+            dt: self.dt,
+            element: element.to_string(),
+            quantity: quantity.to_string(),
+            value,
+        }
+    }
+}
+
+/// The checks both engines make between samples. Every axial element (its name, law,
+/// deflection and event site) is warned of once past the range its law tabulates and stops
+/// the run once it has crushed through; then every body (its name and quantities) must be
+/// finite, the first that is not named.
+pub(crate) fn check<'a, const N: usize>(
+    at: At,
+    crush_allowance: f64,
+    elements: impl Iterator<Item = (&'a str, &'a AxialLaw, f64, Site)>,
+    bodies: impl Iterator<Item = (&'a str, [(&'static str, f64); N])>,
+    events: &mut Events,
+) -> Result<()> {
+    for (name, law, d, site) in elements {
+        if past_law_range(law, d) {
+            events.push_once(at.time, EventKind::PastLawRange, site);
+        }
+        if let Some(what) = crush_through(law, d, crush_allowance) {
+            return Err(at.diverged(name, &what, d));
+        }
+    }
+    for (name, quantities) in bodies {
+        for (q, v) in quantities {
+            if !v.is_finite() {
+                return Err(at.diverged(name, q, v));
+            }
+        }
+    }
+    Ok(())
 }

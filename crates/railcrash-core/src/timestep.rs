@@ -1,8 +1,6 @@
 //! What both engines share about time: the step they run with and the checks between
 //! samples.
 
-use std::sync::atomic::{AtomicBool, Ordering};
-
 use crate::error::{non_negative, positive, Error, Result};
 use crate::scenario::Scenario;
 
@@ -164,32 +162,6 @@ impl Clock {
     pub fn n_samples(&self) -> usize {
         (self.n_steps / self.sample_every) as usize + 1
     }
-}
-
-/// Between samples: stop on an energy balance past `limit` (a fraction of the initial
-/// energy) or a cancel request.
-pub fn check_sample(
-    err: f64,
-    limit: f64,
-    time: f64,
-    step: u64,
-    dt: f64,
-    cancel: &AtomicBool,
-) -> Result<()> {
-    if err.abs() > limit {
-        return Err(Error::Diverged {
-            time,
-            step,
-            dt,
-            element: "the whole model".into(),
-            quantity: "energy balance error (fraction of the initial energy)".into(),
-            value: err,
-        });
-    }
-    if cancel.load(Ordering::Relaxed) {
-        return Err(Error::Cancelled);
-    }
-    Ok(())
 }
 
 /// A block of channels: for each of `items` items the same quantities, item-major. Each

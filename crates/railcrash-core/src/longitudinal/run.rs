@@ -6,7 +6,7 @@
 
 use std::sync::atomic::AtomicBool;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 pub use crate::events::{Event, EventKind, Events, Site};
 use crate::laws::AxialHistory;
 use crate::timestep::{position_in, Block, ChannelList, Recording};
@@ -336,64 +336,20 @@ fn record(model: &Model, s: &State, e0: f64, buf: &mut [f64], n_samples: usize, 
         f64::NAN
     };
     let work = s.work();
+    let balance_ke = s.balance_kinetic_energy(model);
     let (err, err_whole) = if e0 > 0.0 {
-        (
-            (s.balance_kinetic_energy(model) + work - e0) / e0,
-            (ke + work - e0) / e0,
-        )
+        ((balance_ke + work - e0) / e0, (ke + work - e0) / e0)
     } else {
         (0.0, 0.0)
     };
     // In the order of ENERGY_TERMS.
-    let terms = [
-        ke,
-        stored,
-        work,
-        work - stored,
-        err,
-        s.balance_kinetic_energy(model),
-    ];
+    let terms = [ke, stored, work, work - stored, err, balance_ke];
     for (i, v) in terms.into_iter().enumerate() {
         put(ch.energy.at(i, 0), v);
     }
     // The guard against a blow-up watches the whole-step energy: the difference between
     // the two, dt²F²/(8m), grows with the forces of an unstable step.
     err.abs().max(err_whole.abs())
-}
-
-/// Check every node for a NaN or infinity; name the first bad one.
-fn check_finite(model: &Model, s: &State, events: &mut Events) -> Result<()> {
-    for (i, e) in model.elements.iter().enumerate() {
-        let d = s.element_deflection[i];
-        if crate::timestep::past_law_range(&e.law, d) {
-            events.push_once(s.time, EventKind::PastLawRange, Site::Element(i));
-        }
-        if let Some(what) = crate::timestep::crush_through(&e.law, d, model.clock.crush_allowance) {
-            return Err(Error::Diverged {
-                time: s.time,
-                step: s.step,
-                dt: model.clock.dt,
-                element: e.name.clone(),
-                quantity: what,
-                value: d,
-            });
-        }
-    }
-    for (i, n) in model.nodes.iter().enumerate() {
-        for (q, v) in [("velocity", s.v[i]), ("displacement", s.x[i])] {
-            if !v.is_finite() {
-                return Err(Error::Diverged {
-                    time: s.time,
-                    step: s.step,
-                    dt: model.clock.dt,
-                    element: n.name.clone(),
-                    quantity: q.to_string(),
-                    value: v,
-                });
-            }
-        }
-    }
-    Ok(())
 }
 
 impl crate::driver::Engine for Model {
@@ -416,7 +372,20 @@ impl crate::driver::Engine for Model {
         step(self, s, events);
     }
     fn check(&self, s: &State, events: &mut Events) -> Result<()> {
-        check_finite(self, s, events)
+        let at = crate::driver::At {
+            time: s.time,
+            step: s.step,
+            dt: self.clock.dt,
+        };
+        let elements = self.elements.iter().enumerate().map(|(i, e)| {
+            let d = s.element_deflection[i];
+            (e.name.as_str(), &e.law, d, Site::Element(i))
+        });
+        let nodes = self.nodes.iter().enumerate().map(|(i, n)| {
+            let q = [("velocity", s.v[i]), ("displacement", s.x[i])];
+            (n.name.as_str(), q)
+        });
+        crate::driver::check(at, self.clock.crush_allowance, elements, nodes, events)
     }
     fn record(&self, s: &State, e0: &f64, buf: &mut [f64], n: usize, k: usize) -> f64 {
         record(self, s, *e0, buf, n, k)

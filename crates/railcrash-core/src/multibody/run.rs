@@ -8,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 
 use nalgebra::UnitQuaternion;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 pub use crate::events::{Event, EventKind, Events, Site};
 use crate::laws::staged;
 use crate::timestep::{position_in, Block, ChannelList, Recording};
@@ -643,58 +643,6 @@ fn record(m: &Model, s: &State, r0: &Reference, buf: &mut [f64], ns: usize, k: u
     err
 }
 
-fn check_finite(m: &Model, s: &State, ev: &mut Events) -> Result<()> {
-    let allowance = m.clock.crush_allowance;
-    let through = m
-        .axials
-        .iter()
-        .zip(&s.axials)
-        .map(|(e, st)| (&e.name, &e.law, st.d))
-        .chain(
-            m.couplers
-                .iter()
-                .zip(&s.couplers)
-                .map(|(c, st)| (&c.name, &c.law, st.d)),
-        );
-    let sites = (0..m.axials.len())
-        .map(Site::Axial)
-        .chain((0..m.couplers.len()).map(Site::Coupler));
-    for ((name, law, d), site) in through.zip(sites) {
-        if crate::timestep::past_law_range(law, d) {
-            ev.push_once(s.time, EventKind::PastLawRange, site);
-        }
-        if let Some(what) = crate::timestep::crush_through(law, d, allowance) {
-            return Err(Error::Diverged {
-                time: s.time,
-                step: s.step,
-                dt: m.clock.dt,
-                element: name.clone(),
-                quantity: what,
-                value: d,
-            });
-        }
-    }
-    for (i, b) in m.bodies.iter().enumerate() {
-        for (q, v) in [
-            ("velocity", s.v[i].norm()),
-            ("position", s.x[i].norm()),
-            ("angular velocity", s.w[i].norm()),
-        ] {
-            if !v.is_finite() {
-                return Err(Error::Diverged {
-                    time: s.time,
-                    step: s.step,
-                    dt: m.clock.dt,
-                    element: b.name.clone(),
-                    quantity: q.to_string(),
-                    value: v,
-                });
-            }
-        }
-    }
-    Ok(())
-}
-
 #[derive(Clone, Debug)]
 pub struct Output {
     pub recording: Recording,
@@ -741,7 +689,25 @@ impl crate::driver::Engine for Model {
         step(self, s, ev);
     }
     fn check(&self, s: &State, ev: &mut Events) -> Result<()> {
-        check_finite(self, s, ev)
+        let at = crate::driver::At {
+            time: s.time,
+            step: s.step,
+            dt: self.clock.dt,
+        };
+        let axials = self.axials.iter().zip(&s.axials).enumerate();
+        let couplers = self.couplers.iter().zip(&s.couplers).enumerate();
+        let elements = axials
+            .map(|(i, (e, st))| (e.name.as_str(), &e.law, st.d, Site::Axial(i)))
+            .chain(couplers.map(|(i, (c, st))| (c.name.as_str(), &c.law, st.d, Site::Coupler(i))));
+        let bodies = self.bodies.iter().enumerate().map(|(i, b)| {
+            let q = [
+                ("velocity", s.v[i].norm()),
+                ("position", s.x[i].norm()),
+                ("angular velocity", s.w[i].norm()),
+            ];
+            (b.name.as_str(), q)
+        });
+        crate::driver::check(at, self.clock.crush_allowance, elements, bodies, ev)
     }
     fn record(&self, s: &State, r0: &Reference, buf: &mut [f64], n: usize, k: usize) -> f64 {
         let err = record(self, s, r0, buf, n, k);
