@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{non_negative, Error, Result};
+use crate::error::{non_negative, positive, Error, Result};
 use crate::laws::{AxialLaw, BucklingModel, Hinge};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -350,6 +350,106 @@ pub struct Vehicle {
     pub face_friction: f64,
     /// Tangential stiffness of face friction before it slips, N/m.
     pub face_shear_stiffness: f64,
+}
+
+impl Vehicle {
+    /// Every number of the vehicle within the range the schema documents, checked once
+    /// for the whole model (an override from a sweep can set any of them): the builders
+    /// then read the values as they are.
+    pub fn check(&self) -> Result<()> {
+        let (p, s, w, e) = (
+            &self.primary,
+            &self.secondary,
+            &self.wheel_rail,
+            &self.car_end,
+        );
+        let (b, ws) = (&self.bogie, &self.wheelset);
+        let above_zero = [
+            ("body_ixx", self.body_ixx),
+            ("body_iyy", self.body_iyy),
+            ("body_izz", self.body_izz),
+            ("car_length", self.car_length),
+            ("bogie_spacing", self.bogie_spacing),
+            ("wheelbase", self.wheelbase),
+            ("body_cog_height", self.body_cog_height),
+            ("bogie_cog_height", self.bogie_cog_height),
+            ("coupler_height", self.coupler_height),
+            ("air_spring_height", self.air_spring_height),
+            ("primary_half_spacing", self.primary_half_spacing),
+            ("air_spring_half_spacing", self.air_spring_half_spacing),
+            ("yaw_damper_half_spacing", self.yaw_damper_half_spacing),
+            ("primary.kz", p.kz),
+            ("secondary.kz", s.kz),
+            ("wheel_rail.wheel_radius", w.wheel_radius),
+            ("wheel_rail.gauge", w.gauge),
+            ("wheel_rail.contact_half_spacing", w.contact_half_spacing),
+            ("wheel_rail.flange_height", w.flange_height),
+            ("wheel_rail.flange_angle", w.flange_angle),
+            ("wheel_rail.normal_stiffness", w.normal_stiffness),
+            ("wheel_rail.slip_velocity", w.slip_velocity),
+            (
+                "wheel_rail.flange_shear_stiffness",
+                w.flange_shear_stiffness,
+            ),
+            ("wheel_rail.rail_head_width", w.rail_head_width),
+            ("wheel_rail.rail_height", w.rail_height),
+            ("wheel_rail.rail_flank_slope", w.rail_flank_slope),
+            ("car_end.half_spacing", e.half_spacing),
+            ("car_end.base_mass", e.base_mass),
+            ("car_end.base_inertia", e.base_inertia),
+            ("car_end.vertical_stiffness", e.vertical_stiffness),
+            ("car_end.rotational_stiffness", e.rotational_stiffness),
+            ("car_end.face_half_width", e.face_half_width),
+            ("face_shear_stiffness", self.face_shear_stiffness),
+            ("bogie.mass", b.mass),
+            ("bogie.ixx", b.ixx),
+            ("bogie.iyy", b.iyy),
+            ("bogie.izz", b.izz),
+            ("wheelset.mass", ws.mass),
+            ("wheelset.ixx", ws.ixx),
+            ("wheelset.iyy", ws.iyy),
+            ("wheelset.izz", ws.izz),
+        ];
+        let at_least_zero = [
+            ("primary.kx", p.kx),
+            ("primary.ky", p.ky),
+            ("primary.cz", p.cz),
+            ("secondary.kx", s.kx),
+            ("secondary.ky", s.ky),
+            ("secondary.cy", s.cy),
+            ("secondary.cz", s.cz),
+            ("secondary.yaw_damping", s.yaw_damping),
+            ("secondary.traction_stiffness", s.traction_stiffness),
+            ("wheel_rail.flange_clearance", w.flange_clearance),
+            ("wheel_rail.normal_damping", w.normal_damping),
+            ("wheel_rail.friction", w.friction),
+            ("wheel_rail.flange_offset", w.flange_offset),
+            ("wheel_rail.flange_drop", w.flange_drop),
+            ("wheel_rail.nadal_time", w.nadal_time),
+            ("wheel_rail.sleeper_friction", w.sleeper_friction),
+            ("car_end.lateral_stiffness", e.lateral_stiffness),
+            ("car_end.lateral_pivot", e.lateral_pivot),
+            ("car_end.damping", e.damping),
+            ("car_end.rotational_damping", e.rotational_damping),
+            ("car_end.tension_strength", e.tension_strength),
+            ("face_friction", self.face_friction),
+        ];
+        let at = |r: Result<f64>| r.map_err(|e| e.at("vehicle"));
+        for (field, v) in above_zero {
+            at(positive(field, v))?;
+        }
+        for (field, v) in at_least_zero {
+            at(non_negative(field, v))?;
+        }
+        if w.flange_angle >= std::f64::consts::FRAC_PI_2 {
+            return Err(Error::invalid(
+                "vehicle.wheel_rail.flange_angle",
+                w.flange_angle,
+                "an angle below π/2 rad",
+            ));
+        }
+        Ok(())
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

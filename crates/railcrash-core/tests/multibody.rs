@@ -804,3 +804,47 @@ mod linearised {
         assert!((p / expected - 1.0).abs() < 0.02, "{p} against {expected}");
     }
 }
+
+/// Every number of the vehicle (outside its laws, which check themselves) is checked once,
+/// whichever builder reads it: a negative value of any one of them is refused, naming it.
+#[test]
+fn every_vehicle_number_out_of_range_is_refused_by_name() {
+    use railcrash_core::scenario::Scenario;
+    use serde_json::Value;
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/benches/fixtures/reference-3d.json"
+    );
+    let base: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let mut leaves = vec![];
+    fn walk(v: &Value, at: String, out: &mut Vec<String>) {
+        match v {
+            Value::Object(m) => {
+                for (k, x) in m {
+                    // Laws validate themselves as they are read.
+                    if !(k.ends_with("_stop") || k.ends_with("_hinge")) {
+                        walk(x, format!("{at}.{k}"), out);
+                    }
+                }
+            }
+            Value::Number(_) => out.push(at),
+            _ => {}
+        }
+    }
+    walk(&base["vehicle"], "vehicle".into(), &mut leaves);
+    assert!(leaves.len() > 50, "{leaves:?}");
+    for leaf in leaves {
+        let mut tree = base.clone();
+        let mut node = &mut tree;
+        for part in leaf.split('.') {
+            node = node.get_mut(part).unwrap();
+        }
+        *node = Value::from(-1.0);
+        let s: Scenario = serde_json::from_value(tree).unwrap();
+        let err = railcrash_core::multibody::Model::build(&s).expect_err(&leaf);
+        match err {
+            railcrash_core::Error::InvalidParameter { field, .. } => assert_eq!(field, leaf),
+            other => panic!("{leaf}: {other:?}"),
+        }
+    }
+}

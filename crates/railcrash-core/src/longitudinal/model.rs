@@ -398,7 +398,8 @@ impl Model {
             base_mass: s.vehicle.car_end.base_mass,
             end_tension: s.vehicle.car_end.tension_strength,
         };
-        positive("vehicle.car_end.base_mass", b.base_mass)?;
+        // The vehicle as a whole (the 1D model reads its car ends' base mass and strength).
+        s.vehicle.check()?;
         let train_front = b.train(&s.train, "train", "", 0, speed, Facing::Forward)?;
         let has_front = !s.train.front.is_empty();
         let fixed =

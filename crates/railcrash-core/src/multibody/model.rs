@@ -145,15 +145,8 @@ struct Builder<'a> {
     wheelsets: Vec<WheelsetInfo>,
 }
 
-fn inertia(path: &str, i: &spec::Inertia) -> Result<(f64, V3)> {
-    Ok((
-        positive(&format!("{path}.mass"), i.mass)?,
-        V3::new(
-            positive(&format!("{path}.ixx"), i.ixx)?,
-            positive(&format!("{path}.iyy"), i.iyy)?,
-            positive(&format!("{path}.izz"), i.izz)?,
-        ),
-    ))
+fn inertia(i: &spec::Inertia) -> (f64, V3) {
+    (i.mass, V3::new(i.ixx, i.iyy, i.izz))
 }
 
 impl Builder<'_> {
@@ -417,11 +410,10 @@ impl Builder<'_> {
     ) -> Result<()> {
         let veh = self.veh;
         let g = GRAVITY;
-        let (mb, _) = inertia("vehicle.bogie", &veh.bogie)?;
-        let (mw, _) = inertia("vehicle.wheelset", &veh.wheelset)?;
+        let (mb, mw) = (veh.bogie.mass, veh.wheelset.mass);
         let end = &veh.car_end;
         let base_mass = [
-            positive("vehicle.car_end.base_mass", end.base_mass)? + 0.5 * coupler_masses[0],
+            end.base_mass + 0.5 * coupler_masses[0],
             end.base_mass + 0.5 * coupler_masses[1],
         ];
         let body_mass = c.mass - 2.0 * mb - 4.0 * mw - 2.0 * end.base_mass;
@@ -435,12 +427,8 @@ impl Builder<'_> {
                 ),
             ));
         }
-        let body_i = V3::new(
-            positive("vehicle.body_ixx", veh.body_ixx)?,
-            positive("vehicle.body_iyy", veh.body_iyy)?,
-            positive("vehicle.body_izz", veh.body_izz)?,
-        );
-        let zc = positive("vehicle.coupler_height", veh.coupler_height)?;
+        let body_i = V3::new(veh.body_ixx, veh.body_iyy, veh.body_izz);
+        let zc = veh.coupler_height;
         let vel = V3::new(v, 0.0, 0.0);
 
         // Static loads: the body and its bases hang on the two bogies' air springs (the
@@ -492,13 +480,13 @@ impl Builder<'_> {
     ) -> Result<CarEnds> {
         let end = &self.veh.car_end;
         let g = GRAVITY;
-        let hs = positive("vehicle.car_end.half_spacing", end.half_spacing)?;
+        let hs = end.half_spacing;
         let mut bases = [0; 2];
         let mut crush = [0; 4];
         let mut ties = [0; 2];
         for (je, (sigma, what)) in [(1.0, "front"), (-1.0, "rear")].into_iter().enumerate() {
             let at = V3::new(xc + sigma * base_offsets[je], 0.0, zc);
-            let bi = positive("vehicle.car_end.base_inertia", end.base_inertia)?;
+            let bi = end.base_inertia;
             let base = self.body(
                 format!("{}.{what}_base", c.name),
                 base_mass[je],
@@ -508,10 +496,7 @@ impl Builder<'_> {
                 vel,
             );
             bases[je] = base;
-            let kr = positive(
-                "vehicle.car_end.rotational_stiffness",
-                end.rotational_stiffness,
-            )?;
+            let kr = end.rotational_stiffness;
             let cr = end.rotational_damping;
             ties[je] = self.bushing(
                 format!("{}.{what}.underframe", c.name),
@@ -525,7 +510,7 @@ impl Builder<'_> {
             // The underframe holds the base laterally where its end stops bending, a
             // distance inward: when one side crushes more, the base turns about that
             // point and its hinge swings toward the weaker side.
-            let pivot = non_negative("vehicle.car_end.lateral_pivot", end.lateral_pivot)?;
+            let pivot = end.lateral_pivot;
             self.bushing(
                 format!("{}.{what}.underframe_lateral", c.name),
                 body,
@@ -595,11 +580,10 @@ impl Builder<'_> {
     ) -> Result<([usize; 2], [usize; 4])> {
         let veh = self.veh;
         let g = GRAVITY;
-        let (mb, ib) = inertia("vehicle.bogie", &veh.bogie)?;
-        let (mw, iw) = inertia("vehicle.wheelset", &veh.wheelset)?;
+        let (mb, ib) = inertia(&veh.bogie);
+        let (mw, iw) = inertia(&veh.wheelset);
         let wr = &veh.wheel_rail;
-        let r = positive("vehicle.wheel_rail.wheel_radius", wr.wheel_radius)?;
-        let kn = positive("vehicle.wheel_rail.normal_stiffness", wr.normal_stiffness)?;
+        let (r, kn) = (wr.wheel_radius, wr.normal_stiffness);
         let mut bogies = [0; 2];
         let mut wheelsets = [0; 4];
         let p = &veh.primary;
@@ -648,7 +632,7 @@ impl Builder<'_> {
                         format!("{wname}.{}", if side > 0.0 { "L" } else { "R" }),
                         ws,
                         side,
-                    )?;
+                    );
                 }
                 self.wheelsets.push(WheelsetInfo {
                     name: wname,
@@ -735,7 +719,7 @@ impl Builder<'_> {
     /// car centred at x = 0; returns the index of its first car in `cars`.
     fn train(&mut self, t: &spec::Train, path: &str, prefix: &str, speed: f64) -> Result<usize> {
         let veh = self.veh;
-        let car_length = positive("vehicle.car_length", veh.car_length)?;
+        let car_length = veh.car_length;
         t.check(path)?;
         let first = self.cars.len();
         let n = t.cars.len();
@@ -820,10 +804,7 @@ impl Builder<'_> {
                 let gap = non_negative(&format!("{p}.end_gap"), itf.end_gap)?;
                 let half_width = match itf.end_half_width {
                     Some(w) => positive(&format!("{p}.end_half_width"), w)?,
-                    None => positive(
-                        "vehicle.car_end.face_half_width",
-                        veh.car_end.face_half_width,
-                    )?,
+                    None => veh.car_end.face_half_width,
                 };
                 // The end faces meet over their width: half the law at each edge, so ends
                 // that meet at an angle carry a yaw moment.
@@ -857,50 +838,35 @@ impl Builder<'_> {
         Ok(first)
     }
 
-    fn wheel(&mut self, name: String, body: usize, side: f64) -> Result<usize> {
+    fn wheel(&mut self, name: String, body: usize, side: f64) -> usize {
         let wr = &self.veh.wheel_rail;
-        let p = "vehicle.wheel_rail";
-        let delta = positive(&format!("{p}.flange_angle"), wr.flange_angle)?;
-        if delta >= std::f64::consts::FRAC_PI_2 {
-            return Err(Error::invalid(
-                format!("{p}.flange_angle"),
-                delta,
-                "an angle below π/2 rad",
-            ));
-        }
-        let mu = non_negative(&format!("{p}.friction"), wr.friction)?;
+        let (delta, mu) = (wr.flange_angle, wr.friction);
         self.wheels.push(Wheel {
             name,
             body,
             side,
             radius: wr.wheel_radius,
-            half_spacing: positive(
-                &format!("{p}.contact_half_spacing"),
-                wr.contact_half_spacing,
-            )?,
-            flange_height: positive(&format!("{p}.flange_height"), wr.flange_height)?,
+            half_spacing: wr.contact_half_spacing,
+            flange_height: wr.flange_height,
             sin_flange: delta.sin(),
             cos_flange: delta.cos(),
-            clearance: non_negative(&format!("{p}.flange_clearance"), wr.flange_clearance)?,
+            clearance: wr.flange_clearance,
             stiffness: wr.normal_stiffness,
-            damping: non_negative(&format!("{p}.normal_damping"), wr.normal_damping)?,
+            damping: wr.normal_damping,
             friction: mu,
-            slip_velocity: positive(&format!("{p}.slip_velocity"), wr.slip_velocity)?,
-            flange_offset: non_negative(&format!("{p}.flange_offset"), wr.flange_offset)?,
-            flange_drop: non_negative(&format!("{p}.flange_drop"), wr.flange_drop)?,
-            flange_shear_stiffness: positive(
-                &format!("{p}.flange_shear_stiffness"),
-                wr.flange_shear_stiffness,
-            )?,
+            slip_velocity: wr.slip_velocity,
+            flange_offset: wr.flange_offset,
+            flange_drop: wr.flange_drop,
+            flange_shear_stiffness: wr.flange_shear_stiffness,
             mass: 0.5 * self.bodies[body].mass,
             nadal_limit: (delta.tan() - mu) / (1.0 + mu * delta.tan()),
-            nadal_time: non_negative(&format!("{p}.nadal_time"), wr.nadal_time)?,
-            rail_head_width: positive(&format!("{p}.rail_head_width"), wr.rail_head_width)?,
-            rail_height: positive(&format!("{p}.rail_height"), wr.rail_height)?,
-            rail_flank_slope: positive(&format!("{p}.rail_flank_slope"), wr.rail_flank_slope)?,
-            sleeper_friction: non_negative(&format!("{p}.sleeper_friction"), wr.sleeper_friction)?,
+            nadal_time: wr.nadal_time,
+            rail_head_width: wr.rail_head_width,
+            rail_height: wr.rail_height,
+            rail_flank_slope: wr.rail_flank_slope,
+            sleeper_friction: wr.sleeper_friction,
         });
-        Ok(self.wheels.len() - 1)
+        self.wheels.len() - 1
     }
 
     /// Devices acting along x between body `a` (ahead, at `at_a`) and body `b` (behind);
@@ -941,6 +907,7 @@ impl Builder<'_> {
 impl Model {
     pub fn build(s: &Scenario) -> Result<Model> {
         let veh = &s.vehicle;
+        veh.check()?;
         let speed = non_negative("speed", s.speed)?;
         let t = &s.train;
         let mut b = Builder {
