@@ -287,6 +287,9 @@ pub struct Axial {
     pub friction: f64,
     /// N/m
     pub shear_stiffness: f64,
+    /// The law carries nothing and remembers nothing while open and untouched
+    /// (`AxialLaw::idle_when_open`): a stop or a contact with its gap open is not asked.
+    pub idle_when_open: bool,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -302,11 +305,23 @@ pub struct AxialState {
 impl Axial {
     #[inline]
     pub fn apply(&self, k: &Kinematics, dt: f64, s: &mut AxialState, out: &mut Loads) {
-        let (pa, va) = k.point(self.a, &self.pa);
-        let (pb, vb) = k.point(self.b, &self.pb);
+        // `Kinematics::point`, the velocities left until they are needed.
+        let (arm_a, arm_b) = (k.r[self.a] * self.pa, k.r[self.b] * self.pb);
+        let (pa, pb) = (k.x[self.a] + arm_a, k.x[self.b] + arm_b);
         let e = k.r[self.a].column(self.axis).into_owned();
-        let rel_v = vb - va;
         let d = self.sign * ((pb - pa).dot(&e) - self.s0) - self.gap;
+        if self.idle_when_open && d <= 0.0 && s.h.max_deflection <= 0.0 && s.h.force == 0.0 {
+            // Still open and untouched: what the law would answer (nothing, and no
+            // friction without a normal force), without asking it or loading the bodies.
+            s.h.deflection = d;
+            s.work += 0.5 * s.f * (d - s.d);
+            s.d = d;
+            s.f = 0.0;
+            return;
+        }
+        let va = k.v[self.a] + k.w[self.a].cross(&arm_a);
+        let vb = k.v[self.b] + k.w[self.b].cross(&arm_b);
+        let rel_v = vb - va;
         let rate = self.sign * rel_v.dot(&e);
         let f = self.scale * self.law.update(&mut s.h, d, rate);
         let mut on_b = -self.sign * f * e;

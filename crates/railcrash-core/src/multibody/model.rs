@@ -375,6 +375,7 @@ impl Builder<'_> {
             friction,
         } = spec;
         let s0 = (at_b - at_a)[axis];
+        let idle_when_open = law.idle_when_open();
         self.axials.push(Axial {
             name,
             kind,
@@ -394,6 +395,7 @@ impl Builder<'_> {
             } else {
                 0.0
             },
+            idle_when_open,
         });
         self.axials.len() - 1
     }
