@@ -334,3 +334,19 @@ def test_a_law_s_own_check_crosses_the_seam_as_data_not_text():
     (problem,) = e.value.errors
     assert problem["field"] == "law.buckling_force" and problem["value"] == "1000000"
     assert problem["expected"] == "at least tube_force = 1500000 N"
+
+
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        ({"vehicle.car_end.outer_coupler_length": 30.0}, "vehicle.car_end.outer_coupler_length"),
+        ({"train.interfaces[2].coupler.length": 30.0}, "train.interfaces[2].coupler.length"),
+    ],
+)
+def test_a_coupler_longer_than_a_car_names_the_length_that_is(change, field):
+    """The mounting bases sit half a coupler inside the car ends: a length past the car's
+    is refused by the one field that sets it, an interface's or the train ends'."""
+    c = railcrash.compile(railcrash.presets.get("reference-3d"))
+    with pytest.raises(railcrash.ScenarioError) as e:
+        c.run(change)
+    assert e.value.errors[0]["field"] == field

@@ -196,6 +196,12 @@ class CarEnd(Frozen):
         description="lateral half-spacing at which neighbouring car bodies' end faces meet, m: the end frame's "
         "corner posts of a 2.9–3.1 m wide EMU body (estimate; an interface's end_half_width overrides it)",
     )
+    outer_coupler_length: float = Field(
+        2.0,
+        gt=0,
+        description="at a train's two outer ends, where no coupler joins the mounting base, the base sits where a "
+        "coupler this long would put it (the front devices act on it), m (estimate: the default coupler length)",
+    )
 
 
 JOINT_STIFFNESS = 1.0e6

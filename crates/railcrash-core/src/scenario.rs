@@ -400,6 +400,7 @@ impl Vehicle {
             ("car_end.vertical_stiffness", e.vertical_stiffness),
             ("car_end.rotational_stiffness", e.rotational_stiffness),
             ("car_end.face_half_width", e.face_half_width),
+            ("car_end.outer_coupler_length", e.outer_coupler_length),
             ("face_shear_stiffness", self.face_shear_stiffness),
             ("bogie.mass", b.mass),
             ("bogie.ixx", b.ixx),
@@ -540,6 +541,9 @@ pub struct CarEnd {
     pub tension_strength: f64,
     /// Lateral half-spacing at which neighbouring car bodies' end faces meet, m.
     pub face_half_width: f64,
+    /// At a train's two outer ends, where no coupler joins the mounting base, the base
+    /// sits where a coupler this long would put it, m.
+    pub outer_coupler_length: f64,
 }
 
 /// A car set off laterally and yawed at the start: the whole car, or its body only.

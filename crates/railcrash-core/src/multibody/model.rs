@@ -725,7 +725,7 @@ impl Builder<'_> {
         t.check(path)?;
         let first = self.cars.len();
         let n = t.cars.len();
-        let default_len = 2.0;
+        let outer_len = veh.car_end.outer_coupler_length;
         let lengths: Vec<f64> = t
             .interfaces
             .iter()
@@ -741,14 +741,24 @@ impl Builder<'_> {
             let mut named = c.clone();
             named.name = format!("{prefix}{}", c.name);
             positive(&format!("{path}.cars[{i}].mass"), c.mass)?;
-            let front_len = if i == 0 { default_len } else { lengths[i - 1] };
-            let rear_len = if i + 1 == n { default_len } else { lengths[i] };
-            if front_len >= car_length || rear_len >= car_length {
-                return Err(Error::invalid(
-                    format!("{path}.interfaces[{}].coupler.length", i.saturating_sub(1)),
-                    front_len.max(rear_len),
-                    format!("less than vehicle.car_length = {car_length} m"),
-                ));
+            let front_len = if i == 0 { outer_len } else { lengths[i - 1] };
+            let rear_len = if i + 1 == n { outer_len } else { lengths[i] };
+            // The coupler ahead of the car and the one behind it (None: an outer end).
+            for (len, itf) in [
+                (front_len, i.checked_sub(1)),
+                (rear_len, (i + 1 < n).then_some(i)),
+            ] {
+                if len >= car_length {
+                    let field = match itf {
+                        Some(j) => format!("{path}.interfaces[{j}].coupler.length"),
+                        None => "vehicle.car_end.outer_coupler_length".to_string(),
+                    };
+                    return Err(Error::invalid(
+                        field,
+                        len,
+                        format!("less than vehicle.car_length = {car_length} m"),
+                    ));
+                }
             }
             let masses = [
                 if i == 0 {
