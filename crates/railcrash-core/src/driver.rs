@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use crate::error::{Error, Result};
 use crate::events::{EventKind, Events, Site};
 use crate::laws::AxialLaw;
-use crate::timestep::{crush_through, past_law_range, Clock, Recording};
+use crate::timestep::{crush_through, past_law_range, ChannelList, Clock, Recording};
 
 /// What an engine gives the driver. `State` is everything that changes during a run;
 /// `Reference` what the energy balance counts from.
@@ -15,7 +15,8 @@ pub(crate) trait Engine {
     type State;
     type Reference;
     fn clock(&self) -> &Clock;
-    fn channel_names(&self) -> Vec<String>;
+    /// The recording's channels, declared once (each engine's `run::Channels`).
+    fn channel_list(&self) -> &ChannelList;
     /// The state at t = 0, its first forces evaluated, and the balance's reference.
     fn start(&self, events: &mut Events) -> (Self::State, Self::Reference);
     fn step(&self, s: &mut Self::State, events: &mut Events);
@@ -48,7 +49,7 @@ pub(crate) struct Run<E: Engine> {
 pub(crate) fn run<E: Engine>(engine: &E, cancel: &AtomicBool) -> Result<Run<E>> {
     let clock = engine.clock();
     let n = clock.n_samples();
-    let mut recording = Recording::new(engine.channel_names(), clock)?;
+    let mut recording = Recording::new(engine.channel_list().names.clone(), clock)?;
     let mut events = Events::new();
     let (mut s, reference) = engine.start(&mut events);
     engine.record(&s, &reference, &mut recording.data, n, 0);

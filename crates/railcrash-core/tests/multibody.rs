@@ -672,6 +672,7 @@ mod linearised {
                 crush_allowance: 1.0,
                 max_element_steps: 1e12,
             },
+            element_steps: 0.0,
             channels: Default::default(),
         }
     }

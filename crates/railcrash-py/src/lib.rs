@@ -36,6 +36,25 @@ pub(crate) fn put_recording(py: Python<'_>, d: &Bound<'_, PyDict>, rec: Recordin
     Ok(())
 }
 
+/// A built model's step, its limit and its size into `d` (s, -, element-steps, s).
+pub(crate) fn put_clock(
+    d: &Bound<'_, PyDict>,
+    clock: &railcrash_core::timestep::Clock,
+    element_steps: f64,
+    seconds_per_element_step: f64,
+) -> PyResult<()> {
+    d.set_item("dt", clock.dt)?;
+    d.set_item("dt_critical", clock.dt_critical)?;
+    d.set_item("dt_limited_by", &clock.dt_limited_by)?;
+    d.set_item("n_steps", clock.n_steps)?;
+    d.set_item("element_steps", element_steps)?;
+    d.set_item(
+        "estimated_seconds",
+        element_steps * seconds_per_element_step,
+    )?;
+    Ok(())
+}
+
 /// A law evaluated pointwise over a float64 array called `name`.
 fn map_array<'py>(
     py: Python<'py>,
@@ -270,15 +289,11 @@ fn longitudinal_model<'py>(
 
 fn model_dict<'py>(py: Python<'py>, m: &longitudinal::Model) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("dt", m.clock.dt)?;
-    d.set_item("dt_critical", m.clock.dt_critical)?;
-    d.set_item("dt_limited_by", &m.clock.dt_limited_by)?;
-    d.set_item("n_steps", m.clock.n_steps)?;
-    let size = m.clock.n_steps as f64 * (m.nodes.len() + m.elements.len()) as f64;
-    d.set_item("element_steps", size)?;
-    d.set_item(
-        "estimated_seconds",
-        size * longitudinal::model::SECONDS_PER_ELEMENT_STEP,
+    put_clock(
+        &d,
+        &m.clock,
+        m.element_steps,
+        longitudinal::model::SECONDS_PER_ELEMENT_STEP,
     )?;
     let nodes = PyList::empty(py);
     for n in &m.nodes {

@@ -15,17 +15,11 @@ fn build(scenario: &Bound<'_, PyAny>) -> PyResult<Model> {
 fn model_dict<'py>(py: Python<'py>, m: &Model) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("model", "multibody")?;
-    d.set_item("dt", m.clock.dt)?;
-    d.set_item("dt_critical", m.clock.dt_critical)?;
-    d.set_item("dt_limited_by", &m.clock.dt_limited_by)?;
-    d.set_item("n_steps", m.clock.n_steps)?;
-    let parts =
-        m.bodies.len() + m.bushings.len() + m.axials.len() + m.couplers.len() + m.wheels.len();
-    let size = m.clock.n_steps as f64 * parts as f64;
-    d.set_item("element_steps", size)?;
-    d.set_item(
-        "estimated_seconds",
-        size * railcrash_core::multibody::model::SECONDS_PER_ELEMENT_STEP,
+    crate::put_clock(
+        &d,
+        &m.clock,
+        m.element_steps,
+        railcrash_core::multibody::model::SECONDS_PER_ELEMENT_STEP,
     )?;
     let bodies = PyList::empty(py);
     for (i, b) in m.bodies.iter().enumerate() {

@@ -88,6 +88,8 @@ pub struct Model {
     /// The summary's acceptance limits.
     pub acceptance: super::spec::Acceptance,
     pub clock: Clock,
+    /// The run's size, steps × (nodes + elements): what it costs.
+    pub element_steps: f64,
     /// The recording's channels, declared once (`run::Channels`), made on first use.
     pub channels: std::sync::OnceLock<super::run::Channels>,
 }
@@ -503,7 +505,8 @@ impl Model {
         }
         let (dt_crit, limiter) = stable_time_step(&b.nodes, &b.elements, &b.brakes);
         let clock = Clock::new(s, dt_crit, limiter)?;
-        clock.check_size(b.nodes.len() + b.elements.len(), SECONDS_PER_ELEMENT_STEP)?;
+        let element_steps =
+            clock.check_size(b.nodes.len() + b.elements.len(), SECONDS_PER_ELEMENT_STEP)?;
         Ok(Model {
             name: s.name.clone(),
             nodes: b.nodes,
@@ -512,6 +515,7 @@ impl Model {
             cars: b.cars,
             acceptance: s.acceptance.clone(),
             clock,
+            element_steps,
             channels: Default::default(),
         })
     }

@@ -281,12 +281,6 @@ impl Model {
     }
 }
 
-/// Channel names: time, per-element force and deflection, per-node displacement and
-/// velocity, and the energy terms (`Channels`).
-pub fn channel_names(model: &Model) -> Vec<String> {
-    model.channels().list.names.clone()
-}
-
 /// The outcome of a run.
 #[derive(Clone, Debug)]
 pub struct Output {
@@ -359,8 +353,8 @@ impl crate::driver::Engine for Model {
     fn clock(&self) -> &crate::timestep::Clock {
         &self.clock
     }
-    fn channel_names(&self) -> Vec<String> {
-        channel_names(self)
+    fn channel_list(&self) -> &ChannelList {
+        &self.channels().list
     }
     fn start(&self, events: &mut Events) -> (State, f64) {
         let mut s = State::new(self);

@@ -64,6 +64,8 @@ pub struct Model {
     /// The summary's acceptance limits.
     pub acceptance: spec::Acceptance,
     pub clock: Clock,
+    /// The run's size, steps × (bodies + force elements): what it costs.
+    pub element_steps: f64,
     /// The recording's channels, declared once (`run::Channels`), made on first use.
     pub channels: std::sync::OnceLock<super::run::Channels>,
 }
@@ -1036,7 +1038,7 @@ impl Model {
         let clock = Clock::new(s, dt_crit, limiter)?;
         let parts =
             b.bodies.len() + b.bushings.len() + b.axials.len() + b.couplers.len() + b.wheels.len();
-        clock.check_size(parts, SECONDS_PER_ELEMENT_STEP)?;
+        let element_steps = clock.check_size(parts, SECONDS_PER_ELEMENT_STEP)?;
         Ok(Model {
             name: s.name.clone(),
             bodies: b.bodies,
@@ -1055,6 +1057,7 @@ impl Model {
             criteria: s.criteria.clone(),
             acceptance: s.acceptance.clone(),
             clock,
+            element_steps,
             channels: Default::default(),
         })
     }

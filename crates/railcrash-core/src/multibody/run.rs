@@ -513,11 +513,6 @@ impl Model {
     }
 }
 
-/// The channel names (`Channels`).
-pub fn channel_names(m: &Model) -> Vec<String> {
-    m.channels().list.names.clone()
-}
-
 fn is_face(k: AxialKind) -> bool {
     matches!(
         k,
@@ -668,8 +663,8 @@ impl crate::driver::Engine for Model {
     fn clock(&self) -> &crate::timestep::Clock {
         &self.clock
     }
-    fn channel_names(&self) -> Vec<String> {
-        channel_names(self)
+    fn channel_list(&self) -> &ChannelList {
+        &self.channels().list
     }
     fn start(&self, ev: &mut Events) -> (State, Reference) {
         let mut s = State::new(self);
