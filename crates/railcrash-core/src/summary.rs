@@ -59,23 +59,30 @@ pub fn event_rows<'a>(events: impl Iterator<Item = (&'a Event, &'a str)>) -> Vec
         .collect()
 }
 
-/// A coupler's stage as the summary names it: only a staged coupler has stages.
-pub fn stage_name(staged: bool, max_stage: u8) -> Option<String> {
-    staged.then(|| {
-        COUPLER_STAGES
-            .get(usize::from(max_stage))
-            .map_or_else(|| max_stage.to_string(), |s| s.to_string())
-    })
+/// A staged coupler's stage: its number, written as its name (`COUPLER_STAGES`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Stage(pub u8);
+
+impl Stage {
+    /// The stage a coupler reached, as the summary gives it: only a staged coupler has
+    /// stages.
+    pub fn reached(staged: bool, max_stage: u8) -> Option<Stage> {
+        staged.then_some(Stage(max_stage))
+    }
+
+    /// Its number for a batch's table (NaN: no stages).
+    pub fn number(stage: Option<Stage>) -> f64 {
+        stage.map_or(f64::NAN, |s| f64::from(s.0))
+    }
 }
 
-/// A stage name back to its number for a batch's table (NaN: no stages).
-pub fn stage_number(name: &Option<String>) -> f64 {
-    name.as_deref().map_or(f64::NAN, |n| {
-        COUPLER_STAGES
-            .iter()
-            .position(|s| *s == n)
-            .map_or_else(|| n.parse().unwrap_or(f64::NAN), |k| k as f64)
-    })
+impl Serialize for Stage {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match COUPLER_STAGES.get(usize::from(self.0)) {
+            Some(name) => s.serialize_str(name),
+            None => s.serialize_str(&self.0.to_string()),
+        }
+    }
 }
 
 /// Work or energy by kind of element, J, in the order the kinds first appear.
@@ -173,7 +180,7 @@ pub struct CouplerPeaks {
     /// m
     pub max_stroke: f64,
     /// The last stage a staged coupler reached (None: another law).
-    pub stage_reached: Option<String>,
+    pub stage_reached: Option<Stage>,
 }
 
 /// What both engines' summaries give of each car's motion.
@@ -319,11 +326,13 @@ mod tests {
     }
 
     #[test]
-    fn a_stage_name_reads_back_as_its_number() {
-        for k in 0..COUPLER_STAGES.len() as u8 {
-            assert_eq!(stage_number(&stage_name(true, k)), f64::from(k));
+    fn a_stage_is_written_by_name_and_tabled_by_number() {
+        for (k, name) in COUPLER_STAGES.iter().enumerate() {
+            let s = Stage::reached(true, k as u8);
+            assert_eq!(serde_json::to_value(s).unwrap(), serde_json::json!(name));
+            assert_eq!(Stage::number(s), k as f64);
         }
-        assert!(stage_number(&stage_name(false, 3)).is_nan());
+        assert!(Stage::number(Stage::reached(false, 3)).is_nan());
     }
 
     #[test]

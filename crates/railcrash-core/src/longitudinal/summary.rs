@@ -5,8 +5,8 @@ use serde::Serialize;
 use super::{ElementKind, Model, Output};
 use crate::laws::AxialLaw;
 use crate::summary::{
-    event_rows, max_abs, stage_name, stage_number, summed_peak, ByKind, CarMotion, CouplerPeaks,
-    En15227, EventRow, Metric, RunInfo,
+    event_rows, max_abs, summed_peak, ByKind, CarMotion, CouplerPeaks, En15227, EventRow, Metric,
+    RunInfo, Stage,
 };
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -83,7 +83,7 @@ impl Summary {
                         max_force: s.stats[i].max_force,
                         time_of_max_force: s.stats[i].time_of_max_force,
                         max_stroke: s.stats[i].max_deflection,
-                        stage_reached: stage_name(
+                        stage_reached: Stage::reached(
                             matches!(e.law, AxialLaw::StagedCoupler(_)),
                             s.history[i].max_stage,
                         ),
@@ -177,7 +177,7 @@ pub fn metrics(m: &Model) -> Vec<Metric<Summary>> {
             s.couplers[i].peaks.max_stroke
         }));
         t.push(M::new(name("stage_reached"), i, |s, i| {
-            stage_number(&s.couplers[i].peaks.stage_reached)
+            Stage::number(s.couplers[i].peaks.stage_reached)
         }));
     }
     t.push(M::new("front.max_force".into(), 0, |s, _| {

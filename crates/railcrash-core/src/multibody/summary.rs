@@ -10,8 +10,8 @@ use super::elements::AxialKind;
 use super::{Model, Output};
 use crate::laws::AxialLaw;
 use crate::summary::{
-    event_rows, max_abs, max_of, stage_name, stage_number, summed_peak, ByKind, CarMotion,
-    CouplerPeaks, En15227, EventRow, Metric, RunInfo, WheelLift,
+    event_rows, max_abs, max_of, summed_peak, ByKind, CarMotion, CouplerPeaks, En15227, EventRow,
+    Metric, RunInfo, Stage, WheelLift,
 };
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -167,7 +167,7 @@ impl Summary {
                     max_force: st.max_force,
                     time_of_max_force: st.time_of_max_force,
                     max_stroke: st.max_deflection,
-                    stage_reached: stage_name(
+                    stage_reached: Stage::reached(
                         matches!(c.law, AxialLaw::StagedCoupler(_)),
                         cs.h.max_stage,
                     ),
@@ -422,7 +422,7 @@ pub fn metrics(m: &Model) -> Vec<Metric<Summary>> {
             M::new(name("max_force"), i, |s, i| s.couplers[i].peaks.max_force),
             M::new(name("max_stroke"), i, |s, i| s.couplers[i].peaks.max_stroke),
             M::new(name("stage_reached"), i, |s, i| {
-                stage_number(&s.couplers[i].peaks.stage_reached)
+                Stage::number(s.couplers[i].peaks.stage_reached)
             }),
             M::new(name("pitch_max"), i, |s, i| s.couplers[i].pitch_max),
             M::new(name("yaw_max"), i, |s, i| s.couplers[i].yaw_max),
