@@ -15,7 +15,7 @@ pub(crate) trait Engine {
     type State;
     type Reference;
     fn clock(&self) -> &Clock;
-    /// The recording's channels, declared once (each engine's `run::Channels`).
+    /// The recording's channels, declared once (each engine's `channels::Channels`).
     fn channel_list(&self) -> &ChannelList;
     /// The state at t = 0, its first forces evaluated, and the balance's reference.
     fn start(&self, events: &mut Events) -> (Self::State, Self::Reference);

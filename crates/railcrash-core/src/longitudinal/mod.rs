@@ -1,6 +1,7 @@
 //! The longitudinal (1D) collision engine: cars as point masses on one axis, couplers,
 //! end structures, car-end contacts and devices as axial elements between them.
 
+pub mod channels;
 pub mod model;
 pub mod run;
 pub mod summary;

@@ -6,6 +6,7 @@
 //! Frames: x along the track (the train runs towards +x), y to the left, z up; the rail
 //! top is z = 0. Body angular velocities and torques are in body frames.
 
+pub mod channels;
 pub mod elements;
 pub mod linear;
 pub mod model;

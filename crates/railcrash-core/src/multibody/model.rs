@@ -66,8 +66,8 @@ pub struct Model {
     pub clock: Clock,
     /// The run's size, steps × (bodies + force elements): what it costs.
     pub element_steps: f64,
-    /// The recording's channels, declared once (`run::Channels`), made on first use.
-    pub channels: std::sync::OnceLock<super::run::Channels>,
+    /// The recording's channels, declared once (`channels::Channels`), made on first use.
+    pub channels: std::sync::OnceLock<super::channels::Channels>,
 }
 
 /// An axial element to build: between a point on body `a` and one on body `b` (world

@@ -1,0 +1,134 @@
+//! The longitudinal recording: its channels, declared once as blocks (`Channels`), and
+//! the recorder that writes a sample through them.
+
+use crate::timestep::{position_in, Block, ChannelList};
+
+use super::model::Model;
+use super::run::State;
+
+/// The energy terms of the recording, in order (`energy:<term>`).
+pub const ENERGY_TERMS: [&str; 6] = [
+    "kinetic",
+    "stored",
+    "work",
+    "dissipated",
+    "balance_error",
+    "balance_kinetic",
+];
+
+/// The recording's channels, declared once: `time`; per element `force:` then per element
+/// `deflection:`; per moving node `displacement:` then `velocity:`; `energy:` terms. The
+/// recorder writes through these blocks and a batch reads by them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Channels {
+    pub list: ChannelList,
+    pub time: usize,
+    pub force: Block,
+    pub deflection: Block,
+    pub displacement: Block,
+    pub velocity: Block,
+    pub energy: Block,
+    /// Each node's index among the moving nodes (None: a fixed node, not recorded).
+    pub moving: Vec<Option<usize>>,
+}
+
+impl Channels {
+    pub fn of(model: &Model) -> Self {
+        let mut list = ChannelList::default();
+        let elements: Vec<&str> = model.elements.iter().map(|e| e.name.as_str()).collect();
+        let moving_nodes: Vec<&str> = model
+            .nodes
+            .iter()
+            .filter(|n| n.inv_mass > 0.0)
+            .map(|n| n.name.as_str())
+            .collect();
+        let time = list.single("time");
+        let force = list.block(&["force"], &elements);
+        let deflection = list.block(&["deflection"], &elements);
+        let displacement = list.block(&["displacement"], &moving_nodes);
+        let velocity = list.block(&["velocity"], &moving_nodes);
+        let energy = list.block(&["energy"], ENERGY_TERMS);
+        let mut j = 0;
+        let moving = model
+            .nodes
+            .iter()
+            .map(|n| {
+                (n.inv_mass > 0.0).then(|| {
+                    j += 1;
+                    j - 1
+                })
+            })
+            .collect();
+        Channels {
+            list,
+            time,
+            force,
+            deflection,
+            displacement,
+            velocity,
+            energy,
+            moving,
+        }
+    }
+
+    /// The channel of energy term `name` (one of `ENERGY_TERMS`).
+    pub fn energy(&self, name: &str) -> usize {
+        self.energy.at(position_in(&ENERGY_TERMS, name), 0)
+    }
+}
+
+impl Model {
+    /// The recording's channels (made once, on first use).
+    pub fn channels(&self) -> &Channels {
+        self.channels.get_or_init(|| Channels::of(self))
+    }
+}
+
+pub(super) fn record(
+    model: &Model,
+    s: &State,
+    e0: f64,
+    buf: &mut [f64],
+    n_samples: usize,
+    k: usize,
+) -> f64 {
+    let ch = model.channels();
+    let mut put = |channel: usize, v: f64| buf[channel * n_samples + k] = v;
+    put(ch.time, s.time);
+    for (i, (f, d)) in s
+        .element_force
+        .iter()
+        .zip(&s.element_deflection)
+        .enumerate()
+    {
+        put(ch.force.at(i, 0), *f);
+        put(ch.deflection.at(i, 0), *d);
+    }
+    for (i, moving) in ch.moving.iter().enumerate() {
+        if let Some(j) = *moving {
+            put(ch.displacement.at(j, 0), s.x[i]);
+            put(ch.velocity.at(j, 0), s.v[i]);
+        }
+    }
+    let ke = s.kinetic_energy(model);
+    let stored = if model.clock.stored_every_sample || k + 1 == n_samples {
+        s.stored_energy(model)
+    } else {
+        f64::NAN
+    };
+    let work = s.work();
+    let balance_ke = s.balance_kinetic_energy(model);
+    let (err, err_whole) = if e0 > 0.0 {
+        ((balance_ke + work - e0) / e0, (ke + work - e0) / e0)
+    } else {
+        (0.0, 0.0)
+    };
+    // In the order of ENERGY_TERMS.
+    let terms = [ke, stored, work, work - stored, err, balance_ke];
+    for (i, v) in terms.into_iter().enumerate() {
+        put(ch.energy.at(i, 0), v);
+    }
+    // The guard against a blow-up watches the whole-step energy: the difference between
+    // the two, dt²F²/(8m), grows with the forces of an unstable step.
+    err.abs().max(err_whole.abs())
+}
