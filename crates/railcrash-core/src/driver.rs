@@ -19,7 +19,12 @@ pub(crate) trait Engine {
     fn channel_list(&self) -> &ChannelList;
     /// The state at t = 0, its first forces evaluated, and the balance's reference.
     fn start(&self, events: &mut Events) -> (Self::State, Self::Reference);
-    fn step(&self, s: &mut Self::State, events: &mut Events);
+    /// Velocity Verlet, in the order `step` takes it: `open` kicks the velocities by half
+    /// a step at the forces held and drifts the positions a whole step (and the clock);
+    /// `forces` evaluates every element at the new pose; `close` kicks the second half.
+    fn open(&self, s: &mut Self::State);
+    fn forces(&self, s: &mut Self::State, events: &mut Events);
+    fn close(&self, s: &mut Self::State);
     /// Between samples: a NaN, a crush through an element, and the warnings' events.
     fn check(&self, s: &Self::State, events: &mut Events) -> Result<()>;
     /// Record sample `k` into `buf` (channel-major, `n` samples); the balance error (a
@@ -55,7 +60,7 @@ pub(crate) fn run<E: Engine>(engine: &E, cancel: &AtomicBool) -> Result<Run<E>> 
     engine.record(&s, &reference, &mut recording.data, n, 0);
     for k in 1..n {
         for _ in 0..clock.sample_every {
-            engine.step(&mut s, &mut events);
+            step(engine, &mut s, &mut events);
             if cancel.load(Ordering::Relaxed) {
                 return Err(Error::Cancelled);
             }
@@ -85,6 +90,15 @@ pub(crate) fn run<E: Engine>(engine: &E, cancel: &AtomicBool) -> Result<Run<E>> 
         reference,
         events,
     })
+}
+
+/// One step of velocity Verlet (kick–drift–kick), the same for both engines; it
+/// allocates nothing.
+#[inline(always)]
+fn step<E: Engine>(engine: &E, s: &mut E::State, events: &mut Events) {
+    engine.open(s);
+    engine.forces(s, events);
+    engine.close(s);
 }
 
 /// Where a run is, for the error that stops it.

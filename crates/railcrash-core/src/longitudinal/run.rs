@@ -1,8 +1,9 @@
 //! State, step and run of the longitudinal engine.
 //!
 //! Velocity Verlet (explicit central difference): half-kick, drift, forces at the new
-//! positions and half-step velocities, half-kick. `step` allocates nothing; the recorder's
-//! buffers are sized once from the model.
+//! positions and half-step velocities, half-kick: this engine's parts of the driver's one
+//! step (`driver::Engine::open`, `forces`, `close`), which allocates nothing; the
+//! recorder's buffers are sized once from the model.
 
 use std::sync::atomic::AtomicBool;
 
@@ -182,28 +183,6 @@ fn forces(model: &Model, s: &mut State, events: &mut Events) {
     }
 }
 
-/// One time step.
-#[inline]
-pub fn step(model: &Model, s: &mut State, events: &mut Events) {
-    let half = 0.5 * model.clock.dt;
-    let dt = model.clock.dt;
-    for ((n, (v, x)), f) in model
-        .nodes
-        .iter()
-        .zip(s.v.iter_mut().zip(s.x.iter_mut()))
-        .zip(&s.force)
-    {
-        *v += half * (f * n.inv_mass);
-        *x += dt * *v;
-    }
-    s.time += dt;
-    s.step += 1;
-    forces(model, s, events);
-    for ((n, v), f) in model.nodes.iter().zip(s.v.iter_mut()).zip(&s.force) {
-        *v += half * f * n.inv_mass;
-    }
-}
-
 /// The outcome of a run.
 #[derive(Clone, Debug)]
 pub struct Output {
@@ -243,8 +222,32 @@ impl crate::driver::Engine for Model {
         let e0 = s.balance_kinetic_energy(self) + s.stored_energy(self);
         (s, e0)
     }
-    fn step(&self, s: &mut State, events: &mut Events) {
-        step(self, s, events);
+    #[inline(always)]
+    fn open(&self, s: &mut State) {
+        let dt = self.clock.dt;
+        let half = 0.5 * dt;
+        for ((n, (v, x)), f) in self
+            .nodes
+            .iter()
+            .zip(s.v.iter_mut().zip(s.x.iter_mut()))
+            .zip(&s.force)
+        {
+            *v += half * (f * n.inv_mass);
+            *x += dt * *v;
+        }
+        s.time += dt;
+        s.step += 1;
+    }
+    #[inline(always)]
+    fn forces(&self, s: &mut State, events: &mut Events) {
+        forces(self, s, events);
+    }
+    #[inline(always)]
+    fn close(&self, s: &mut State) {
+        let half = 0.5 * self.clock.dt;
+        for ((n, v), f) in self.nodes.iter().zip(s.v.iter_mut()).zip(&s.force) {
+            *v += half * f * n.inv_mass;
+        }
     }
     fn check(&self, s: &State, events: &mut Events) -> Result<()> {
         let at = crate::driver::At {

@@ -2,7 +2,8 @@
 //!
 //! Velocity Verlet: half-kick (translation, and Euler's equations with their gyroscopic
 //! term for the body-frame angular velocity), drift (positions; orientations by the
-//! exponential map), forces at the new pose, half-kick. `step` allocates nothing.
+//! exponential map), forces at the new pose, half-kick: this engine's parts of the
+//! driver's one step (`driver::Engine::open`, `forces`, `close`), which allocates nothing.
 
 use std::sync::atomic::AtomicBool;
 
@@ -339,35 +340,6 @@ fn kick(m: &Model, s: &mut State, h: f64) {
     }
 }
 
-/// One time step.
-pub fn step(m: &Model, s: &mut State, ev: &mut Events) {
-    let dt = m.clock.dt;
-    kick(m, s, 0.5 * dt);
-    for (i, b) in m.bodies.iter().enumerate() {
-        match b.motion {
-            Motion::Fixed => {}
-            Motion::AxialOnly => s.x[i].x += dt * s.v[i].x,
-            Motion::Free => {
-                s.x[i] += dt * s.v[i];
-                let mut q = s.q[i] * UnitQuaternion::from_scaled_axis(dt * s.w[i]);
-                q.renormalize_fast();
-                s.q[i] = q;
-                s.r[i] = q.to_rotation_matrix().into_inner();
-                s.w_world[i] = s.r[i] * s.w[i];
-            }
-        }
-    }
-    s.time += dt;
-    s.step += 1;
-    forces(m, s, ev);
-    kick(m, s, 0.5 * dt);
-    for (i, b) in m.bodies.iter().enumerate() {
-        if b.motion == Motion::Free {
-            s.w_world[i] = s.r[i] * s.w[i];
-        }
-    }
-}
-
 /// Reference energies of the balance: initial kinetic, potential and stored energy.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Reference {
@@ -445,8 +417,36 @@ impl crate::driver::Engine for Model {
         };
         (s, r0)
     }
-    fn step(&self, s: &mut State, ev: &mut Events) {
-        step(self, s, ev);
+    fn open(&self, s: &mut State) {
+        let dt = self.clock.dt;
+        kick(self, s, 0.5 * dt);
+        for (i, b) in self.bodies.iter().enumerate() {
+            match b.motion {
+                Motion::Fixed => {}
+                Motion::AxialOnly => s.x[i].x += dt * s.v[i].x,
+                Motion::Free => {
+                    s.x[i] += dt * s.v[i];
+                    let mut q = s.q[i] * UnitQuaternion::from_scaled_axis(dt * s.w[i]);
+                    q.renormalize_fast();
+                    s.q[i] = q;
+                    s.r[i] = q.to_rotation_matrix().into_inner();
+                    s.w_world[i] = s.r[i] * s.w[i];
+                }
+            }
+        }
+        s.time += dt;
+        s.step += 1;
+    }
+    fn forces(&self, s: &mut State, ev: &mut Events) {
+        forces(self, s, ev);
+    }
+    fn close(&self, s: &mut State) {
+        kick(self, s, 0.5 * self.clock.dt);
+        for (i, b) in self.bodies.iter().enumerate() {
+            if b.motion == Motion::Free {
+                s.w_world[i] = s.r[i] * s.w[i];
+            }
+        }
     }
     fn check(&self, s: &State, ev: &mut Events) -> Result<()> {
         let at = crate::driver::At {
