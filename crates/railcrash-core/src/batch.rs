@@ -10,6 +10,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
+use serde::Deserialize;
 use serde_json::Value;
 
 use crate::error::{Error, Result};
@@ -112,7 +113,7 @@ pub enum Table {
 impl Table {
     /// The table of the base scenario (every variant has the same columns).
     pub fn of(base: &Value) -> Result<Self> {
-        let s = parse(base.clone())?;
+        let s = parse(base)?;
         Ok(if is_multibody(base) {
             Table::Multibody(multibody::summary::metrics(&multibody::Model::build(&s)?))
         } else {
@@ -179,14 +180,16 @@ pub fn is_multibody(tree: &Value) -> bool {
 }
 
 /// A scenario tree (a variant) read into the core's types.
-pub fn parse(tree: Value) -> Result<Scenario> {
-    serde_json::from_value(tree)
+pub fn parse(tree: &Value) -> Result<Scenario> {
+    Scenario::deserialize(tree)
         .map_err(|e| Error::invalid("scenario", "the variant", e.to_string()))
 }
 
-/// One run of the batch: the base with `row` set at `paths`.
+/// One run of the batch: `tree` (a worker's copy of the base, its `paths` holding the
+/// last row it ran) with `row` set at `paths`. Every row sets every path, so a run's
+/// scenario is the base and its row whichever rows the worker ran before.
 pub fn run_one(
-    base: &Value,
+    tree: &mut Value,
     paths: &[String],
     row: &[f64],
     table: &Table,
@@ -197,9 +200,8 @@ pub fn run_one(
     if cancel.load(Ordering::Relaxed) {
         return failed(Error::Cancelled, width);
     }
-    let mut tree = base.clone();
     for (p, v) in paths.iter().zip(row) {
-        if let Err(e) = set_path(&mut tree, p, *v) {
+        if let Err(e) = set_path(tree, p, *v) {
             return failed(e, width);
         }
     }
@@ -261,18 +263,22 @@ pub fn run_batch(
         .build()
         .map_err(|e| Error::invalid("threads", threads, e.to_string()))?;
     let outcomes = pool.install(|| {
+        // One copy of the base per worker, not one per run (a deep copy of the tree).
         rows.par_iter()
-            .map(|row| {
-                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    run_one(base, paths, row, &table, keep, cancel)
-                }))
-                .unwrap_or_else(|payload| Outcome {
-                    status: Status::Failed,
-                    message: panic_message(payload.as_ref()),
-                    metrics: vec![f64::NAN; width],
-                    channels: vec![],
-                })
-            })
+            .map_init(
+                || base.clone(),
+                |tree, row| {
+                    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                        run_one(tree, paths, row, &table, keep, cancel)
+                    }))
+                    .unwrap_or_else(|payload| Outcome {
+                        status: Status::Failed,
+                        message: panic_message(payload.as_ref()),
+                        metrics: vec![f64::NAN; width],
+                        channels: vec![],
+                    })
+                },
+            )
             .collect()
     });
     Ok((table.names(), outcomes))

@@ -74,7 +74,7 @@ impl CompiledScenario {
             for (p, v) in paths.iter().zip(&values) {
                 batch::set_path(&mut spec, p, *v).map_err(errors::CoreError)?;
             }
-            let s = batch::parse(spec).map_err(errors::CoreError)?;
+            let s = batch::parse(&spec).map_err(errors::CoreError)?;
             let built =
                 build(&s, matches!(self.built, Built::Multibody(_))).map_err(errors::CoreError)?;
             run(py, &built)
