@@ -208,6 +208,7 @@ impl CarMotion {
     }
 }
 
+/// A car's mean deceleration against its limit, m/s².
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct CarDeceleration {
     pub name: String,
@@ -216,6 +217,7 @@ pub struct CarDeceleration {
     pub passed: bool,
 }
 
+/// A car end's crush against its crush zone, m: the intrusion is the crush beyond it.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct EndIntrusion {
     pub name: String,
@@ -225,7 +227,7 @@ pub struct EndIntrusion {
     pub passed: bool,
 }
 
-/// The multibody model's wheel-lift check of the acceptance.
+/// The multibody model's wheel-lift check of the acceptance, m.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct WheelLift {
     /// Flange height × `wheel_lift_fraction`, m.

@@ -96,16 +96,19 @@ pub struct Wheelset {
     pub name: String,
     /// Largest lift of the left and right wheel above the rail top, m.
     pub max_lift: Vec<f64>,
-    /// m
+    /// Largest lateral displacement on the track, m.
     pub max_lateral: f64,
+    /// Largest ratio of lateral to vertical wheel force, -.
     pub max_y_over_q: f64,
     /// Longest time above the Nadal limit, s.
     pub max_nadal_time: f64,
     /// Longest distance rolled above it, m.
     pub max_climb_distance: f64,
+    /// A spell above the Nadal limit lasted `nadal_time` or more.
     pub nadal_exceeded: bool,
+    /// A wheel lifted past its flange height.
     pub derailed: bool,
-    /// s
+    /// When the first of its wheels did, s.
     pub derail_time: Option<f64>,
 }
 
