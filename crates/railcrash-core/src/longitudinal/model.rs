@@ -376,8 +376,19 @@ impl Builder {
             obstacle,
             behind,
         )?;
+        self.front_devices(train_devices, contact, train_front)
+    }
+
+    /// The train's own front devices, between the node they meet (`contact`) and its
+    /// leading car's node.
+    fn front_devices(
+        &mut self,
+        devices: &[spec::Device],
+        contact: usize,
+        train_front: usize,
+    ) -> Result<()> {
         self.devices(
-            train_devices,
+            devices,
             "train.front",
             "front.",
             ElementKind::FrontDevice,
@@ -470,15 +481,7 @@ impl Model {
                     if has_front { contact } else { train_front },
                     other_front,
                 )?;
-                b.devices(
-                    &s.train.front,
-                    "train.front",
-                    "front.",
-                    ElementKind::FrontDevice,
-                    Facing::Forward,
-                    contact,
-                    train_front,
-                )?;
+                b.front_devices(&s.train.front, contact, train_front)?;
             }
             Obstacle::FreeMass {
                 name,
