@@ -212,11 +212,16 @@ def test_channels_are_kept_downsampled_and_stored(tmp_path):
     assert bad["status"][0] == "invalid" and "channels" in bad["message"][0]
 
 
-def test_a_sweep_frame_names_its_units_and_the_stage_names():
-    df = railcrash.sweep(railcrash.presets.get("single-absorber"), {"speed": [5.0, 6.0]})
+@pytest.mark.parametrize("name", ["reference-1d", "reference-3d"])
+def test_a_sweep_frame_names_every_metrics_unit_and_the_stage_names(name):
+    s = railcrash.presets.get(name).model_copy(update={"end_time": 0.01})
+    df = railcrash.sweep(s, {"speed": [5.0]}, progress=False)
     units = df.attrs["units"]
+    metrics = [c for c in df.columns if c not in ("run", "status", "message", "speed")]
+    assert set(units) == set(metrics), "a metric without a unit, or a unit for a column that is not one"
     assert units["front.max_force"] == "N" and units["front.crush"] == "m"
-    assert all(units[c] == "m/s²" for c in df.columns if c.endswith("max_deceleration"))
+    assert all(units[c] == "m/s²" for c in metrics if c.endswith("max_deceleration"))
+    assert all(units[c] == "rad" for c in metrics if c.endswith(("yaw_max", "pitch_max")))
     assert df.attrs["stages"][4] == "buckling"
 
 

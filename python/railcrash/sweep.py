@@ -295,7 +295,9 @@ def sweep(
     spec = scenario.to_spec()
     names, table = design(vary, method, samples, seed)
     paths, values = _expand(spec, names, table)
-    all_names: list[str] = list(_core.run_batch(spec, [], np.zeros((0, 0)), 1)["names"])
+    columns = _core.run_batch(spec, [], np.zeros((0, 0)), 1)
+    all_names: list[str] = list(columns["names"])
+    units = dict(zip(all_names, columns["units"], strict=True))
     patterns = list(metrics) if metrics else ["*"]
     keep = [k for k, n in enumerate(all_names) if any(fnmatch.fnmatchcase(n, p) for p in patterns)]
     if not keep:
@@ -358,37 +360,22 @@ def sweep(
     finally:
         bar(None)
     if db is not None:
-        return _with_units(db.read())
+        return _with_units(db.read(), units)
     import pandas as pd
 
     if not frames:
         return pd.DataFrame()
-    return _with_units(pd.concat(frames, ignore_index=True).sort_values("run", ignore_index=True))
+    return _with_units(pd.concat(frames, ignore_index=True).sort_values("run", ignore_index=True), units)
 
 
-_UNITS = {
-    "max_force": "N",
-    "max_stroke": "m",
-    "crush": "m",
-    "max_deceleration": "m/s²",
-    "mean_deceleration": "m/s²",
-    "max_lift": "m",
-    "max_lateral": "m",
-    "lateral_buckling": "m",
-    "final_kinetic": "J",
-    "dissipated": "J",
-    "balance_error": "- (fraction of the initial energy)",
-    "stage_reached": "stage number (see attrs['stages'])",
-}
-
-
-def _with_units(df: Any) -> Any:
-    """``df`` with ``attrs['units']`` naming each metric column's unit (by its last name
-    component; the varied inputs are SI) and ``attrs['stages']`` the coupler stage names
-    the CLI and the summaries use for the numbers in ``*.stage_reached``."""
+def _with_units(df: Any, units: dict[str, str]) -> Any:
+    """``df`` with ``attrs['units']`` naming each metric column's unit (as the core's table
+    declares it beside the column; the varied inputs are SI) and ``attrs['stages']`` the
+    coupler stage names the CLI and the summaries use for the numbers in
+    ``*.stage_reached``."""
     from .result import COUPLER_STAGES
 
-    df.attrs["units"] = {c: _UNITS[c.rsplit(".", 1)[-1]] for c in df.columns if c.rsplit(".", 1)[-1] in _UNITS}
+    df.attrs["units"] = {c: units[c] for c in df.columns if c in units}
     df.attrs["stages"] = dict(COUPLER_STAGES)
     return df
 

@@ -130,6 +130,14 @@ impl Table {
         }
     }
 
+    /// Each column's unit (SI), in the order of `names`.
+    pub fn units(&self) -> Vec<&'static str> {
+        match self {
+            Table::Longitudinal(t) => t.iter().map(|m| m.unit).collect(),
+            Table::Multibody(t) => t.iter().map(|m| m.unit).collect(),
+        }
+    }
+
     pub fn width(&self) -> usize {
         match self {
             Table::Longitudinal(t) => t.len(),
@@ -244,7 +252,7 @@ pub fn run_batch(
     keep: &Keep,
     threads: usize,
     cancel: &AtomicBool,
-) -> Result<(Vec<String>, Vec<Outcome>)> {
+) -> Result<(Table, Vec<Outcome>)> {
     let table = Table::of(base)?;
     let width = table.width();
     let cols = paths.len();
@@ -281,7 +289,7 @@ pub fn run_batch(
             )
             .collect()
     });
-    Ok((table.names(), outcomes))
+    Ok((table, outcomes))
 }
 
 fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {

@@ -295,18 +295,27 @@ impl En15227 {
     }
 }
 
-/// One column of a batch's table: its name and how it is read from a summary `S`
-/// (`item` picks the coupler, car or wheelset).
+/// One column of a batch's table: its name, its unit and how it is read from a summary
+/// `S` (`item` picks the coupler, car or wheelset).
 #[derive(Debug)]
 pub struct Metric<S> {
     pub name: String,
+    pub unit: &'static str,
     item: usize,
     get: fn(&S, usize) -> f64,
 }
 
+/// The unit of a coupler's stage in a batch's table.
+pub const STAGE_UNIT: &str = "stage number (COUPLER_STAGES names it)";
+
 impl<S> Metric<S> {
-    pub fn new(name: String, item: usize, get: fn(&S, usize) -> f64) -> Self {
-        Metric { name, item, get }
+    pub fn new(name: String, unit: &'static str, item: usize, get: fn(&S, usize) -> f64) -> Self {
+        Metric {
+            name,
+            unit,
+            item,
+            get,
+        }
     }
 
     pub fn of(&self, s: &S) -> f64 {

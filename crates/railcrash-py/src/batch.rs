@@ -38,11 +38,11 @@ pub fn run_batch<'py>(
         let flat = values.as_slice().map_err(|_| {
             pyo3::exceptions::PyValueError::new_err("values: expected a C-contiguous float64 array")
         })?;
-        let (names, outcomes) = interrupt::run_detached(py, |cancel| {
+        let (table, outcomes) = interrupt::run_detached(py, |cancel| {
             let keep = batch::Keep { channels, every };
             batch::run_batch(&tree, &paths, flat, n_runs, &keep, threads, cancel)
         })?;
-        let width = names.len();
+        let width = table.width();
         let mut metrics = Vec::with_capacity(n_runs * width);
         let mut status = Vec::with_capacity(n_runs);
         let mut message = Vec::with_capacity(n_runs);
@@ -58,7 +58,8 @@ pub fn run_batch<'py>(
             kept.append(run)?;
         }
         let d = PyDict::new(py);
-        d.set_item("names", names)?;
+        d.set_item("names", table.names())?;
+        d.set_item("units", table.units())?;
         d.set_item(
             "metrics",
             metrics.into_pyarray(py).reshape([n_runs, width])?,

@@ -6,7 +6,7 @@ use super::{ElementKind, Model, Output};
 use crate::laws::AxialLaw;
 use crate::summary::{
     event_rows, max_abs, summed_peak, ByKind, CarMotion, CouplerPeaks, En15227, EventRow, Metric,
-    RunInfo, Stage,
+    RunInfo, Stage, STAGE_UNIT,
 };
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -170,35 +170,39 @@ pub fn metrics(m: &Model) -> Vec<Metric<Summary>> {
     let couplers = m.elements.iter().filter(|e| e.kind == ElementKind::Coupler);
     for (i, e) in couplers.enumerate() {
         let name = |q: &str| format!("couplers.{}.{q}", e.name);
-        t.push(M::new(name("max_force"), i, |s, i| {
-            s.couplers[i].peaks.max_force
-        }));
-        t.push(M::new(name("max_stroke"), i, |s, i| {
-            s.couplers[i].peaks.max_stroke
-        }));
-        t.push(M::new(name("stage_reached"), i, |s, i| {
-            Stage::number(s.couplers[i].peaks.stage_reached)
-        }));
+        t.extend([
+            M::new(name("max_force"), "N", i, |s, i| {
+                s.couplers[i].peaks.max_force
+            }),
+            M::new(name("max_stroke"), "m", i, |s, i| {
+                s.couplers[i].peaks.max_stroke
+            }),
+            M::new(name("stage_reached"), STAGE_UNIT, i, |s, i| {
+                Stage::number(s.couplers[i].peaks.stage_reached)
+            }),
+        ]);
     }
-    t.push(M::new("front.max_force".into(), 0, |s, _| {
+    t.push(M::new("front.max_force".into(), "N", 0, |s, _| {
         s.front.max_force
     }));
-    t.push(M::new("front.crush".into(), 0, |s, _| s.front.crush));
+    t.push(M::new("front.crush".into(), "m", 0, |s, _| s.front.crush));
     for (i, c) in m.cars.iter().enumerate() {
-        t.push(M::new(
-            format!("cars.{}.max_deceleration", c.name),
-            i,
-            |s, i| s.cars[i].max_deceleration,
-        ));
+        let name = format!("cars.{}.max_deceleration", c.name);
+        t.push(M::new(name, "m/s²", i, |s, i| s.cars[i].max_deceleration));
     }
-    t.push(M::new("energy.final_kinetic".into(), 0, |s, _| {
-        s.energy.final_kinetic
-    }));
-    t.push(M::new("energy.dissipated".into(), 0, |s, _| {
-        s.energy.dissipated
-    }));
-    t.push(M::new("energy.balance_error".into(), 0, |s, _| {
-        s.energy.balance_error
-    }));
+    t.extend([
+        M::new("energy.final_kinetic".into(), "J", 0, |s, _| {
+            s.energy.final_kinetic
+        }),
+        M::new("energy.dissipated".into(), "J", 0, |s, _| {
+            s.energy.dissipated
+        }),
+        M::new("energy.balance_error".into(), BALANCE_UNIT, 0, |s, _| {
+            s.energy.balance_error
+        }),
+    ]);
     t
 }
+
+/// The unit of the energy-balance error in a batch's table.
+const BALANCE_UNIT: &str = "- (fraction of the initial energy)";

@@ -11,7 +11,7 @@ use super::{Model, Output};
 use crate::laws::AxialLaw;
 use crate::summary::{
     event_rows, max_abs, max_of, summed_peak, ByKind, CarMotion, CouplerPeaks, En15227, EventRow,
-    Metric, RunInfo, Stage, WheelLift,
+    Metric, RunInfo, Stage, WheelLift, STAGE_UNIT,
 };
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -422,20 +422,24 @@ pub fn metrics(m: &Model) -> Vec<Metric<Summary>> {
     for (i, c) in m.couplers.iter().enumerate() {
         let name = |q: &str| format!("couplers.{}.{q}", c.name);
         t.extend([
-            M::new(name("max_force"), i, |s, i| s.couplers[i].peaks.max_force),
-            M::new(name("max_stroke"), i, |s, i| s.couplers[i].peaks.max_stroke),
-            M::new(name("stage_reached"), i, |s, i| {
+            M::new(name("max_force"), "N", i, |s, i| {
+                s.couplers[i].peaks.max_force
+            }),
+            M::new(name("max_stroke"), "m", i, |s, i| {
+                s.couplers[i].peaks.max_stroke
+            }),
+            M::new(name("stage_reached"), STAGE_UNIT, i, |s, i| {
                 Stage::number(s.couplers[i].peaks.stage_reached)
             }),
-            M::new(name("pitch_max"), i, |s, i| s.couplers[i].pitch_max),
-            M::new(name("yaw_max"), i, |s, i| s.couplers[i].yaw_max),
-            M::new(name("onset_force"), i, |s, i| {
+            M::new(name("pitch_max"), "rad", i, |s, i| s.couplers[i].pitch_max),
+            M::new(name("yaw_max"), "rad", i, |s, i| s.couplers[i].yaw_max),
+            M::new(name("onset_force"), "N", i, |s, i| {
                 s.couplers[i]
                     .buckling_onset
                     .as_ref()
                     .map_or(f64::NAN, |o| o.force)
             }),
-            M::new(name("onset_time"), i, |s, i| {
+            M::new(name("onset_time"), "s", i, |s, i| {
                 s.couplers[i]
                     .buckling_onset
                     .as_ref()
@@ -443,57 +447,64 @@ pub fn metrics(m: &Model) -> Vec<Metric<Summary>> {
             }),
         ]);
     }
-    t.push(M::new("front.max_force".into(), 0, |s, _| {
+    t.push(M::new("front.max_force".into(), "N", 0, |s, _| {
         s.front.max_force
     }));
-    t.push(M::new("front.crush".into(), 0, |s, _| s.front.crush));
+    t.push(M::new("front.crush".into(), "m", 0, |s, _| s.front.crush));
     for (i, c) in m.cars.iter().enumerate() {
         let name = |q: &str| format!("cars.{}.{q}", c.name);
         t.extend([
-            M::new(name("max_deceleration"), i, |s, i| {
+            M::new(name("max_deceleration"), "m/s²", i, |s, i| {
                 s.cars[i].motion.max_deceleration
             }),
-            M::new(name("lateral_buckling"), i, |s, i| {
+            M::new(name("lateral_buckling"), "m", i, |s, i| {
                 s.cars[i].lateral_buckling
             }),
-            M::new(name("yaw_max"), i, |s, i| s.cars[i].yaw_max),
+            M::new(name("yaw_max"), "rad", i, |s, i| s.cars[i].yaw_max),
         ]);
     }
     for (i, w) in m.wheelsets.iter().enumerate() {
         let name = |q: &str| format!("wheelsets.{}.{q}", w.name);
         t.extend([
-            M::new(name("max_lift"), i, |s, i| {
+            M::new(name("max_lift"), "m", i, |s, i| {
                 s.wheelsets[i].max_lift[0].max(s.wheelsets[i].max_lift[1])
             }),
-            M::new(name("max_lateral"), i, |s, i| s.wheelsets[i].max_lateral),
-            M::new(name("derailed"), i, |s, i| {
+            M::new(name("max_lateral"), "m", i, |s, i| {
+                s.wheelsets[i].max_lateral
+            }),
+            M::new(name("derailed"), "- (1: derailed)", i, |s, i| {
                 f64::from(u8::from(s.wheelsets[i].derailed))
             }),
         ]);
     }
     t.extend([
-        M::new("derailed_wheelsets".into(), 0, |s, _| {
+        M::new("derailed_wheelsets".into(), "count", 0, |s, _| {
             s.derailed_wheelsets.len() as f64
         }),
-        M::new("max_wheel_lift".into(), 0, |s, _| {
+        M::new("max_wheel_lift".into(), "m", 0, |s, _| {
             s.en15227
                 .wheel_lift
                 .as_ref()
                 .map_or(f64::NAN, |w| w.max_wheel_lift)
         }),
-        M::new("max_lateral_buckling".into(), 0, |s, _| {
+        M::new("max_lateral_buckling".into(), "m", 0, |s, _| {
             s.cars
                 .iter()
                 .map(|c| c.lateral_buckling)
                 .fold(0.0, f64::max)
         }),
-        M::new("energy.final_kinetic".into(), 0, |s, _| {
+        M::new("energy.final_kinetic".into(), "J", 0, |s, _| {
             s.energy.final_kinetic
         }),
-        M::new("energy.dissipated".into(), 0, |s, _| s.energy.dissipated),
-        M::new("energy.balance_error".into(), 0, |s, _| {
+        M::new("energy.dissipated".into(), "J", 0, |s, _| {
+            s.energy.dissipated
+        }),
+        M::new("energy.balance_error".into(), BALANCE_UNIT, 0, |s, _| {
             s.energy.balance_error
         }),
     ]);
     t
 }
+
+/// The unit of the energy-balance error in a batch's table.
+const BALANCE_UNIT: &str = "- (fraction of the energy put in)";
