@@ -120,6 +120,7 @@ def test_dataframe_export():
     df = r.to_dataframe()
     assert isinstance(df, pd.DataFrame) and len(df) == len(r.time)
     assert "force:front.absorber" in df.columns
+    assert df.attrs["units"]["force:front.absorber"] == "N"
 
 
 def test_cli_runs_the_reference_by_default(capsys, tmp_path):

@@ -142,3 +142,17 @@ def test_a_summary_is_a_fresh_dict_and_survives_pickling(name):
     assert r.summary()["couplers"], "the edit reached the result"
     again = pickle.loads(pickle.dumps(r))
     assert again.summary() == r.summary()
+
+
+@pytest.mark.parametrize("name", ["reference-1d", "reference-3d"])
+def test_every_channel_has_its_unit(name):
+    """Channel units are declared beside the channels in the core: every channel has one,
+    and the quantities read as what they are."""
+    r = railcrash.run(railcrash.presets.get(name).model_copy(update={"end_time": 0.01}))
+    assert list(r.units) == r.channel_names
+    want = {"force": "N", "deflection": "m", "velocity": "m/s", "time": "s", "yaw": "rad", "lift": "m"}
+    for channel, unit in r.units.items():
+        quantity = channel.split(":")[0]
+        if quantity in want:
+            assert unit == want[quantity], channel
+    assert r.units["energy:kinetic"] == "J" and r.units["energy:balance_error"].startswith("- (fraction")

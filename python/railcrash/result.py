@@ -43,6 +43,7 @@ class Result:
     (m/s) and ``energy:<term>`` (J; ``energy:balance_error`` as a fraction of the initial energy,
     counted with ``energy:balance_kinetic``, the kinetic energy of the half-step velocities
     ½m·v₋·v₊ that the central-difference scheme conserves with the elements' work).
+    ``units`` maps each channel name to its unit.
     """
 
     _scenario: Scenario | Callable[[], Scenario]
@@ -71,6 +72,8 @@ class Result:
         """All channels, shape (n_channels, n_samples)."""
         self.channel_names: list[str] = list(raw["channel_names"])
         self.channels: dict[str, np.ndarray] = {n: data[i] for i, n in enumerate(self.channel_names)}
+        self.units: dict[str, str] = dict(zip(self.channel_names, raw["channel_units"], strict=True))
+        """Each channel's unit (SI), as the core declares it beside the channel."""
         self.time: np.ndarray = self.channels["time"]
         self.events: list[Event] = [Event(float(t), str(k), str(w)) for t, k, w in raw["events"]]
         self.dt: float = float(raw["dt"])
@@ -127,21 +130,26 @@ class Result:
 
     # --- export ------------------------------------------------------------------------
     def to_dataframe(self) -> Any:
-        """The channels as a pandas DataFrame indexed by time (s). Needs pandas."""
+        """The channels as a pandas DataFrame indexed by time (s), their units in
+        ``attrs['units']``. Needs pandas."""
         try:
             import pandas as pd
         except ImportError as e:  # pragma: no cover - depends on the environment
             raise ImportError("to_dataframe() needs pandas: pip install 'railcrash[frames]'") from e
         cols = {n: a for n, a in self.channels.items() if n != "time"}
-        return pd.DataFrame(cols, index=pd.Index(self.time, name="time"))
+        df = pd.DataFrame(cols, index=pd.Index(self.time, name="time"))
+        df.attrs["units"] = {n: u for n, u in self.units.items() if n != "time"}
+        return df
 
     def to_xarray(self) -> Any:
-        """The channels as an xarray Dataset over time (s). Needs xarray."""
+        """The channels as an xarray Dataset over time (s), each with its ``units``
+        attribute. Needs xarray."""
         try:
             import xarray as xr
         except ImportError as e:  # pragma: no cover - depends on the environment
             raise ImportError("to_xarray() needs xarray: pip install 'railcrash[frames]'") from e
-        return xr.Dataset({n: ("time", a) for n, a in self.channels.items() if n != "time"}, coords={"time": self.time})
+        data = {n: ("time", a, {"units": self.units[n]}) for n, a in self.channels.items() if n != "time"}
+        return xr.Dataset(data, coords={"time": ("time", self.time, {"units": "s"})})
 
     def save(self, out_dir: str | Path) -> Path:
         """Write ``summary.json``, ``channels.npz`` and ``scenario.toml`` into ``out_dir``

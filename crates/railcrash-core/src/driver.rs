@@ -54,7 +54,7 @@ pub(crate) struct Run<E: Engine> {
 pub(crate) fn run<E: Engine>(engine: &E, cancel: &AtomicBool) -> Result<Run<E>> {
     let clock = engine.clock();
     let n = clock.n_samples();
-    let mut recording = Recording::new(engine.channel_list().names.clone(), clock)?;
+    let mut recording = Recording::new(engine.channel_list(), clock)?;
     let mut events = Events::new();
     let (mut s, reference) = engine.start(&mut events);
     engine.record(&s, &reference, &mut recording.data, n, 0);

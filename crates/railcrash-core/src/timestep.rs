@@ -186,36 +186,43 @@ impl Block {
 
 /// The position of `name` in a declared list of quantities or terms (a name not in it is
 /// a bug in the caller, not an input).
-pub fn position_in(list: &[&str], name: &str) -> usize {
+pub fn position_in(list: &[Quantity], name: &str) -> usize {
     list.iter()
-        .position(|t| *t == name)
+        .position(|(t, _)| *t == name)
         .unwrap_or_else(|| panic!("{name} is not one of {list:?}"))
 }
+
+/// A recorded quantity: its name and its unit (SI).
+pub type Quantity = (&'static str, &'static str);
 
 /// The channel names of a recording, declared block by block.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ChannelList {
     pub names: Vec<String>,
+    /// Each channel's unit, in the order of `names`.
+    pub units: Vec<&'static str>,
 }
 
 impl ChannelList {
-    /// One channel, `name`.
-    pub fn single(&mut self, name: &str) -> usize {
+    /// One channel, `name`, in `unit`.
+    pub fn single(&mut self, (name, unit): Quantity) -> usize {
         self.names.push(name.to_string());
+        self.units.push(unit);
         self.names.len() - 1
     }
 
     /// For each item, one channel per quantity, named `quantity:item`.
     pub fn block<S: AsRef<str>>(
         &mut self,
-        quantities: &[&str],
+        quantities: &[Quantity],
         items: impl IntoIterator<Item = S>,
     ) -> Block {
         let offset = self.names.len();
         let mut n = 0;
         for item in items {
-            for q in quantities {
+            for (q, unit) in quantities {
                 self.names.push(format!("{q}:{}", item.as_ref()));
+                self.units.push(unit);
             }
             n += 1;
         }
@@ -225,12 +232,29 @@ impl ChannelList {
             items: n,
         }
     }
+
+    /// One quantity over items that each have their own unit (the energy terms: J, and
+    /// the balance error as a fraction), named `quantity:item`.
+    pub fn terms(&mut self, quantity: &str, items: &[Quantity]) -> Block {
+        let offset = self.names.len();
+        for (item, unit) in items {
+            self.names.push(format!("{quantity}:{item}"));
+            self.units.push(unit);
+        }
+        Block {
+            offset,
+            quantities: 1,
+            items: items.len(),
+        }
+    }
 }
 
 /// The channels of a run, channel-major (each channel contiguous), with their names.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Recording {
     pub names: Vec<String>,
+    /// Each channel's unit, in the order of `names`.
+    pub units: Vec<&'static str>,
     pub n_samples: usize,
     pub data: Vec<f64>,
 }
@@ -238,7 +262,8 @@ pub struct Recording {
 impl Recording {
     /// The recording of `names` over the clock's samples, refused before it is allocated
     /// when it would pass the scenario's `max_recording_bytes`.
-    pub fn new(names: Vec<String>, clock: &Clock) -> Result<Self> {
+    pub fn new(channels: &ChannelList, clock: &Clock) -> Result<Self> {
+        let names = channels.names.clone();
         let n_samples = clock.n_samples();
         let bytes = names.len() as f64 * n_samples as f64 * 8.0;
         if bytes > clock.max_recording_bytes {
@@ -257,6 +282,7 @@ impl Recording {
         let data = vec![0.0; names.len() * n_samples];
         Ok(Recording {
             names,
+            units: channels.units.clone(),
             n_samples,
             data,
         })

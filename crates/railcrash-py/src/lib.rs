@@ -27,11 +27,12 @@ pub(crate) fn from_py<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -
     serde_path_to_error::deserialize(&mut de).map_err(|e| errors::input_error(obj.py(), what, e))
 }
 
-/// A run's channels into `d`: `channel_names` and `channels`, a (channels × samples)
-/// array that takes the buffer over without copying.
+/// A run's channels into `d`: `channel_names`, `channel_units` and `channels`, a
+/// (channels × samples) array that takes the buffer over without copying.
 pub(crate) fn put_recording(py: Python<'_>, d: &Bound<'_, PyDict>, rec: Recording) -> PyResult<()> {
     let shape = [rec.names.len(), rec.n_samples];
     d.set_item("channel_names", rec.names)?;
+    d.set_item("channel_units", rec.units)?;
     d.set_item("channels", rec.data.into_pyarray(py).reshape(shape)?)?;
     Ok(())
 }

@@ -1,19 +1,19 @@
 //! The longitudinal recording: its channels, declared once as blocks (`Channels`), and
 //! the recorder that writes a sample through them.
 
-use crate::timestep::{position_in, Block, ChannelList};
+use crate::timestep::{position_in, Block, ChannelList, Quantity};
 
 use super::model::Model;
 use super::run::State;
 
 /// The energy terms of the recording, in order (`energy:<term>`).
-pub const ENERGY_TERMS: [&str; 6] = [
-    "kinetic",
-    "stored",
-    "work",
-    "dissipated",
-    "balance_error",
-    "balance_kinetic",
+pub const ENERGY_TERMS: [Quantity; 6] = [
+    ("kinetic", "J"),
+    ("stored", "J"),
+    ("work", "J"),
+    ("dissipated", "J"),
+    ("balance_error", "- (fraction of the initial energy)"),
+    ("balance_kinetic", "J"),
 ];
 
 /// The recording's channels, declared once: `time`; per element `force:` then per element
@@ -42,12 +42,12 @@ impl Channels {
             .filter(|n| n.inv_mass > 0.0)
             .map(|n| n.name.as_str())
             .collect();
-        let time = list.single("time");
-        let force = list.block(&["force"], &elements);
-        let deflection = list.block(&["deflection"], &elements);
-        let displacement = list.block(&["displacement"], &moving_nodes);
-        let velocity = list.block(&["velocity"], &moving_nodes);
-        let energy = list.block(&["energy"], ENERGY_TERMS);
+        let time = list.single(("time", "s"));
+        let force = list.block(&[("force", "N")], &elements);
+        let deflection = list.block(&[("deflection", "m")], &elements);
+        let displacement = list.block(&[("displacement", "m")], &moving_nodes);
+        let velocity = list.block(&[("velocity", "m/s")], &moving_nodes);
+        let energy = list.terms("energy", &ENERGY_TERMS);
         let mut j = 0;
         let moving = model
             .nodes

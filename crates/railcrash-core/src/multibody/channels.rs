@@ -1,22 +1,22 @@
 //! The multibody recording: its channels, declared once as blocks (`Channels`), and the
 //! recorder that writes a sample through them.
 
-use crate::timestep::{position_in, Block, ChannelList};
+use crate::timestep::{position_in, Block, ChannelList, Quantity};
 
 use super::elements::AxialKind;
 use super::model::Model;
 use super::run::{Reference, State};
 
 /// The energy terms of the recording, in order (`energy:<term>`).
-pub const ENERGY_TERMS: [&str; 8] = [
-    "kinetic",
-    "potential",
-    "stored",
-    "work",
-    "dissipated",
-    "external",
-    "balance_error",
-    "balance_kinetic",
+pub const ENERGY_TERMS: [Quantity; 8] = [
+    ("kinetic", "J"),
+    ("potential", "J"),
+    ("stored", "J"),
+    ("work", "J"),
+    ("dissipated", "J"),
+    ("external", "J"),
+    ("balance_error", "- (fraction of the energy put in)"),
+    ("balance_kinetic", "J"),
 ];
 
 /// The recording's channels, declared once (each name's unit is SI): time; per coupler
@@ -45,19 +45,28 @@ pub struct Channels {
 }
 
 /// The quantities of a car's block, in order.
-pub const CAR_QUANTITIES: [&str; 7] = ["x", "y", "z", "roll", "pitch", "yaw", "velocity"];
+pub const CAR_QUANTITIES: [Quantity; 7] = [
+    ("x", "m"),
+    ("y", "m"),
+    ("z", "m"),
+    ("roll", "rad"),
+    ("pitch", "rad"),
+    ("yaw", "rad"),
+    ("velocity", "m/s"),
+];
 /// The quantities of a coupler's block (`a`: the end on the car ahead).
-pub const COUPLER_QUANTITIES: [&str; 7] = [
-    "force",
-    "deflection",
-    "stage",
-    "pitch_a",
-    "yaw_a",
-    "pitch_b",
-    "yaw_b",
+pub const COUPLER_QUANTITIES: [Quantity; 7] = [
+    ("force", "N"),
+    ("deflection", "m"),
+    ("stage", "stage number"),
+    ("pitch_a", "rad"),
+    ("yaw_a", "rad"),
+    ("pitch_b", "rad"),
+    ("yaw_b", "rad"),
 ];
 /// The quantities of a car end's block (its items: each car's front, then rear).
-pub const CAR_END_QUANTITIES: [&str; 3] = ["base_y", "base_yaw", "underframe_z"];
+pub const CAR_END_QUANTITIES: [Quantity; 3] =
+    [("base_y", "m"), ("base_yaw", "rad"), ("underframe_z", "m")];
 
 impl Channels {
     pub fn of(m: &Model) -> Self {
@@ -71,25 +80,26 @@ impl Channels {
             .iter()
             .flat_map(|e| ["left", "right"].map(|s| format!("{e}.{s}")))
             .collect();
-        let time = list.single("time");
+        let time = list.single(("time", "s"));
         let coupler = list.block(
             &COUPLER_QUANTITIES,
             m.couplers.iter().map(|c| c.name.as_str()),
         );
         let car = list.block(&CAR_QUANTITIES, m.cars.iter().map(|c| c.name.as_str()));
         let car_end = list.block(&CAR_END_QUANTITIES, &ends);
-        let crush = list.block(&["crush"], &sides);
-        let lift = list.block(&["lift"], m.wheels.iter().map(|w| w.name.as_str()));
-        let lateral = list.block(&["lateral"], m.wheelsets.iter().map(|w| w.name.as_str()));
-        let spin = list.block(&["spin"], m.wheelsets.iter().map(|w| w.name.as_str()));
+        let crush = list.block(&[("crush", "m")], &sides);
+        let lift = list.block(&[("lift", "m")], m.wheels.iter().map(|w| w.name.as_str()));
+        let wheelsets = || m.wheelsets.iter().map(|w| w.name.as_str());
+        let lateral = list.block(&[("lateral", "m")], wheelsets());
+        let spin = list.block(&[("spin", "rad/s")], wheelsets());
         let face = list.block(
-            &["force", "deflection"],
+            &[("force", "N"), ("deflection", "m")],
             m.axials
                 .iter()
                 .filter(|a| is_face(a.kind))
                 .map(|a| a.name.as_str()),
         );
-        let energy = list.block(&["energy"], ENERGY_TERMS);
+        let energy = list.terms("energy", &ENERGY_TERMS);
         let mut j = 0;
         let faces = m
             .axials
