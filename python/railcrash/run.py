@@ -52,7 +52,7 @@ class CompiledScenario:
     scenario from Python or building the model again. ``run({"speed": 7.0,
     "couplers.buckling_force": 4.5e6})`` runs a variant: the fields (the sweep's paths and
     shortcuts, SI) are set on the core's own copy and that variant is built in Rust; the
-    result's ``scenario`` is validated in Python only when it is asked for (a summary asks).
+    result's ``scenario`` is validated in Python only when it is asked for (its summary does not need it: the core computed it).
     """
 
     def __init__(self, scenario: Scenario) -> None:

@@ -6,13 +6,15 @@
 
 use serde::Serialize;
 
+use super::channels::Channels;
 use super::elements::AxialKind;
-use super::{Model, Output};
+use super::{Model, Output, State};
 use crate::laws::AxialLaw;
 use crate::summary::{
     event_rows, max_abs, max_of, summed_peak, ByKind, CarMotion, CouplerPeaks, En15227, EventRow,
     Metric, RunInfo, Stage, WheelLift, STAGE_UNIT,
 };
+use crate::timestep::Recording;
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Summary {
@@ -153,39 +155,7 @@ impl Summary {
     pub fn of(m: &Model, out: &Output) -> Self {
         let (s, rec, ch) = (&out.state, &out.recording, m.channels());
         let time = rec.row(ch.time);
-        let car_of = |base: usize| {
-            m.cars
-                .iter()
-                .position(|car| car.bases.contains(&base))
-                .expect("a coupler joins two cars' bases")
-        };
-        let couplers = m
-            .couplers
-            .iter()
-            .zip(&s.coupler_stats)
-            .zip(&s.couplers)
-            .map(|((c, st), cs)| Coupler {
-                peaks: CouplerPeaks {
-                    name: c.name.clone(),
-                    max_force: st.max_force,
-                    time_of_max_force: st.time_of_max_force,
-                    max_stroke: st.max_deflection,
-                    stage_reached: Stage::reached(
-                        matches!(c.law, AxialLaw::StagedCoupler(_)),
-                        cs.h.max_stage,
-                    ),
-                },
-                buckling_onset: st.onset.map(|o| Onset {
-                    time: o[0],
-                    force: o[1],
-                    pitch_deg: o[2].to_degrees(),
-                    yaw_deg: o[3].to_degrees(),
-                }),
-                pitch_max: st.max_pitch,
-                yaw_max: st.max_yaw,
-                drawbar_kink_deg: st.kink.to_degrees(),
-            })
-            .collect();
+        let couplers = couplers(m, s);
         let of_kind = |k: AxialKind| {
             (0..m.axials.len())
                 .filter(move |&i| m.axials[i].kind == k)
@@ -201,104 +171,9 @@ impl Summary {
                 .reduce(f64::max)
                 .unwrap_or(0.0),
         };
-        let wheelsets: Vec<Wheelset> = m
-            .wheelsets
-            .iter()
-            .zip(&s.max_lateral)
-            .map(|(w, &max_lateral)| {
-                let [l, r] = w.wheels.map(|i| &s.wheels[i]);
-                let nadal = m.wheels[w.wheels[0]].nadal_time;
-                let max_nadal_time = l.max_over_nadal.max(r.max_over_nadal);
-                let derail_time = [l, r]
-                    .iter()
-                    .filter(|x| x.derailed)
-                    .map(|x| x.derail_time)
-                    .reduce(f64::min);
-                Wheelset {
-                    name: w.name.clone(),
-                    max_lift: vec![l.max_lift, r.max_lift],
-                    max_lateral,
-                    max_y_over_q: l.max_y_over_q.max(r.max_y_over_q),
-                    max_nadal_time,
-                    max_climb_distance: l.max_climb_distance.max(r.max_climb_distance),
-                    nadal_exceeded: max_nadal_time >= nadal && nadal > 0.0,
-                    derailed: derail_time.is_some(),
-                    derail_time,
-                }
-            })
-            .collect();
-        let cars: Vec<Car> = m
-            .cars
-            .iter()
-            .enumerate()
-            .map(|(i, car)| {
-                let front_y = rec.row(ch.car_end(i, 0, "base_y"));
-                let rear_y = rec.row(ch.car_end(i, 1, "base_y"));
-                // The first largest |front - rear| and its sign (numpy's argmax and sign).
-                let (mut buckling, mut sign) = (f64::NEG_INFINITY, 0.0);
-                for (f, r) in front_y.iter().zip(rear_y) {
-                    if (f - r).abs() > buckling {
-                        buckling = (f - r).abs();
-                        sign = if f - r == 0.0 { 0.0 } else { (f - r).signum() };
-                    }
-                }
-                let crush = |end, side| max_of(rec.row(ch.crush(i, end, side)));
-                let mine = wheelsets
-                    .iter()
-                    .zip(&m.wheelsets)
-                    .filter(|(_, w)| car.wheelsets.contains(&w.body))
-                    .map(|(ws, _)| ws);
-                Car {
-                    motion: CarMotion::new(&car.name, time, rec.row(ch.car(i, "velocity"))),
-                    lateral_buckling: buckling,
-                    lateral_buckling_sign: sign,
-                    max_lateral: max_abs(rec.row(ch.car(i, "y"))),
-                    underframe_crush: UnderframeCrush {
-                        front_left: crush(0, 0),
-                        front_right: crush(0, 1),
-                        rear_left: crush(1, 0),
-                        rear_right: crush(1, 1),
-                        front_vertical: max_abs(rec.row(ch.car_end(i, 0, "underframe_z"))),
-                        rear_vertical: max_abs(rec.row(ch.car_end(i, 1, "underframe_z"))),
-                    },
-                    yaw_max: max_abs(rec.row(ch.car(i, "yaw"))),
-                    max_wheelset_lateral: mine
-                        .clone()
-                        .map(|w| w.max_lateral)
-                        .reduce(f64::max)
-                        .unwrap_or(0.0),
-                    derailed: mine.clone().any(|w| w.derailed),
-                }
-            })
-            .collect();
-        let crit = &m.criteria;
-        let connections: Vec<Connection> = m
-            .couplers
-            .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                let (a, b) = (car_of(c.a), car_of(c.b));
-                // Lateral buckling: the yaw of the coupler to either car (a pitching coupler
-                // is not a buckled connection; its pitch is reported as pitch_max).
-                let max_yaw = max_abs(rec.row(ch.coupler(i, "yaw_a")))
-                    .max(max_abs(rec.row(ch.coupler(i, "yaw_b"))));
-                let (ra, fb) = (
-                    rec.row(ch.car_end(a, 1, "base_y")),
-                    rec.row(ch.car_end(b, 0, "base_y")),
-                );
-                let max_offset = ra
-                    .iter()
-                    .zip(fb)
-                    .fold(f64::NEG_INFINITY, |x, (p, q)| x.max((p - q).abs()));
-                Connection {
-                    name: c.name.clone(),
-                    cars: vec![m.cars[a].name.clone(), m.cars[b].name.clone()],
-                    max_yaw,
-                    max_offset,
-                    buckled: max_yaw > crit.buckled_angle || max_offset > crit.buckled_offset,
-                }
-            })
-            .collect();
+        let wheelsets = wheelsets(m, s);
+        let cars = cars(m, rec, ch, &wheelsets);
+        let connections = connections(m, rec, ch);
         let lift_limit = m.acceptance.wheel_lift_fraction * m.wheels[0].flange_height;
         let peak_lift = |w: &Wheelset| w.max_lift[0].max(w.max_lift[1]);
         let wheel_lift = WheelLift {
@@ -379,6 +254,148 @@ impl Summary {
             events_dropped: out.events.dropped,
         }
     }
+}
+
+fn couplers(m: &Model, s: &State) -> Vec<Coupler> {
+    m.couplers
+        .iter()
+        .zip(&s.coupler_stats)
+        .zip(&s.couplers)
+        .map(|((c, st), cs)| Coupler {
+            peaks: CouplerPeaks {
+                name: c.name.clone(),
+                max_force: st.max_force,
+                time_of_max_force: st.time_of_max_force,
+                max_stroke: st.max_deflection,
+                stage_reached: Stage::reached(
+                    matches!(c.law, AxialLaw::StagedCoupler(_)),
+                    cs.h.max_stage,
+                ),
+            },
+            buckling_onset: st.onset.map(|o| Onset {
+                time: o[0],
+                force: o[1],
+                pitch_deg: o[2].to_degrees(),
+                yaw_deg: o[3].to_degrees(),
+            }),
+            pitch_max: st.max_pitch,
+            yaw_max: st.max_yaw,
+            drawbar_kink_deg: st.kink.to_degrees(),
+        })
+        .collect()
+}
+
+fn wheelsets(m: &Model, s: &State) -> Vec<Wheelset> {
+    m.wheelsets
+        .iter()
+        .zip(&s.max_lateral)
+        .map(|(w, &max_lateral)| {
+            let [l, r] = w.wheels.map(|i| &s.wheels[i]);
+            let nadal = m.wheels[w.wheels[0]].nadal_time;
+            let max_nadal_time = l.max_over_nadal.max(r.max_over_nadal);
+            let derail_time = [l, r]
+                .iter()
+                .filter(|x| x.derailed)
+                .map(|x| x.derail_time)
+                .reduce(f64::min);
+            Wheelset {
+                name: w.name.clone(),
+                max_lift: vec![l.max_lift, r.max_lift],
+                max_lateral,
+                max_y_over_q: l.max_y_over_q.max(r.max_y_over_q),
+                max_nadal_time,
+                max_climb_distance: l.max_climb_distance.max(r.max_climb_distance),
+                nadal_exceeded: max_nadal_time >= nadal && nadal > 0.0,
+                derailed: derail_time.is_some(),
+                derail_time,
+            }
+        })
+        .collect()
+}
+
+/// Each car's motion, lateral buckling, crush and its wheelsets' worst.
+fn cars(m: &Model, rec: &Recording, ch: &Channels, wheelsets: &[Wheelset]) -> Vec<Car> {
+    let time = rec.row(ch.time);
+    m.cars
+        .iter()
+        .enumerate()
+        .map(|(i, car)| {
+            let front_y = rec.row(ch.car_end(i, 0, "base_y"));
+            let rear_y = rec.row(ch.car_end(i, 1, "base_y"));
+            // The first largest |front - rear| and its sign (numpy's argmax and sign).
+            let (mut buckling, mut sign) = (f64::NEG_INFINITY, 0.0);
+            for (f, r) in front_y.iter().zip(rear_y) {
+                if (f - r).abs() > buckling {
+                    buckling = (f - r).abs();
+                    sign = if f - r == 0.0 { 0.0 } else { (f - r).signum() };
+                }
+            }
+            let crush = |end, side| max_of(rec.row(ch.crush(i, end, side)));
+            let mine = wheelsets
+                .iter()
+                .zip(&m.wheelsets)
+                .filter(|(_, w)| car.wheelsets.contains(&w.body))
+                .map(|(ws, _)| ws);
+            Car {
+                motion: CarMotion::new(&car.name, time, rec.row(ch.car(i, "velocity"))),
+                lateral_buckling: buckling,
+                lateral_buckling_sign: sign,
+                max_lateral: max_abs(rec.row(ch.car(i, "y"))),
+                underframe_crush: UnderframeCrush {
+                    front_left: crush(0, 0),
+                    front_right: crush(0, 1),
+                    rear_left: crush(1, 0),
+                    rear_right: crush(1, 1),
+                    front_vertical: max_abs(rec.row(ch.car_end(i, 0, "underframe_z"))),
+                    rear_vertical: max_abs(rec.row(ch.car_end(i, 1, "underframe_z"))),
+                },
+                yaw_max: max_abs(rec.row(ch.car(i, "yaw"))),
+                max_wheelset_lateral: mine
+                    .clone()
+                    .map(|w| w.max_lateral)
+                    .reduce(f64::max)
+                    .unwrap_or(0.0),
+                derailed: mine.clone().any(|w| w.derailed),
+            }
+        })
+        .collect()
+}
+
+/// Each coupler's connection of two cars and whether it buckled (`criteria`).
+fn connections(m: &Model, rec: &Recording, ch: &Channels) -> Vec<Connection> {
+    let car_of = |base: usize| {
+        m.cars
+            .iter()
+            .position(|car| car.bases.contains(&base))
+            .expect("a coupler joins two cars' bases")
+    };
+    let crit = &m.criteria;
+    m.couplers
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let (a, b) = (car_of(c.a), car_of(c.b));
+            // Lateral buckling: the yaw of the coupler to either car (a pitching coupler
+            // is not a buckled connection; its pitch is reported as pitch_max).
+            let max_yaw = max_abs(rec.row(ch.coupler(i, "yaw_a")))
+                .max(max_abs(rec.row(ch.coupler(i, "yaw_b"))));
+            let (ra, fb) = (
+                rec.row(ch.car_end(a, 1, "base_y")),
+                rec.row(ch.car_end(b, 0, "base_y")),
+            );
+            let max_offset = ra
+                .iter()
+                .zip(fb)
+                .fold(f64::NEG_INFINITY, |x, (p, q)| x.max((p - q).abs()));
+            Connection {
+                name: c.name.clone(),
+                cars: vec![m.cars[a].name.clone(), m.cars[b].name.clone()],
+                max_yaw,
+                max_offset,
+                buckled: max_yaw > crit.buckled_angle || max_offset > crit.buckled_offset,
+            }
+        })
+        .collect()
 }
 
 impl Sawtooth {
