@@ -174,7 +174,8 @@ impl Summary {
         let wheelsets = wheelsets(m, s);
         let cars = cars(m, rec, ch, &wheelsets);
         let connections = connections(m, rec, ch);
-        let lift_limit = m.acceptance.wheel_lift_fraction * m.wheels[0].flange_height;
+        let flange = m.wheels.first().map_or(0.0, |w| w.flange_height);
+        let lift_limit = m.acceptance.wheel_lift_fraction * flange;
         let peak_lift = |w: &Wheelset| w.max_lift[0].max(w.max_lift[1]);
         let wheel_lift = WheelLift {
             wheel_lift_limit: lift_limit,
