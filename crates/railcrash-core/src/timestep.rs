@@ -1,5 +1,6 @@
-//! What both engines share about time: the step they run with and the checks between
-//! samples.
+//! What both engines share about time and its record: the step they run with, the
+//! tests of an element's deflection the checks between samples make (`driver::check`),
+//! and the recording's channel declarations and buffer.
 
 use crate::error::{non_negative, positive, Error, Result};
 use crate::scenario::Scenario;
