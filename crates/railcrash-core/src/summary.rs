@@ -308,6 +308,55 @@ pub struct Metric<S> {
 /// The unit of a coupler's stage in a batch's table.
 pub const STAGE_UNIT: &str = "stage number (COUPLER_STAGES names it)";
 
+/// What both engines' summaries hold alike: the columns their tables share are declared
+/// once, over it (`coupler_columns`, `front_columns`, `energy_columns`).
+pub trait Shared {
+    fn coupler(&self, i: usize) -> &CouplerPeaks;
+    /// The front's largest summed force (N) and largest crush (m).
+    fn front(&self) -> [f64; 2];
+    /// The final kinetic and the dissipated energy (J), and the balance error.
+    fn energy_end(&self) -> [f64; 3];
+}
+
+/// Coupler `i`'s columns both engines give: peak force, stroke, stage.
+pub fn coupler_columns<S: Shared>(coupler: &str, i: usize) -> [Metric<S>; 3] {
+    let name = |q: &str| format!("couplers.{coupler}.{q}");
+    [
+        Metric::new(name("max_force"), "N", i, |s: &S, i| s.coupler(i).max_force),
+        Metric::new(name("max_stroke"), "m", i, |s: &S, i| {
+            s.coupler(i).max_stroke
+        }),
+        Metric::new(name("stage_reached"), STAGE_UNIT, i, |s: &S, i| {
+            Stage::number(s.coupler(i).stage_reached)
+        }),
+    ]
+}
+
+pub fn front_columns<S: Shared>() -> [Metric<S>; 2] {
+    [
+        Metric::new("front.max_force".into(), "N", 0, |s: &S, _| s.front()[0]),
+        Metric::new("front.crush".into(), "m", 0, |s: &S, _| s.front()[1]),
+    ]
+}
+
+/// The energy columns; `balance_unit` says what the balance error is a fraction of.
+pub fn energy_columns<S: Shared>(balance_unit: &'static str) -> [Metric<S>; 3] {
+    [
+        Metric::new("energy.final_kinetic".into(), "J", 0, |s: &S, _| {
+            s.energy_end()[0]
+        }),
+        Metric::new("energy.dissipated".into(), "J", 0, |s: &S, _| {
+            s.energy_end()[1]
+        }),
+        Metric::new(
+            "energy.balance_error".into(),
+            balance_unit,
+            0,
+            |s: &S, _| s.energy_end()[2],
+        ),
+    ]
+}
+
 impl<S> Metric<S> {
     pub fn new(name: String, unit: &'static str, item: usize, get: fn(&S, usize) -> f64) -> Self {
         Metric {

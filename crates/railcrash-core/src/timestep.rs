@@ -193,6 +193,20 @@ pub fn position_in(list: &[Quantity], name: &str) -> usize {
         .unwrap_or_else(|| panic!("{name} is not one of {list:?}"))
 }
 
+/// Each item's index among those `kept` (None: not kept): where a block that records only
+/// some items (moving nodes, faces) holds each.
+pub fn ranks(kept: impl IntoIterator<Item = bool>) -> Vec<Option<usize>> {
+    let mut j = 0;
+    kept.into_iter()
+        .map(|k| {
+            k.then(|| {
+                j += 1;
+                j - 1
+            })
+        })
+        .collect()
+}
+
 /// A recorded quantity: its name and its unit (SI).
 pub type Quantity = (&'static str, &'static str);
 

@@ -1,7 +1,7 @@
 //! The longitudinal recording: its channels, declared once as blocks (`Channels`), and
 //! the recorder that writes a sample through them.
 
-use crate::timestep::{position_in, Block, ChannelList, Quantity};
+use crate::timestep::{position_in, ranks, Block, ChannelList, Quantity};
 
 use super::model::Model;
 use super::run::State;
@@ -48,17 +48,7 @@ impl Channels {
         let displacement = list.block(&[("displacement", "m")], &moving_nodes);
         let velocity = list.block(&[("velocity", "m/s")], &moving_nodes);
         let energy = list.terms("energy", &ENERGY_TERMS);
-        let mut j = 0;
-        let moving = model
-            .nodes
-            .iter()
-            .map(|n| {
-                (n.inv_mass > 0.0).then(|| {
-                    j += 1;
-                    j - 1
-                })
-            })
-            .collect();
+        let moving = ranks(model.nodes.iter().map(|n| n.inv_mass > 0.0));
         Channels {
             list,
             time,

@@ -5,8 +5,8 @@ use serde::Serialize;
 use super::{ElementKind, Model, Output};
 use crate::laws::AxialLaw;
 use crate::summary::{
-    event_rows, max_abs, summed_peak, ByKind, CarMotion, CouplerPeaks, En15227, EventRow, Metric,
-    RunInfo, Stage, STAGE_UNIT,
+    coupler_columns, energy_columns, event_rows, front_columns, max_abs, summed_peak, ByKind,
+    CarMotion, CouplerPeaks, En15227, EventRow, Metric, RunInfo, Shared, Stage,
 };
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -162,47 +162,33 @@ impl Summary {
     }
 }
 
-type M = Metric<Summary>;
+impl Shared for Summary {
+    fn coupler(&self, i: usize) -> &CouplerPeaks {
+        &self.couplers[i].peaks
+    }
+    fn front(&self) -> [f64; 2] {
+        [self.front.max_force, self.front.crush]
+    }
+    fn energy_end(&self) -> [f64; 3] {
+        let e = &self.energy;
+        [e.final_kinetic, e.dissipated, e.balance_error]
+    }
+}
 
 /// The columns of a batch's table, each read from the summary.
 pub fn metrics(m: &Model) -> Vec<Metric<Summary>> {
     let mut t = vec![];
     let couplers = m.elements.iter().filter(|e| e.kind == ElementKind::Coupler);
     for (i, e) in couplers.enumerate() {
-        let name = |q: &str| format!("couplers.{}.{q}", e.name);
-        t.extend([
-            M::new(name("max_force"), "N", i, |s, i| {
-                s.couplers[i].peaks.max_force
-            }),
-            M::new(name("max_stroke"), "m", i, |s, i| {
-                s.couplers[i].peaks.max_stroke
-            }),
-            M::new(name("stage_reached"), STAGE_UNIT, i, |s, i| {
-                Stage::number(s.couplers[i].peaks.stage_reached)
-            }),
-        ]);
+        t.extend(coupler_columns(&e.name, i));
     }
-    t.push(M::new("front.max_force".into(), "N", 0, |s, _| {
-        s.front.max_force
-    }));
-    t.push(M::new("front.crush".into(), "m", 0, |s, _| s.front.crush));
+    t.extend(front_columns());
     for (i, c) in m.cars.iter().enumerate() {
         let name = format!("cars.{}.max_deceleration", c.name);
-        t.push(M::new(name, "m/s²", i, |s, i| s.cars[i].max_deceleration));
+        t.push(Metric::new(name, "m/s²", i, |s: &Summary, i| {
+            s.cars[i].max_deceleration
+        }));
     }
-    t.extend([
-        M::new("energy.final_kinetic".into(), "J", 0, |s, _| {
-            s.energy.final_kinetic
-        }),
-        M::new("energy.dissipated".into(), "J", 0, |s, _| {
-            s.energy.dissipated
-        }),
-        M::new("energy.balance_error".into(), BALANCE_UNIT, 0, |s, _| {
-            s.energy.balance_error
-        }),
-    ]);
+    t.extend(energy_columns("- (fraction of the initial energy)"));
     t
 }
-
-/// The unit of the energy-balance error in a batch's table.
-const BALANCE_UNIT: &str = "- (fraction of the initial energy)";

@@ -1,7 +1,7 @@
 //! The multibody recording: its channels, declared once as blocks (`Channels`), and the
 //! recorder that writes a sample through them.
 
-use crate::timestep::{position_in, Block, ChannelList, Quantity};
+use crate::timestep::{position_in, ranks, Block, ChannelList, Quantity};
 
 use super::elements::AxialKind;
 use super::model::Model;
@@ -100,17 +100,7 @@ impl Channels {
                 .map(|a| a.name.as_str()),
         );
         let energy = list.terms("energy", &ENERGY_TERMS);
-        let mut j = 0;
-        let faces = m
-            .axials
-            .iter()
-            .map(|a| {
-                is_face(a.kind).then(|| {
-                    j += 1;
-                    j - 1
-                })
-            })
-            .collect();
+        let faces = ranks(m.axials.iter().map(|a| is_face(a.kind)));
         Channels {
             list,
             time,

@@ -11,8 +11,8 @@ use super::elements::AxialKind;
 use super::{Model, Output, State};
 use crate::laws::AxialLaw;
 use crate::summary::{
-    event_rows, max_abs, max_of, summed_peak, ByKind, CarMotion, CouplerPeaks, En15227, EventRow,
-    Metric, RunInfo, Stage, WheelLift, STAGE_UNIT,
+    coupler_columns, energy_columns, event_rows, front_columns, max_abs, max_of, summed_peak,
+    ByKind, CarMotion, CouplerPeaks, En15227, EventRow, Metric, RunInfo, Shared, Stage, WheelLift,
 };
 use crate::timestep::Recording;
 
@@ -432,6 +432,19 @@ impl Sawtooth {
     }
 }
 
+impl Shared for Summary {
+    fn coupler(&self, i: usize) -> &CouplerPeaks {
+        &self.couplers[i].peaks
+    }
+    fn front(&self) -> [f64; 2] {
+        [self.front.max_force, self.front.crush]
+    }
+    fn energy_end(&self) -> [f64; 3] {
+        let e = &self.energy;
+        [e.final_kinetic, e.dissipated, e.balance_error]
+    }
+}
+
 type M = Metric<Summary>;
 
 /// The columns of a batch's table, each read from the summary.
@@ -439,36 +452,19 @@ pub fn metrics(m: &Model) -> Vec<Metric<Summary>> {
     let mut t = vec![];
     for (i, c) in m.couplers.iter().enumerate() {
         let name = |q: &str| format!("couplers.{}.{q}", c.name);
+        t.extend(coupler_columns(&c.name, i));
         t.extend([
-            M::new(name("max_force"), "N", i, |s, i| {
-                s.couplers[i].peaks.max_force
-            }),
-            M::new(name("max_stroke"), "m", i, |s, i| {
-                s.couplers[i].peaks.max_stroke
-            }),
-            M::new(name("stage_reached"), STAGE_UNIT, i, |s, i| {
-                Stage::number(s.couplers[i].peaks.stage_reached)
-            }),
             M::new(name("pitch_max"), "rad", i, |s, i| s.couplers[i].pitch_max),
             M::new(name("yaw_max"), "rad", i, |s, i| s.couplers[i].yaw_max),
             M::new(name("onset_force"), "N", i, |s, i| {
-                s.couplers[i]
-                    .buckling_onset
-                    .as_ref()
-                    .map_or(f64::NAN, |o| o.force)
+                onset(s, i).map_or(f64::NAN, |o| o.force)
             }),
             M::new(name("onset_time"), "s", i, |s, i| {
-                s.couplers[i]
-                    .buckling_onset
-                    .as_ref()
-                    .map_or(f64::NAN, |o| o.time)
+                onset(s, i).map_or(f64::NAN, |o| o.time)
             }),
         ]);
     }
-    t.push(M::new("front.max_force".into(), "N", 0, |s, _| {
-        s.front.max_force
-    }));
-    t.push(M::new("front.crush".into(), "m", 0, |s, _| s.front.crush));
+    t.extend(front_columns());
     for (i, c) in m.cars.iter().enumerate() {
         let name = |q: &str| format!("cars.{}.{q}", c.name);
         t.extend([
@@ -511,18 +507,11 @@ pub fn metrics(m: &Model) -> Vec<Metric<Summary>> {
                 .map(|c| c.lateral_buckling)
                 .fold(0.0, f64::max)
         }),
-        M::new("energy.final_kinetic".into(), "J", 0, |s, _| {
-            s.energy.final_kinetic
-        }),
-        M::new("energy.dissipated".into(), "J", 0, |s, _| {
-            s.energy.dissipated
-        }),
-        M::new("energy.balance_error".into(), BALANCE_UNIT, 0, |s, _| {
-            s.energy.balance_error
-        }),
     ]);
+    t.extend(energy_columns("- (fraction of the energy put in)"));
     t
 }
 
-/// The unit of the energy-balance error in a batch's table.
-const BALANCE_UNIT: &str = "- (fraction of the energy put in)";
+fn onset(s: &Summary, i: usize) -> Option<&Onset> {
+    s.couplers[i].buckling_onset.as_ref()
+}
