@@ -59,6 +59,8 @@ pub struct Element {
     /// From its virgin state the law carries nothing at zero or negative deflection (a
     /// crush zone, a contact): the step skips it until it first closes.
     pub idle_when_open: bool,
+    /// Its opening and closing are events: an element that cannot pull.
+    pub contact: bool,
 }
 
 /// Friction between a node and the track (a braked car), F = μ·m·g·tanh(v / v_slip).
@@ -82,6 +84,8 @@ pub struct CarInfo {
 pub struct Model {
     pub name: String,
     pub nodes: Vec<Node>,
+    /// The nodes' 1/kg side by side (the kicks read nothing else of a node).
+    pub inv_mass: Vec<f64>,
     pub elements: Vec<Element>,
     pub brakes: Vec<Brake>,
     pub cars: Vec<CarInfo>,
@@ -150,6 +154,10 @@ impl Builder {
             front,
             rear,
             idle_when_open: law.idle_when_open(),
+            contact: matches!(
+                kind,
+                ElementKind::EndContact | ElementKind::FrontDevice | ElementKind::ObstacleDevice
+            ),
             law,
             gap,
             scale: 1.0,
@@ -512,6 +520,7 @@ impl Model {
             clock.check_size(b.nodes.len() + b.elements.len(), SECONDS_PER_ELEMENT_STEP)?;
         Ok(Model {
             name: s.name.clone(),
+            inv_mass: b.nodes.iter().map(|n| n.inv_mass).collect(),
             nodes: b.nodes,
             elements: b.elements,
             brakes: b.brakes,

@@ -13,7 +13,7 @@ use crate::laws::AxialHistory;
 use crate::timestep::{ChannelList, Recording};
 
 use super::channels::record;
-use super::model::{ElementKind, Model};
+use super::model::Model;
 
 /// Everything that changes during a run.
 #[derive(Clone, Debug)]
@@ -109,19 +109,15 @@ impl State {
     }
 }
 
-/// Elements whose contact opening and closing is an event: the ones that cannot pull.
-fn is_contact(kind: ElementKind) -> bool {
-    matches!(
-        kind,
-        ElementKind::EndContact | ElementKind::FrontDevice | ElementKind::ObstacleDevice
-    )
-}
-
 /// Compute element and brake forces at the current positions and (half-step) velocities,
 /// accumulate the node forces, element work and events.
 #[inline]
 fn forces(model: &Model, s: &mut State, events: &mut Events) {
-    s.force.iter_mut().for_each(|f| *f = 0.0);
+    // The node arrays cut to one length, so that one test per element that its nodes are
+    // in range lets the compiler drop the six bounds checks of its reads and writes.
+    let n = s.x.len();
+    let (x, v, node_force) = (&s.x[..n], &s.v[..n], &mut s.force[..n]);
+    node_force.fill(0.0);
     let time = s.time;
     // One pass over the elements with their state side by side (no index per array).
     let per_element = model
@@ -134,14 +130,16 @@ fn forces(model: &Model, s: &mut State, events: &mut Events) {
         .zip(s.stats.iter_mut())
         .enumerate();
     for (i, (((((e, h), force), deflection), work), st)) in per_element {
-        let d = s.x[e.rear] - s.x[e.front] - e.gap;
+        let (front, rear) = (e.front, e.rear);
+        assert!(front < n && rear < n, "an element's nodes are the model's");
+        let d = x[rear] - x[front] - e.gap;
         let stage_before = h.max_stage;
         let f = if e.idle_when_open && d <= 0.0 && h.max_deflection <= 0.0 && h.force == 0.0 {
             // Still open and virgin: exactly what the law would answer, without asking it.
             h.deflection = d;
             0.0
         } else {
-            let rate = s.v[e.rear] - s.v[e.front];
+            let rate = v[rear] - v[front];
             e.scale * e.law.update(h, d, rate)
         };
         if h.max_stage > stage_before {
@@ -152,7 +150,7 @@ fn forces(model: &Model, s: &mut State, events: &mut Events) {
             }
         }
         let f_old = *force;
-        if (f_old > 0.0) != (f > 0.0) && is_contact(e.kind) {
+        if e.contact && (f_old > 0.0) != (f > 0.0) {
             let kind = if f > 0.0 {
                 EventKind::ContactClosed
             } else {
@@ -167,11 +165,17 @@ fn forces(model: &Model, s: &mut State, events: &mut Events) {
             st.max_force = f;
             st.time_of_max_force = time;
         }
-        st.min_force = st.min_force.min(f);
-        st.max_deflection = st.max_deflection.max(d);
+        // Compared, not `f64::min`/`max`: the same values (a NaN is caught between samples)
+        // without their NaN handling, a third of the bookkeeping's instructions.
+        if f < st.min_force {
+            st.min_force = f;
+        }
+        if d > st.max_deflection {
+            st.max_deflection = d;
+        }
         // Compression pushes the front node forward and the rear node back.
-        s.force[e.front] += f;
-        s.force[e.rear] -= f;
+        node_force[front] += f;
+        node_force[rear] -= f;
     }
     for (i, b) in model.brakes.iter().enumerate() {
         let v = s.v[b.node];
@@ -226,14 +230,11 @@ impl crate::driver::Engine for Model {
     fn open(&self, s: &mut State) {
         let dt = self.clock.dt;
         let half = 0.5 * dt;
-        for ((n, (v, x)), f) in self
-            .nodes
-            .iter()
-            .zip(s.v.iter_mut().zip(s.x.iter_mut()))
-            .zip(&s.force)
-        {
-            *v += half * (f * n.inv_mass);
-            *x += dt * *v;
+        let n = self.inv_mass.len();
+        let (v, x, f) = (&mut s.v[..n], &mut s.x[..n], &s.force[..n]);
+        for i in 0..n {
+            v[i] += half * (f[i] * self.inv_mass[i]);
+            x[i] += dt * v[i];
         }
         s.time += dt;
         s.step += 1;
@@ -245,8 +246,8 @@ impl crate::driver::Engine for Model {
     #[inline(always)]
     fn close(&self, s: &mut State) {
         let half = 0.5 * self.clock.dt;
-        for ((n, v), f) in self.nodes.iter().zip(s.v.iter_mut()).zip(&s.force) {
-            *v += half * f * n.inv_mass;
+        for ((v, f), im) in s.v.iter_mut().zip(&s.force).zip(&self.inv_mass) {
+            *v += half * f * im;
         }
     }
     fn check(&self, s: &State, events: &mut Events) -> Result<()> {
