@@ -155,11 +155,17 @@ impl Crush {
 
     /// Force at deflection d and rate v. `h.force` keeps the rate-independent part.
     pub fn update(&self, h: &mut AxialHistory, d: f64, v: f64) -> f64 {
-        let b = self.bounds();
-        let (f, upper) = b.update_from(h.deflection, h.force, h.set, d);
+        // `bounds().update_from` written out, the same operations in the same order, the
+        // envelope looked up from the segment used last.
+        let k = self.unloading_stiffness;
+        let (x0, f0) = Bounds::origin(h.deflection, h.force, h.set);
+        let trial = f0 + k * (d - x0);
+        let upper = f64::INFINITY.min(self.envelope.eval_near(d - 0.0, &mut h.segment));
+        let lower = f64::NEG_INFINITY.max(-self.tension);
+        let f = trial.max(lower).min(upper);
         let elastic = f > 0.0 && f < upper * (1.0 - 1e-12);
         let viscous = if elastic { self.p.damping * v } else { 0.0 };
-        h.set = b.set_after(h.deflection, h.force, h.set, f);
+        h.set = super::hysteresis::set_after(k, h.deflection, h.force, h.set, f);
         h.max_deflection = h.max_deflection.max(d);
         h.stage = if f <= 0.0 {
             stage::IDLE
@@ -201,5 +207,37 @@ impl Crush {
 
     pub fn max_stiffness(&self) -> f64 {
         self.unloading_stiffness
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `update` writes `bounds().update_from` out by hand, with the envelope looked up from
+    /// a segment hint: along a walk that crushes, unloads, opens and recloses, the force
+    /// must be the general bounded update's to the bit.
+    #[test]
+    fn written_out_update_is_the_bounded_update() {
+        let law = Crush::new(CrushParams {
+            peak_force: Some(2.0e6),
+            plateau_force: 1.2e6,
+            stroke: 0.5,
+            initial_stiffness: 2.0e8,
+            peak_width: 0.02,
+            densification_stiffness: 5.0e8,
+            unloading_stiffness: None,
+            damping: 0.0,
+        })
+        .unwrap();
+        let mut h = AxialHistory::default();
+        for k in 0..20_000 {
+            let t = k as f64 * 1e-3;
+            let d = 0.6 * (0.5 - 0.5 * (0.3 * t).cos()) + 0.01 * (5.0 * t).sin() - 0.02;
+            let expected = law.bounds().update_from(h.deflection, h.force, h.set, d).0;
+            law.update(&mut h, d, 0.0);
+            assert_eq!(h.force.to_bits(), expected.to_bits(), "d = {d}");
+        }
+        assert_eq!(h.max_stage, stage::BOTTOMED);
     }
 }

@@ -18,6 +18,19 @@ pub struct Curve {
     ys: Vec<f64>,
     /// Slope of each segment, precomputed: the step evaluates curves millions of times.
     ks: Vec<f64>,
+    /// The same segments as the step's lookup reads them, each in one place.
+    segments: Vec<Segment>,
+}
+
+/// One segment for `eval_near`: it serves lo < x <= hi, the end segments' outer bounds
+/// infinite (they extrapolate), so that a lookup reads one array and needs no end tests.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Segment {
+    lo: f64,
+    hi: f64,
+    x0: f64,
+    y0: f64,
+    k: f64,
 }
 
 /// The serialised form of a curve: `points = [[x, y], ...]`.
@@ -79,8 +92,23 @@ impl Curve {
             .windows(2)
             .zip(ys.windows(2))
             .map(|(x, y)| (y[1] - y[0]) / (x[1] - x[0]))
+            .collect::<Vec<f64>>();
+        let last = ks.len() - 1;
+        let segments = (0..=last)
+            .map(|i| Segment {
+                lo: if i == 0 { f64::NEG_INFINITY } else { xs[i] },
+                hi: if i == last { f64::INFINITY } else { xs[i + 1] },
+                x0: xs[i],
+                y0: ys[i],
+                k: ks[i],
+            })
             .collect();
-        Ok(Curve { xs, ys, ks })
+        Ok(Curve {
+            xs,
+            ys,
+            ks,
+            segments,
+        })
     }
 
     pub fn xs(&self) -> &[f64] {
@@ -93,10 +121,9 @@ impl Curve {
     /// Index of the segment [i, i+1] used at x (end segments extrapolate).
     #[inline]
     fn segment(&self, x: f64) -> usize {
-        let n = self.xs.len();
         // Curves are short (a handful of points): a linear scan beats a binary search.
         let mut i = 0;
-        while i + 2 < n && x > self.xs[i + 1] {
+        while x > self.segments[i].hi {
             i += 1;
         }
         i
@@ -104,8 +131,8 @@ impl Curve {
 
     #[inline]
     pub fn eval(&self, x: f64) -> f64 {
-        let i = self.segment(x);
-        self.ys[i] + self.ks[i] * (x - self.xs[i])
+        let s = &self.segments[self.segment(x)];
+        s.y0 + s.k * (x - s.x0)
     }
 
     /// `eval(x)`, its segment searched from `hint` (the one used last, which a
@@ -113,16 +140,17 @@ impl Curve {
     /// segment as `segment(x)`, so the same force to the bit.
     #[inline(always)]
     pub fn eval_near(&self, x: f64, hint: &mut u32) -> f64 {
-        let n = self.xs.len();
-        let mut i = (*hint as usize).min(n - 2);
-        while i > 0 && x <= self.xs[i] {
+        let segments = &self.segments[..];
+        let mut i = (*hint as usize).min(segments.len() - 1);
+        while i > 0 && x <= segments[i].lo {
             i -= 1;
         }
-        while i + 2 < n && x > self.xs[i + 1] {
+        while x > segments[i].hi {
             i += 1;
         }
         *hint = i as u32;
-        self.ys[i] + self.ks[i] * (x - self.xs[i])
+        let s = &segments[i];
+        s.y0 + s.k * (x - s.x0)
     }
 
     /// Slope of the segment used at x.

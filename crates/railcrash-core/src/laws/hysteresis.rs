@@ -52,12 +52,6 @@ impl Bounds<'_> {
         l
     }
 
-    /// Force after moving from (d0, f0) to d1.
-    #[inline]
-    pub fn update(&self, d0: f64, f0: f64, d1: f64) -> f64 {
-        self.update_with_upper(d0, f0, d1).0
-    }
-
     /// The point the elastic line of the state (d0, f0, set) runs through: the state
     /// itself, or (set, 0) while the element is open below its set.
     #[inline]

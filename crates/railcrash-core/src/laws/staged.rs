@@ -246,12 +246,18 @@ impl StagedCoupler {
         } else {
             let f0 = h.force.max(0.0);
             let d0 = h.deflection.max(h.set);
-            let f = self.bounds(h.set).update(d0, f0, d);
+            // `bounds(set).update` written out, the same operations in the same order, with
+            // the envelope (also the stage's reference below) looked up once.
+            let set = h.set;
+            let env = self.envelope.eval_near(d - 0.0, &mut h.segment);
+            let upper = f64::INFINITY.min(env).min(self.reversible.eval(d - set));
+            let lower = f64::NEG_INFINITY.max(self.lower.eval(d - set)).max(0.0);
+            let trial = f0 + self.p.unloading_stiffness * (d - d0);
+            let f = trial.max(lower).min(upper);
             if d > h.max_deflection {
                 h.max_deflection = d;
             }
             // On the virgin envelope past the tube start the shift grows: R(d - s) = f.
-            let env = self.envelope.eval(d);
             if f >= env * (1.0 - 1e-12) && d > self.tube_start {
                 let s = d - self.tube_start - (f - self.p.tube_force) / self.p.unloading_stiffness;
                 h.set = h.set.max(s);
@@ -312,5 +318,47 @@ impl StagedCoupler {
 fn push_distinct(v: &mut Vec<(f64, f64)>, p: (f64, f64)) {
     if v.last().is_none_or(|q| p.0 > q.0) {
         v.push(p);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `update` writes `bounds(set).update_with_upper` out by hand: along a walk through
+    /// every stage, loading, unloading, reloading and tension, it must give the same force
+    /// to the bit as the general bounded update it replaces.
+    #[test]
+    fn written_out_update_is_the_bounded_update() {
+        let law = StagedCoupler::new(StagedCouplerParams {
+            buffer_stroke: 0.06,
+            buffer_force: 1.0e6,
+            buffer_hysteresis: 0.4,
+            tube_force: 1.5e6,
+            tube_stroke: 0.5,
+            rigid_stiffness: 4.0e7,
+            buckling_force: Some(5.0e6),
+            unloading_stiffness: 1.0e8,
+            tension_stiffness: 2.0e7,
+            tension_failure_force: None,
+        })
+        .unwrap();
+        let mut h = AxialHistory::default();
+        let mut compared = 0;
+        for k in 0..20_000 {
+            let t = k as f64 * 1e-3;
+            // Out to 0.9 m and back, with a ripple that unloads and reloads on the way.
+            let d = 0.9 * (0.5 - 0.5 * (0.3 * t).cos()) + 0.004 * (7.0 * t).sin() - 0.01;
+            let expected = (d >= h.set).then(|| {
+                let (d0, f0) = (h.deflection.max(h.set), h.force.max(0.0));
+                law.bounds(h.set).update_with_upper(d0, f0, d).0
+            });
+            let f = law.update(&mut h, d);
+            if let Some(e) = expected {
+                assert_eq!(f.to_bits(), e.to_bits(), "d = {d}");
+                compared += 1;
+            }
+        }
+        assert!(h.max_stage >= stage::BUCKLING && compared > 10_000);
     }
 }
