@@ -350,3 +350,40 @@ def test_a_coupler_longer_than_a_car_names_the_length_that_is(change, field):
     with pytest.raises(railcrash.ScenarioError) as e:
         c.run(change)
     assert e.value.errors[0]["field"] == field
+
+
+@pytest.mark.parametrize(("preset", "end_time"), [("reference-1d", 2000.0), ("reference-3d", 60.0)])
+def test_ctrl_c_stops_a_long_run_promptly(preset, end_time):
+    """A long run goes to a worker thread that the caller watches for Ctrl-C (a short one
+    runs on the caller's thread): SIGINT must end it as a KeyboardInterrupt within
+    seconds, not when the run would have ended (minutes later)."""
+    import signal
+    import subprocess
+    import sys
+    import textwrap
+    import time
+
+    script = textwrap.dedent(f"""
+        import sys, time, railcrash
+        s = railcrash.presets.get({preset!r})
+        s = s.replace(end_time={end_time}, output_interval=0.5)
+        print("started", flush=True)
+        t0 = time.perf_counter()
+        try:
+            railcrash.run(s)
+        except KeyboardInterrupt:
+            print(f"interrupted after {{time.perf_counter() - t0:.3f}}", flush=True)
+            sys.exit(0)
+        print("finished", flush=True)
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "started"
+        time.sleep(1.0)
+        sent = time.perf_counter()
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert out.startswith("interrupted"), out
+    assert time.perf_counter() - sent < 5.0

@@ -1,6 +1,7 @@
 //! Long calls run on a worker thread while the calling thread waits without the GIL and
 //! checks for Ctrl-C between waits; on KeyboardInterrupt the worker is told to stop (it
-//! polls a flag between samples) and the interrupt is raised once it has.
+//! polls a flag every step) and the interrupt is raised once it has. Short calls run on
+//! the calling thread without the GIL (`run_released`).
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -13,6 +14,29 @@ use railcrash_core::Error;
 use crate::errors;
 
 const POLL: Duration = Duration::from_millis(50);
+
+/// A call expected to take less than this runs on the calling thread (without the GIL):
+/// a worker thread's start and hand-back cost more than such a run (a few-millisecond 1D
+/// run paid about a fifth of its time for them), and Ctrl-C waits at most this long.
+const SHORT: f64 = 0.05;
+
+/// `work` without the GIL, interruptible by Ctrl-C: on the calling thread if it is
+/// expected (s) to be short, else on a worker (`run_detached`).
+pub fn run_released<T: Send>(
+    py: Python<'_>,
+    expected_seconds: f64,
+    work: impl FnOnce(&AtomicBool) -> Result<T, Error> + Send,
+) -> PyResult<T> {
+    if expected_seconds >= SHORT {
+        return run_detached(py, work);
+    }
+    let cancel = AtomicBool::new(false);
+    match py.detach(|| catch_unwind(AssertUnwindSafe(|| work(&cancel)))) {
+        Ok(Ok(v)) => Ok(v),
+        Ok(Err(e)) => Err(errors::to_py(py, e)),
+        Err(payload) => Err(errors::panic_to_py(py, payload)),
+    }
+}
 
 pub fn run_detached<T: Send>(
     py: Python<'_>,

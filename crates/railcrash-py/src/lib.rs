@@ -349,7 +349,8 @@ pub(crate) fn run_longitudinal_model<'py>(
     model: &longitudinal::Model,
 ) -> PyResult<Bound<'py, PyDict>> {
     {
-        let out = interrupt::run_detached(py, |cancel| longitudinal::run(model, cancel))?;
+        let expected = model.element_steps * longitudinal::model::SECONDS_PER_ELEMENT_STEP;
+        let out = interrupt::run_released(py, expected, |cancel| longitudinal::run(model, cancel))?;
         let d = model_dict(py, model)?;
         let summary = summary::Summary::from(longitudinal::Summary::of(model, &out));
         d.set_item("summary", Py::new(py, summary)?)?;

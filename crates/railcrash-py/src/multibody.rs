@@ -148,7 +148,8 @@ pub(crate) fn run_multibody_model<'py>(
     model: &Model,
 ) -> PyResult<Bound<'py, PyDict>> {
     {
-        let out = interrupt::run_detached(py, |cancel| multibody::run(model, cancel))?;
+        let expected = model.element_steps * multibody::model::SECONDS_PER_ELEMENT_STEP;
+        let out = interrupt::run_released(py, expected, |cancel| multibody::run(model, cancel))?;
         let d = model_dict(py, model)?;
         let summary = crate::summary::Summary::from(multibody::Summary::of(model, &out));
         d.set_item("summary", Py::new(py, summary)?)?;
