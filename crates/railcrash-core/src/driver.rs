@@ -6,8 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::error::{Error, Result};
 use crate::events::{EventKind, Events, Site};
-use crate::laws::AxialLaw;
-use crate::timestep::{crush_through, past_law_range, ChannelList, Clock, Recording};
+use crate::timestep::{ChannelList, Clock, Reach, Recording};
 
 /// What an engine gives the driver. `State` is everything that changes during a run;
 /// `Reference` what the energy balance counts from.
@@ -122,22 +121,21 @@ impl At {
     }
 }
 
-/// The checks both engines make between samples. Every axial element (its name, law,
+/// The checks both engines make between samples. Every axial element (its name, reach,
 /// deflection and event site) is warned of once past the range its law tabulates and stops
 /// the run once it has crushed through; then every body (its name and quantities) must be
 /// finite, the first that is not named.
 pub(crate) fn check<'a, const N: usize>(
     at: At,
-    crush_allowance: f64,
-    elements: impl Iterator<Item = (&'a str, &'a AxialLaw, f64, Site)>,
+    elements: impl Iterator<Item = (&'a str, &'a Reach, f64, Site)>,
     bodies: impl Iterator<Item = (&'a str, [(&'static str, f64); N])>,
     events: &mut Events,
 ) -> Result<()> {
-    for (name, law, d, site) in elements {
-        if past_law_range(law, d) {
+    for (name, reach, d, site) in elements {
+        if reach.past_range(d) {
             events.push_once(at.time, EventKind::PastLawRange, site);
         }
-        if let Some(what) = crush_through(law, d, crush_allowance) {
+        if let Some(what) = reach.crushed_through(d) {
             return Err(at.diverged(name, &what, d));
         }
     }

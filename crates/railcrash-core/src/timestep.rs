@@ -81,27 +81,50 @@ impl Clock {
 /// past the allowance). Devices and couplers describe their bottoming themselves.
 pub const PAST_RANGE_MARGIN: f64 = 0.1;
 
-/// Whether `deflection` lies far past the range a tabulated curve covers.
-pub fn past_law_range(law: &crate::laws::AxialLaw, deflection: f64) -> bool {
-    match law {
-        crate::laws::AxialLaw::PiecewiseLinear(_) => law
-            .length()
-            .is_some_and(|l| l > 0.0 && deflection > l * (1.0 + PAST_RANGE_MARGIN)),
-        _ => false,
-    }
+/// Where an element's deflection leaves what its law describes, m, worked out once: past
+/// `warn` (far past the range a tabulated curve covers) the run records
+/// `EventKind::PastLawRange`; past `stop` (the law's length plus the scenario's allowance)
+/// it has crushed through and the run stops. Infinite where the law has no such limit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reach {
+    warn: f64,
+    stop: f64,
+    length: f64,
+    allowance: f64,
 }
 
-/// A crush past the length an element physically has: its law's length plus the
-/// scenario's allowance (`None`: within it, or a law without a length).
-pub fn crush_through(
-    law: &crate::laws::AxialLaw,
-    deflection: f64,
-    allowance: f64,
-) -> Option<String> {
-    let length = law.length()?;
-    (deflection > length + allowance).then(|| {
-        format!("crush past the element's length (its law describes {length} m, crush_allowance {allowance} m)")
-    })
+impl Reach {
+    /// The reach of `law` with the scenario's `crush_allowance` (m).
+    pub fn of(law: &crate::laws::AxialLaw, allowance: f64) -> Reach {
+        let length = law.length();
+        let warn = match (law, length) {
+            (crate::laws::AxialLaw::PiecewiseLinear(_), Some(l)) if l > 0.0 => {
+                l * (1.0 + PAST_RANGE_MARGIN)
+            }
+            _ => f64::INFINITY,
+        };
+        Reach {
+            warn,
+            stop: length.map_or(f64::INFINITY, |l| l + allowance),
+            length: length.unwrap_or(f64::INFINITY),
+            allowance,
+        }
+    }
+
+    /// Whether `deflection` lies far past the range a tabulated curve covers.
+    pub fn past_range(&self, deflection: f64) -> bool {
+        deflection > self.warn
+    }
+
+    /// A crush past the length the element physically has (`None`: within it).
+    pub fn crushed_through(&self, deflection: f64) -> Option<String> {
+        (deflection > self.stop).then(|| {
+            format!(
+                "crush past the element's length (its law describes {} m, crush_allowance {} m)",
+                self.length, self.allowance
+            )
+        })
+    }
 }
 
 impl Clock {

@@ -632,6 +632,9 @@ mod linearised {
         couplers: Vec<Coupler>,
     ) -> Model {
         let n = bodies.len();
+        let reach = (couplers.iter())
+            .map(|c| railcrash_core::timestep::Reach::of(&c.law, 1.0))
+            .collect();
         Model {
             name: "hand-built".into(),
             bodies,
@@ -642,6 +645,7 @@ mod linearised {
             bushings,
             axials: vec![],
             couplers,
+            reach,
             wheels: vec![],
             cars: vec![],
             wheelsets: vec![],

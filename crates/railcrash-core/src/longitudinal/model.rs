@@ -3,7 +3,7 @@
 
 use crate::error::{non_negative, positive, Error, Result};
 use crate::laws::{AxialLaw, Friction};
-use crate::timestep::Clock;
+use crate::timestep::{Clock, Reach};
 
 use super::spec::{self, Obstacle, Scenario};
 
@@ -87,6 +87,8 @@ pub struct Model {
     /// The nodes' 1/kg side by side (the kicks read nothing else of a node).
     pub inv_mass: Vec<f64>,
     pub elements: Vec<Element>,
+    /// Each element's reach (the checks between samples), in element order.
+    pub reach: Vec<Reach>,
     pub brakes: Vec<Brake>,
     pub cars: Vec<CarInfo>,
     /// The summary's acceptance limits.
@@ -521,6 +523,9 @@ impl Model {
         Ok(Model {
             name: s.name.clone(),
             inv_mass: b.nodes.iter().map(|n| n.inv_mass).collect(),
+            reach: (b.elements.iter())
+                .map(|e| Reach::of(&e.law, clock.crush_allowance))
+                .collect(),
             nodes: b.nodes,
             elements: b.elements,
             brakes: b.brakes,

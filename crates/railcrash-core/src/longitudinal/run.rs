@@ -256,15 +256,19 @@ impl crate::driver::Engine for Model {
             step: s.step,
             dt: self.clock.dt,
         };
-        let elements = self.elements.iter().enumerate().map(|(i, e)| {
-            let d = s.element_deflection[i];
-            (e.name.as_str(), &e.law, d, Site::Element(i))
+        let elements = (self.elements.iter().zip(&self.reach).enumerate()).map(|(i, (e, r))| {
+            (
+                e.name.as_str(),
+                r,
+                s.element_deflection[i],
+                Site::Element(i),
+            )
         });
         let nodes = self.nodes.iter().enumerate().map(|(i, n)| {
             let q = [("velocity", s.v[i]), ("displacement", s.x[i])];
             (n.name.as_str(), q)
         });
-        crate::driver::check(at, self.clock.crush_allowance, elements, nodes, events)
+        crate::driver::check(at, elements, nodes, events)
     }
     fn record(&self, s: &State, e0: &f64, buf: &mut [f64], n: usize, k: usize) -> f64 {
         record(self, s, *e0, buf, n, k)

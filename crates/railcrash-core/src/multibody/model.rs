@@ -9,7 +9,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use crate::error::{non_negative, positive, Error, Result};
 use crate::laws::{AxialLaw, SpringDamper};
 use crate::scenario::{self as spec, Obstacle, Scenario, Vehicle};
-use crate::timestep::Clock;
+use crate::timestep::{Clock, Reach};
 
 use super::elements::{Axial, AxialKind, Body, Brake, Bushing, Coupler, Motion, V3};
 use super::wheel::Wheel;
@@ -54,6 +54,8 @@ pub struct Model {
     pub bushings: Vec<Bushing>,
     pub axials: Vec<Axial>,
     pub couplers: Vec<Coupler>,
+    /// The axials' and then the couplers' reach (the checks between samples).
+    pub reach: Vec<Reach>,
     pub wheels: Vec<Wheel>,
     pub cars: Vec<CarParts>,
     pub wheelsets: Vec<WheelsetInfo>,
@@ -1047,6 +1049,10 @@ impl Model {
             v0: b.v0,
             w0: b.w0,
             bushings: b.bushings,
+            reach: (b.axials.iter().map(|a| &a.law))
+                .chain(b.couplers.iter().map(|c| &c.law))
+                .map(|law| Reach::of(law, clock.crush_allowance))
+                .collect(),
             axials: b.axials,
             couplers: b.couplers,
             wheels: b.wheels,

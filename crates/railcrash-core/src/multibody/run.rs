@@ -457,8 +457,10 @@ impl crate::driver::Engine for Model {
         let axials = self.axials.iter().zip(&s.axials).enumerate();
         let couplers = self.couplers.iter().zip(&s.couplers).enumerate();
         let elements = axials
-            .map(|(i, (e, st))| (e.name.as_str(), &e.law, st.d, Site::Axial(i)))
-            .chain(couplers.map(|(i, (c, st))| (c.name.as_str(), &c.law, st.d, Site::Coupler(i))));
+            .map(|(i, (e, st))| (e.name.as_str(), st.d, Site::Axial(i)))
+            .chain(couplers.map(|(i, (c, st))| (c.name.as_str(), st.d, Site::Coupler(i))))
+            .zip(&self.reach)
+            .map(|((name, d, site), reach)| (name, reach, d, site));
         let bodies = self.bodies.iter().enumerate().map(|(i, b)| {
             let q = [
                 ("velocity", s.v[i].norm()),
@@ -467,7 +469,7 @@ impl crate::driver::Engine for Model {
             ];
             (b.name.as_str(), q)
         });
-        crate::driver::check(at, self.clock.crush_allowance, elements, bodies, ev)
+        crate::driver::check(at, elements, bodies, ev)
     }
     fn record(&self, s: &State, r0: &Reference, buf: &mut [f64], n: usize, k: usize) -> f64 {
         let err = record(self, s, r0, buf, n, k);
