@@ -230,10 +230,11 @@ impl crate::driver::Engine for Model {
     fn open(&self, s: &mut State) {
         let dt = self.clock.dt;
         let half = 0.5 * dt;
-        let n = self.inv_mass.len();
+        let im = &self.inv_mass[..];
+        let n = im.len();
         let (v, x, f) = (&mut s.v[..n], &mut s.x[..n], &s.force[..n]);
         for i in 0..n {
-            v[i] += half * (f[i] * self.inv_mass[i]);
+            v[i] += half * (f[i] * im[i]);
             x[i] += dt * v[i];
         }
         s.time += dt;
