@@ -142,14 +142,18 @@ impl Curve {
     pub fn eval_near(&self, x: f64, hint: &mut u32) -> f64 {
         let segments = &self.segments[..];
         let mut i = (*hint as usize).min(segments.len() - 1);
-        while i > 0 && x <= segments[i].lo {
-            i -= 1;
-        }
-        while x > segments[i].hi {
-            i += 1;
+        let mut s = &segments[i];
+        if !(x > s.lo && x <= s.hi) {
+            // Moved to another segment (or x is not a number): search from here.
+            while i > 0 && x <= segments[i].lo {
+                i -= 1;
+            }
+            while x > segments[i].hi {
+                i += 1;
+            }
+            s = &segments[i];
         }
         *hint = i as u32;
-        let s = &segments[i];
         s.y0 + s.k * (x - s.x0)
     }
 
