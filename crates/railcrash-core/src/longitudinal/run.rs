@@ -257,6 +257,7 @@ impl crate::driver::Engine for Model {
             step: s.step,
             dt: self.clock.dt,
         };
+        assert_eq!(self.reach.len(), self.elements.len(), "a reach per element");
         let elements = (self.elements.iter().zip(&self.reach).enumerate()).map(|(i, (e, r))| {
             (
                 e.name.as_str(),

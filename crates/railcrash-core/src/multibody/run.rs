@@ -456,6 +456,11 @@ impl crate::driver::Engine for Model {
         };
         let axials = self.axials.iter().zip(&s.axials).enumerate();
         let couplers = self.couplers.iter().zip(&s.couplers).enumerate();
+        assert_eq!(
+            self.reach.len(),
+            axials.len() + couplers.len(),
+            "a reach per element"
+        );
         let elements = axials
             .map(|(i, (e, st))| (e.name.as_str(), st.d, Site::Axial(i)))
             .chain(couplers.map(|(i, (c, st))| (c.name.as_str(), st.d, Site::Coupler(i))))
