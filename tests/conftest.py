@@ -1,7 +1,7 @@
 """Hypothesis profiles. `pytest` runs the fast one (the README's command, and CI's): a
 couple of dozen examples per property, the whole suite in well under three minutes on
 two cores. The thorough one draws 400 per property (1,000 for the fuzz tests) and takes
-about ten minutes: run it before calling a change to the laws or the engines done,
+about two minutes: run it before calling a change to the laws or the engines done,
 with a fresh example database each time:
 
     rm -rf .hypothesis && HYPOTHESIS_PROFILE=thorough pytest
