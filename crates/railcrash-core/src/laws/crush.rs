@@ -160,7 +160,7 @@ impl Crush {
         let k = self.unloading_stiffness;
         let (x0, f0) = Bounds::origin(h.deflection, h.force, h.set);
         let trial = f0 + k * (d - x0);
-        let upper = f64::INFINITY.min(self.envelope.eval_near(d - 0.0, &mut h.segment));
+        let upper = f64::INFINITY.min(self.envelope.eval_near(d, &mut h.segment));
         let lower = f64::NEG_INFINITY.max(-self.tension);
         let f = trial.max(lower).min(upper);
         let elastic = f > 0.0 && f < upper * (1.0 - 1e-12);

@@ -249,7 +249,7 @@ impl StagedCoupler {
             // `bounds(set).update` written out, the same operations in the same order, with
             // the envelope (also the stage's reference below) looked up once.
             let set = h.set;
-            let env = self.envelope.eval_near(d - 0.0, &mut h.segment);
+            let env = self.envelope.eval_near(d, &mut h.segment);
             let upper = f64::INFINITY.min(env).min(self.reversible.eval(d - set));
             let lower = f64::NEG_INFINITY.max(self.lower.eval(d - set)).max(0.0);
             let trial = f0 + self.p.unloading_stiffness * (d - d0);
