@@ -15,9 +15,9 @@ use crate::errors;
 
 const POLL: Duration = Duration::from_millis(50);
 
-/// A call expected to take less than this runs on the calling thread (without the GIL):
-/// a worker thread's start and hand-back cost more than such a run (a few-millisecond 1D
-/// run paid about a fifth of its time for them), and Ctrl-C waits at most this long.
+/// A call expected to take less than this (s) runs on the calling thread (without the
+/// GIL): a worker thread's start and hand-back cost about 0.15 ms a call (measured: half
+/// of a single-absorber run through a compiled handle), and Ctrl-C waits at most this long.
 const SHORT: f64 = 0.05;
 
 /// `work` without the GIL, interruptible by Ctrl-C: on the calling thread if it is
