@@ -539,8 +539,10 @@ impl Model {
 }
 
 /// What an element-step of this engine costs, s (measured: `reference-1d` on a 2-core
-/// machine, about 2e-8 s): for the size check's estimate only.
-pub const SECONDS_PER_ELEMENT_STEP: f64 = 2e-8;
+/// machine in December 2026, about 8.5e-9 s in a quiet hour; kept above it, since these
+/// machines run up to 2× slower when busy): for the size check's estimate and for whether
+/// the binding runs a call on the caller's thread.
+pub const SECONDS_PER_ELEMENT_STEP: f64 = 1.2e-8;
 
 /// Stable step of the central-difference scheme, 2/ω_max, with ω_max bounded by
 /// Gershgorin's theorem on M⁻¹K (row sums of the tangent stiffness) and reduced for

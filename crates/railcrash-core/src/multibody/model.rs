@@ -1097,11 +1097,13 @@ impl Rows {
     }
 }
 
-/// Stable step of the explicit scheme, 2/ω (reduced for damping), with ω bounded by
 /// What an element-step of this engine costs, s (measured: `reference-3d` on a 2-core
-/// machine, about 4.5e-8 s): for the size check's estimate only.
+/// machine in December 2026, about 3.3e-8 s in a quiet hour; kept above it, since these
+/// machines run up to 2× slower when busy): for the size check's estimate and for whether
+/// the binding runs a call on the caller's thread.
 pub const SECONDS_PER_ELEMENT_STEP: f64 = 4.5e-8;
 
+/// Stable step of the explicit scheme, 2/ω (reduced for damping), with ω bounded by
 /// Gershgorin row sums of M⁻¹K over every translational and rotational degree of freedom.
 fn stable_time_step(b: &Builder) -> (f64, String) {
     let nb = b.bodies.len();
