@@ -165,8 +165,9 @@ fn forces(model: &Model, s: &mut State, events: &mut Events) {
             st.max_force = f;
             st.time_of_max_force = time;
         }
-        // Compared, not `f64::min`/`max`: the same values (a NaN is caught between samples)
-        // without their NaN handling, a third of the bookkeeping's instructions.
+        // Compared, not `f64::min`/`max`: the same values (a NaN force or deflection is
+        // skipped either way, and caught between samples) without their NaN handling,
+        // about ten instructions an element.
         if f < st.min_force {
             st.min_force = f;
         }
