@@ -22,8 +22,15 @@ use serde::de::DeserializeOwned;
 /// Deserialise a Python object (a dict from pydantic's `model_dump`) into a core type;
 /// failures name the path inside `what`.
 pub(crate) fn from_py<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
+    // Nothing stale from before. Valid input, the common case, is read without tracking the
+    // path (a tenth of a model's reading and building); input that fails is read again with
+    // it, for the message that names the field.
+    railcrash_core::error::take_deserialization_error();
+    if let Ok(v) = T::deserialize(&mut pythonize::Depythonizer::from_object(obj)) {
+        return Ok(v);
+    }
+    railcrash_core::error::take_deserialization_error();
     let mut de = pythonize::Depythonizer::from_object(obj);
-    railcrash_core::error::take_deserialization_error(); // nothing stale from before
     serde_path_to_error::deserialize(&mut de).map_err(|e| errors::input_error(obj.py(), what, e))
 }
 
