@@ -4,6 +4,7 @@ copied), events, and a JSON-ready summary in SI units."""
 from __future__ import annotations
 
 import copy
+import functools
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -75,21 +76,26 @@ class Result:
         self.units: dict[str, str] = dict(zip(self.channel_names, raw["channel_units"], strict=True))
         """Each channel's unit (SI), as the core declares it beside the channel."""
         self.time: np.ndarray = self.channels["time"]
-        self.events: list[Event] = [Event(float(t), str(k), str(w)) for t, k, w in raw["events"]]
         self.dt: float = float(raw["dt"])
         """Time step used, s."""
         self.dt_critical: float = float(raw["dt_critical"])
         """Stable time-step estimate before the safety factor, s."""
 
+    @functools.cached_property
+    def events(self) -> list[Event]:
+        """What happened during the run (stages reached, contacts, warnings), in time order.
+        Made when first read: a run's hundreds of events cost more to wrap than its summary."""
+        return [Event(float(t), str(k), str(w)) for t, k, w in self._raw["events"]]
+
     @property
     def warnings(self) -> list[str]:
         """What to check in this answer, one sentence each (see :class:`RailcrashWarning`)."""
         return [
-            f"{e.where} deflected more than 10 % past the last point of its force curve at "
-            f"t = {e.time:.4g} s; its force there is the last segment extrapolated "
+            f"{where} deflected more than 10 % past the last point of its force curve at "
+            f"t = {time:.4g} s; its force there is the last segment extrapolated "
             "(extend the curve to the crush the run reaches)"
-            for e in self.events
-            if e.kind == "past_law_range"
+            for time, kind, where in self._raw["events"]
+            if kind == "past_law_range"
         ]
 
     def __repr__(self) -> str:
