@@ -84,7 +84,8 @@ class Result:
     @functools.cached_property
     def events(self) -> list[Event]:
         """What happened during the run (stages reached, contacts, warnings), in time order.
-        Made when first read: a run's hundreds of events cost more to wrap than its summary."""
+        Made when first read: wrapping a run's hundreds of events was more than half of
+        building its Result."""
         return [Event(float(t), str(k), str(w)) for t, k, w in self._raw["events"]]
 
     @property

@@ -31,7 +31,15 @@ pub fn run_released<T: Send>(
         return run_detached(py, work);
     }
     let cancel = AtomicBool::new(false);
-    match py.detach(|| catch_unwind(AssertUnwindSafe(|| work(&cancel)))) {
+    settle(
+        py,
+        py.detach(|| catch_unwind(AssertUnwindSafe(|| work(&cancel)))),
+    )
+}
+
+/// What a call's work came to, as Python sees it: its value, its error, or its panic.
+fn settle<T>(py: Python<'_>, outcome: std::thread::Result<Result<T, Error>>) -> PyResult<T> {
+    match outcome {
         Ok(Ok(v)) => Ok(v),
         Ok(Err(e)) => Err(errors::to_py(py, e)),
         Err(payload) => Err(errors::panic_to_py(py, payload)),
@@ -81,8 +89,6 @@ pub fn run_detached<T: Send>(
     });
     match outcome {
         (_, Some(interrupt)) => Err(interrupt),
-        (Ok(Ok(v)), None) => Ok(v),
-        (Ok(Err(e)), None) => Err(errors::to_py(py, e)),
-        (Err(payload), None) => Err(errors::panic_to_py(py, payload)),
+        (outcome, None) => settle(py, outcome),
     }
 }
