@@ -16,9 +16,8 @@ use crate::error::{Error, Result};
 pub struct Curve {
     xs: Vec<f64>,
     ys: Vec<f64>,
-    /// Slope of each segment, precomputed: the step evaluates curves millions of times.
-    ks: Vec<f64>,
-    /// The same segments as the step's lookup reads them, each in one place.
+    /// Each segment with its slope precomputed, as the step's lookup reads it (the step
+    /// evaluates curves millions of times).
     segments: Vec<Segment>,
 }
 
@@ -103,12 +102,7 @@ impl Curve {
                 k: ks[i],
             })
             .collect();
-        Ok(Curve {
-            xs,
-            ys,
-            ks,
-            segments,
-        })
+        Ok(Curve { xs, ys, segments })
     }
 
     pub fn xs(&self) -> &[f64] {
@@ -159,12 +153,12 @@ impl Curve {
 
     /// Slope of the segment used at x.
     pub fn slope(&self, x: f64) -> f64 {
-        self.ks[self.segment(x)]
+        self.segments[self.segment(x)].k
     }
 
     /// Largest |slope| of any segment (the stiffest tangent the curve can present).
     pub fn max_abs_slope(&self) -> f64 {
-        self.ks.iter().fold(0.0, |m, k| m.max(k.abs()))
+        self.segments.iter().fold(0.0, |m, s| m.max(s.k.abs()))
     }
 
     /// Smallest breakpoint strictly above x, or +inf.
