@@ -48,6 +48,26 @@ pub struct ElementStats {
     pub time_of_max_force: f64,
 }
 
+impl ElementStats {
+    /// Take in the element's force (N) and deflection (m) at `time` (s).
+    #[inline(always)]
+    pub fn observe(&mut self, f: f64, d: f64, time: f64) {
+        if f > self.max_force {
+            self.max_force = f;
+            self.time_of_max_force = time;
+        }
+        // Compared, not `f64::min`/`max`: the same values (a NaN force or deflection is
+        // skipped either way, and caught between samples) without their NaN handling,
+        // about ten instructions an element.
+        if f < self.min_force {
+            self.min_force = f;
+        }
+        if d > self.max_deflection {
+            self.max_deflection = d;
+        }
+    }
+}
+
 impl State {
     pub fn new(model: &Model) -> Self {
         let n = model.nodes.len();
@@ -161,19 +181,7 @@ fn forces(model: &Model, s: &mut State, events: &mut Events) {
         *work += 0.5 * (f_old + f) * (d - *deflection);
         *force = f;
         *deflection = d;
-        if f > st.max_force {
-            st.max_force = f;
-            st.time_of_max_force = time;
-        }
-        // Compared, not `f64::min`/`max`: the same values (a NaN force or deflection is
-        // skipped either way, and caught between samples) without their NaN handling,
-        // about ten instructions an element.
-        if f < st.min_force {
-            st.min_force = f;
-        }
-        if d > st.max_deflection {
-            st.max_deflection = d;
-        }
+        st.observe(f, d, time);
         // Compression pushes the front node forward and the rear node back.
         node_force[front] += f;
         node_force[rear] -= f;
