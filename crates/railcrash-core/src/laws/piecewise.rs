@@ -332,6 +332,11 @@ impl PiecewiseLinear {
     pub fn curve(&self) -> &Curve {
         &self.curve
     }
+    /// The loading curve the plastic rules climb: zero up to the origin, then the curve's
+    /// compressive part.
+    pub fn compression(&self) -> &Curve {
+        &self.compression
+    }
     pub fn params(&self) -> &PiecewiseLinearParams {
         &self.p
     }
