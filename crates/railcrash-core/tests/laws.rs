@@ -637,3 +637,48 @@ fn a_compression_only_stop_never_pulls() {
     // Past the ramp the force is k·(u − ramp/2) (closed form of the linear build-up).
     assert!((down.force(0.1) - 1e7 * (0.06 - 0.005)).abs() < 1e-6);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(
+        std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(64)
+    ))]
+
+    /// Every law's update keeps the deflection it was given, whatever the path: the 1D
+    /// engine reads an element's deflection (its channel, its checks, the trapezoid of its
+    /// work over the next step) from the history, so a law that kept anything else would
+    /// corrupt the energy balance without a word. Each kind is drawn: crush, the three
+    /// plastic piecewise rules, an elastic curve, a staged coupler (with a draw failure
+    /// in some), a spring-damper and a bump stop.
+    #[test]
+    fn every_law_keeps_the_deflection_it_was_given(kind in 0usize..8, plateau in 2e5f64..3e6,
+                                                   stroke in 0.1f64..0.6, staged in staged_params(),
+                                                   breaks in any::<bool>(), path in paths()) {
+        let law = match kind {
+            0..=3 => compression_law(kind, plateau, stroke),
+            4 => AxialLaw::PiecewiseLinear(PiecewiseLinear::new(PiecewiseLinearParams {
+                points: vec![[-0.1, -plateau], [0.0, 0.0], [stroke, plateau]],
+                unloading: Unloading::Elastic,
+                damping: 1e4,
+            }).unwrap()),
+            5 => AxialLaw::StagedCoupler(StagedCoupler::try_from(StagedCouplerParams {
+                tension_failure_force: breaks.then_some(0.1 * plateau),
+                ..staged
+            }).unwrap()),
+            6 => AxialLaw::SpringDamper(SpringDamper::try_from(SpringDamperParams {
+                stiffness: plateau / stroke,
+                damping: 1e4,
+            }).unwrap()),
+            _ => AxialLaw::BumpStop(BumpStop::try_from(BumpStopParams {
+                gap: 0.01,
+                ramp: 0.01,
+                stiffness: plateau / stroke,
+                sides: if breaks { StopSides::Both } else { StopSides::Compression },
+            }).unwrap()),
+        };
+        let mut h = AxialHistory::default();
+        for (i, &d) in path.iter().enumerate() {
+            law.update(&mut h, d, 0.5);
+            prop_assert_eq!(h.deflection.to_bits(), d.to_bits(), "step {} of {:?}", i, law);
+        }
+    }
+}

@@ -85,14 +85,9 @@ pub(super) fn record(
     let ch = model.channels();
     let mut put = |channel: usize, v: f64| buf[channel * n_samples + k] = v;
     put(ch.time, s.time);
-    for (i, (f, d)) in s
-        .element_force
-        .iter()
-        .zip(&s.element_deflection)
-        .enumerate()
-    {
+    for (i, (f, h)) in s.element_force.iter().zip(&s.history).enumerate() {
         put(ch.force.at(i, 0), *f);
-        put(ch.deflection.at(i, 0), *d);
+        put(ch.deflection.at(i, 0), h.deflection);
     }
     for (i, moving) in ch.moving.iter().enumerate() {
         if let Some(j) = *moving {

@@ -27,10 +27,9 @@ pub struct State {
     /// Net force on each node, N.
     pub force: Vec<f64>,
     pub history: Vec<AxialHistory>,
-    /// Element force, N (compression positive).
+    /// Element force, N (compression positive). (Its deflection, closing minus gap in
+    /// m, is its history's: every law's update keeps the deflection it was given.)
     pub element_force: Vec<f64>,
-    /// Element deflection as the law sees it (closing minus gap), m.
-    pub element_deflection: Vec<f64>,
     /// Work done on each element, J.
     pub element_work: Vec<f64>,
     pub brake_force: Vec<f64>,
@@ -80,7 +79,6 @@ impl State {
             force: vec![0.0; n],
             history: vec![AxialHistory::default(); m],
             element_force: vec![0.0; m],
-            element_deflection: vec![0.0; m],
             element_work: vec![0.0; m],
             brake_force: vec![0.0; model.brakes.len()],
             brake_work: vec![0.0; model.brakes.len()],
@@ -145,15 +143,14 @@ fn forces(model: &Model, s: &mut State, events: &mut Events) {
         .iter()
         .zip(s.history.iter_mut())
         .zip(s.element_force.iter_mut())
-        .zip(s.element_deflection.iter_mut())
         .zip(s.element_work.iter_mut())
         .zip(s.stats.iter_mut())
         .enumerate();
-    for (i, (((((e, h), force), deflection), work), st)) in per_element {
+    for (i, ((((e, h), force), work), st)) in per_element {
         let (front, rear) = (e.front, e.rear);
         assert!(front < n && rear < n, "an element's nodes are the model's");
         let d = x[rear] - x[front] - e.gap;
-        let stage_before = h.max_stage;
+        let (stage_before, d_old) = (h.max_stage, h.deflection);
         let f = if e.idle_when_open && d <= 0.0 && h.max_deflection <= 0.0 && h.force == 0.0 {
             // Still open and virgin: exactly what the law would answer, without asking it.
             h.deflection = d;
@@ -178,9 +175,8 @@ fn forces(model: &Model, s: &mut State, events: &mut Events) {
             };
             events.push(time, kind, Site::Element(i));
         }
-        *work += 0.5 * (f_old + f) * (d - *deflection);
+        *work += 0.5 * (f_old + f) * (d - d_old);
         *force = f;
-        *deflection = d;
         st.observe(f, d, time);
         // Compression pushes the front node forward and the rear node back.
         node_force[front] += f;
@@ -271,7 +267,7 @@ impl crate::driver::Engine for Model {
             (
                 e.name.as_str(),
                 r,
-                s.element_deflection[i],
+                s.history[i].deflection,
                 Site::Element(i),
             )
         });
