@@ -31,7 +31,9 @@ pub use staged::{StagedCoupler, StagedCouplerParams};
 pub struct AxialHistory {
     /// Force at the last update, N.
     pub force: f64,
-    /// Deflection at the last update, m.
+    /// Deflection at the last update, m: every law's update keeps the one it was given
+    /// (the 1D engine reads its elements' deflections here; a property test holds each
+    /// law to it).
     pub deflection: f64,
     /// Largest deflection reached, m.
     pub max_deflection: f64,
