@@ -352,19 +352,23 @@ def test_a_coupler_longer_than_a_car_names_the_length_that_is(change, field):
     assert e.value.errors[0]["field"] == field
 
 
-@pytest.mark.parametrize(("preset", "end_time"), [("reference-1d", 2000.0), ("reference-3d", 60.0)])
+@pytest.mark.parametrize(("preset", "end_time"), [("reference-1d", 20000.0), ("reference-3d", 600.0)])
 def test_ctrl_c_stops_a_long_run_promptly(preset, end_time):
     """A long run goes to a worker thread that the caller watches for Ctrl-C (a short one
     runs on the caller's thread): SIGINT must end it as a KeyboardInterrupt within
-    seconds, not when the run would have ended (minutes later)."""
+    seconds, not when the run would have ended (about half a minute later on a 2-core
+    machine in December 2026)."""
     import signal
     import subprocess
     import sys
     import textwrap
     import time
 
+    # The child installs Python's Ctrl-C handler itself: started from a background job
+    # (`cmd &` in a script), it would inherit SIGINT ignored, and Python then installs none.
     script = textwrap.dedent(f"""
-        import sys, time, railcrash
+        import signal, sys, time, railcrash
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         s = railcrash.presets.get({preset!r})
         s = s.replace(end_time={end_time}, output_interval=0.5)
         print("started", flush=True)
