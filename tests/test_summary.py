@@ -23,6 +23,25 @@ def _row(rows: list[dict[str, Any]], name: str) -> dict[str, Any]:
     return next(r for r in rows if r["name"] == name)
 
 
+def by_path(tree: Any, path: str) -> Any:
+    """The summary field a metric's name is the path of: keys by dots, ``[i]`` an index, a
+    list's item by its name (the longest run of words that names one: names hold dots)."""
+    words = path.split(".")
+    at = 0
+    while at < len(words):
+        if isinstance(tree, list):
+            end = next(e for e in range(len(words), at, -1) if any(r["name"] == ".".join(words[at:e]) for r in tree))
+            tree = _row(tree, ".".join(words[at:end]))
+            at = end
+            continue
+        key, *indices = words[at].replace("]", "").split("[")
+        tree = tree[key]
+        for i in indices:
+            tree = tree[int(i)]
+        at += 1
+    return tree
+
+
 def summary_value(sm: dict[str, Any], metric: str) -> float:
     """The summary's value of a sweep metric, by the documented correspondence."""
     section, _, rest = metric.partition(".")
@@ -32,6 +51,8 @@ def summary_value(sm: dict[str, Any], metric: str) -> float:
             "max_wheel_lift": lambda: max(max(w["max_lift"]) for w in sm["wheelsets"]),
             "max_lateral_buckling": lambda: max(c["lateral_buckling"] for c in sm["cars"]),
         }[section]()
+    if section == "en15227" or rest.startswith("by_unit."):
+        return float(by_path(sm, metric))
     if section in ("front", "energy"):
         return float(sm[section][rest])
     ident, _, key = rest.rpartition(".")

@@ -26,15 +26,10 @@ def base() -> railcrash.Scenario:
     return railcrash.presets.get("reference-1d")
 
 
-def metrics_of(df: pd.DataFrame) -> np.ndarray:
-    cols = [c for c in df.columns if c not in ("run", "status", "message")]
-    return df[cols].to_numpy()
-
-
 def same(a: pd.DataFrame, b: pd.DataFrame) -> None:
     assert list(a.columns) == list(b.columns)
-    np.testing.assert_array_equal(metrics_of(a), metrics_of(b))  # exact, NaN == NaN
-    assert list(a["status"]) == list(b["status"])
+    cols = [c for c in a.columns if c not in ("run", "message")]
+    pd.testing.assert_frame_equal(a[cols], b[cols], check_exact=True)  # exact, NaN == NaN
 
 
 def test_batch_is_bit_identical_for_any_threads_and_chunking():

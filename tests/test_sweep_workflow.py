@@ -132,3 +132,57 @@ def test_a_store_of_another_sweep_is_refused_as_invalid_input(tmp_path):
     assert _cli("sweep", "single-absorber", "--vary", "speed=3:4:2", "--store", store).returncode == 0
     p = _cli("sweep", "single-absorber", "--vary", "speed=3:5:2", "--store", store)
     assert p.returncode == 2 and "different sweep" in p.stderr
+
+
+# --- item 4: the metrics a sweep keeps ----------------------------------------------------
+def test_a_sweep_keeps_each_criterion_s_verdict_stage_names_and_any_summary_field_by_path(tmp_path):
+    """On the user's train against an identical standing train (EN 15227 scenario 1), a
+    sweep's row holds what the same run's summary holds: each acceptance criterion's
+    verdict as True/False, each car's mean deceleration (both units), each end's crush,
+    the energy each unit and car absorbed, stages by name, and a field asked for by its
+    path; the store keeps those types for pandas."""
+    import user_train
+
+    s = user_train.train_to_train()
+    # The struck train's cars are B.C1 ...: names with dots, read whole.
+    extra = ["cars.B.C1.max_deceleration_cfc60", "en15227.survival_space.B.C2.front.intrusion"]
+    store = tmp_path / "s.parquet"
+    df = railcrash.sweep(s, {"speed": [10.0]}, metrics=["*", *extra], store=store, progress=False)
+    row = df.iloc[0]
+    summary = railcrash.run(s).summary()
+    acceptance = summary["en15227"]
+    assert row["en15227.passed"] == acceptance["passed"] and row["en15227.complete"] == acceptance["complete"]
+    assert df["en15227.passed"].dtype == "boolean"
+    for d in acceptance["decelerations"]:  # both units' cars
+        assert row[f"en15227.decelerations.{d['name']}.passed"] == d["passed"]
+        assert row[f"cars.{d['name']}.mean_deceleration"] == d["mean_deceleration"]
+    assert {d["unit"] for d in acceptance["decelerations"]} == {0, 1}
+    for e in acceptance["survival_space"]:
+        assert row[f"en15227.survival_space.{e['name']}.crush"] == e["crush"]
+        assert row[f"en15227.survival_space.{e['name']}.passed"] == e["passed"]
+    for u, unit in enumerate(summary["energy"]["by_unit"]["units"]):
+        assert row[f"energy.by_unit.units[{u}].absorbed"] == unit["absorbed"]
+        for c in unit["cars"]:
+            assert row[f"energy.by_unit.units[{u}].cars.{c['name']}.absorbed"] == c["absorbed"]
+    for c in summary["couplers"]:
+        assert row[f"couplers.{c['name']}.stage_reached"] == c["stage_reached"]
+    cars = {c["name"]: c for c in summary["cars"]}
+    assert row[extra[0]] == cars["B.C1"]["max_deceleration_cfc60"]
+    ends = {e["name"]: e for e in acceptance["survival_space"]}
+    assert row[extra[1]] == ends["B.C2.front"]["intrusion"]
+    assert df.attrs["units"][extra[0]] == "m/s²" and df.attrs["units"]["en15227.passed"].startswith("verdict")
+    back = pd.read_parquet(store)
+    assert back["en15227.passed"].dtype == "boolean" and back.iloc[0][extra[0]] == row[extra[0]]
+    assert (
+        back[f"couplers.{summary['couplers'][0]['name']}.stage_reached"].iloc[0]
+        == summary["couplers"][0]["stage_reached"]
+    )
+
+
+def test_a_summary_path_that_is_not_there_is_refused_before_any_run_naming_what_is():
+    s = railcrash.presets.get("reference-1d")
+    with pytest.raises(ScenarioError) as e:
+        railcrash.sweep(s, {"speed": [5.0]}, metrics=["cars.M9.mean_deceleration"], progress=False)
+    assert "cars.M9.mean_deceleration" in str(e.value) and "M1, M2" in str(e.value)
+    r = _cli("sweep", "reference-1d", "--vary", "speed=5", "--metrics", "energy.nope")
+    assert r.returncode == 2 and "energy.nope" in r.stderr and "Traceback" not in r.stderr

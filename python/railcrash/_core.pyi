@@ -28,10 +28,14 @@ __all__ = [
     "CompiledScenario",
     "Summary",
     "COUPLER_STAGES",
+    "VERDICT_UNIT",
+    "STAGE_UNIT",
 ]
 
 __version__: str
 COUPLER_STAGES: list[str]
+VERDICT_UNIT: str
+STAGE_UNIT: str
 
 _Array: TypeAlias = npt.NDArray[np.float64]
 
@@ -61,6 +65,7 @@ def run_batch(
     threads: int = 0,
     channels: list[str] = ...,
     every: int = 1,
+    columns: list[str] = ...,
 ) -> dict[str, Any]: ...
 def check_batch(base: dict[str, Any], paths: list[str], values: _Array, threads: int = 0) -> list[str | None]: ...
 def buckling_load(params: dict[str, Any], angle: _Array) -> _Array: ...

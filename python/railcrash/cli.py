@@ -537,7 +537,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         metavar="PATH=START:STOP:N",
         help="a field by its dotted path (e.g. couplers.buckling_force, speed, cars[1].rear_sides.right)",
     )
-    sw.add_argument("--metrics", action="append", metavar="GLOB", help="metric names to keep (default all)")
+    sw.add_argument(
+        "--metrics",
+        action="append",
+        metavar="GLOB_OR_PATH",
+        help="columns to keep: globs of the metric names (default all), or any summary field by its path "
+        "(cars.M1.max_deceleration_cfc60)",
+    )
     sw.add_argument("--store", metavar="DIR", help="resumable Parquet store (a folder of parts)")
     sw.add_argument("--out", metavar="FILE", help="write the table as one Parquet file (without --store)")
     sw.add_argument("--threads", type=int, default=0, help="rayon workers (default: one per core)")

@@ -36,6 +36,7 @@ from .scenario import Scenario
 __all__ = ["sweep", "resolve_path", "with_values", "design", "run_table"]
 
 _PART = re.compile(r"^part-(\d{6})\.parquet$")
+_GLOB = re.compile(r"[*?]")
 META = "_sweep.json"
 """The sweep's definition in its store, beside the parts."""
 
@@ -189,11 +190,14 @@ def run_table(
     threads: int = 0,
     channels: Sequence[str] = (),
     every: int = 1,
+    columns: Sequence[str] = (),
 ) -> dict[str, Any]:
     """One Rust batch call: every row of ``values`` (columns = ``paths``) as a variant of
-    ``spec``, keeping ``channels`` every ``every``-th sample. Module-level and plain data
-    in and out, so executors can ship it."""
-    return _core.run_batch(spec, paths, np.ascontiguousarray(values, dtype=float), threads, list(channels), every)
+    ``spec``, keeping ``channels`` every ``every``-th sample and the summary fields named
+    by ``columns`` (their paths) beside the engine's own. Module-level and plain data in
+    and out, so executors can ship it."""
+    values = np.ascontiguousarray(values, dtype=float)
+    return _core.run_batch(spec, paths, values, threads, list(channels), every, columns=list(columns))
 
 
 def _expand(spec: dict[str, Any], names: list[str], table: np.ndarray) -> tuple[list[str], np.ndarray]:
@@ -237,9 +241,18 @@ def _frame(run0: int, names: list[str], inputs: np.ndarray, out: dict[str, Any],
     data: dict[str, Any] = {"run": np.arange(run0, run0 + len(inputs), dtype=np.int64)}
     for j, n in enumerate(names):
         data[n] = inputs[:, j]
+    from .result import COUPLER_STAGES
+
     metrics = np.asarray(out["metrics"])
     for k in keep:
-        data[out["names"][k]] = metrics[:, k]
+        name = out["names"][k]
+        col = metrics[:, k]
+        if name.endswith(".stage_reached"):  # the stage by its name, as summaries give it
+            data[name] = pd.array([COUPLER_STAGES.get(int(x)) if np.isfinite(x) else None for x in col], "string")
+        elif out["units"][k] == _core.VERDICT_UNIT:  # True/False, <NA> for a run that failed
+            data[name] = pd.array([bool(x) if np.isfinite(x) else None for x in col], "boolean")
+        else:
+            data[name] = col
     for i, name in enumerate(out.get("kept_names", [])):
         data[f"channel:{name}"] = [run[i] if run else np.array([]) for run in out["channels"]]
     data["status"] = list(out["status"])
@@ -321,7 +334,13 @@ def sweep(
     ``couplers.M1-M2.max_force``, ``wheelsets.M2-B1-W1.max_lift``) and ``status`` /
     ``message`` (a failed run records why; the others complete).
 
-    ``metrics``: glob patterns of the metric names to keep (default all). ``store``: a
+    ``metrics``: glob patterns of the metric names to keep (default all), or any field of
+    the run's summary by its path (keys by dots, a list's item by its name or ``[i]``:
+    ``cars.M1.max_deceleration_cfc60``, ``en15227.survival_space.M1.front.intrusion``).
+    The default columns include each EN 15227 criterion's verdict (``en15227.passed``,
+    ``en15227.decelerations.<car>.passed``, ``en15227.survival_space.<end>.passed``, True
+    or False), each car's mean deceleration, each end's crush and the energy each unit and
+    car absorbed (``energy.by_unit.units[0].cars.M1.absorbed``); their names are paths too. ``store``: a
     folder of Parquet parts written as chunks finish; rerunning the same sweep computes
     only the missing chunks. ``threads``: rayon workers per batch (0: one per core).
     ``executor``: anything with ``submit`` (``concurrent.futures`` executors, a Dask
@@ -339,10 +358,14 @@ def sweep(
     spec = scenario.to_spec()
     names, table = design(vary, method, samples, seed)
     paths, values = _expand(spec, names, table)
-    columns = _core.run_batch(spec, [], np.zeros((0, 0)), 1)
-    all_names: list[str] = list(columns["names"])
-    units = dict(zip(all_names, columns["units"], strict=True))
     patterns = list(metrics) if metrics else ["*"]
+    engine = list(_core.run_batch(spec, [], np.zeros((0, 0)), 1)["names"])
+    # A name the engine's table lacks, with no wildcard in it, is a summary field asked
+    # for by its path (``cars.M1.max_deceleration_cfc60``): the core checks and reads it.
+    columns = [p for p in patterns if not _GLOB.search(p) and p not in engine]
+    header = _core.run_batch(spec, [], np.zeros((0, 0)), 1, columns=columns)
+    all_names: list[str] = list(header["names"])
+    units = dict(zip(all_names, header["units"], strict=True))
     keep = [k for k, n in enumerate(all_names) if any(fnmatch.fnmatchcase(n, p) for p in patterns)]
     if not keep:
         raise ScenarioError(f"metrics = {patterns!r}: no metric matches; there are e.g. {all_names[:4]}")
@@ -390,10 +413,14 @@ def sweep(
         if executor is None:
             for chunk in chunks:
                 _, a, b = chunk
-                finish(chunk, run_table(spec, paths, values[a:b], threads, kept_channels, channel_every))
+                finish(chunk, run_table(spec, paths, values[a:b], threads, kept_channels, channel_every, columns))
         else:
             futures = {
-                executor.submit(run_table, spec, paths, values[a:b], threads, kept_channels, channel_every): (c, a, b)
+                executor.submit(run_table, spec, paths, values[a:b], threads, kept_channels, channel_every, columns): (
+                    c,
+                    a,
+                    b,
+                )
                 for c, a, b in chunks
             }
             completed: Callable[[list[Any]], Iterable[Any]]
@@ -418,12 +445,13 @@ def sweep(
 
 def _with_units(df: Any, units: dict[str, str]) -> Any:
     """``df`` with ``attrs['units']`` naming each metric column's unit (as the core's table
-    declares it beside the column; the varied inputs are SI) and ``attrs['stages']`` the
-    coupler stage names the CLI and the summaries use for the numbers in
-    ``*.stage_reached``."""
+    declares it beside the column; the varied inputs are SI; verdicts are True/False and
+    ``*.stage_reached`` holds the stage's name) and ``attrs['stages']`` the coupler stage
+    names by number."""
     from .result import COUPLER_STAGES
 
-    df.attrs["units"] = {c: units[c] for c in df.columns if c in units}
+    shown = {_core.VERDICT_UNIT: "verdict (True/False)", _core.STAGE_UNIT: "stage name"}
+    df.attrs["units"] = {c: shown.get(units[c], units[c]) for c in df.columns if c in units}
     df.attrs["stages"] = dict(COUPLER_STAGES)
     return df
 

@@ -59,10 +59,12 @@ pub struct Outcome {
     pub channels: Vec<Vec<f64>>,
 }
 
-/// What a batch keeps of each run beyond its metrics: channels by name, every `every`-th
-/// sample (the first and the last always).
+/// What a batch keeps of each run beyond its engine's columns: summary fields by their
+/// paths (`columns`, `summary::read_path`) and channels by name, every `every`-th sample
+/// (the first and the last always).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Keep {
+    pub columns: Vec<String>,
     pub channels: Vec<String>,
     pub every: usize,
 }
@@ -119,15 +121,26 @@ pub enum Table {
 }
 
 impl Table {
-    /// The table of the base scenario (every variant has the same columns).
-    pub fn of(base: &Value) -> Result<Self> {
+    /// The table of the base scenario (every variant has the same columns): the engine's
+    /// own columns, then `columns`, any summary field by its path (`summary::read_path`).
+    /// A short run of the base (`probe`) lists its ends and units and checks each path.
+    pub fn of(base: &Value, columns: &[String]) -> Result<Self> {
         let s = parse(base)?;
+        let mut short = s.clone();
+        short.end_time = s.end_time.min(PROBE_SAMPLES * s.output_interval);
+        let never = AtomicBool::new(false);
         Ok(if is_multibody(base) {
-            Table::Multibody(multibody::summary::metrics(&multibody::Model::build(&s)?))
+            let m = multibody::Model::build(&short)?;
+            let probe = multibody::Summary::of(&m, &multibody::run(&m, &never)?);
+            let mut t = multibody::summary::metrics(&multibody::Model::build(&s)?, &probe);
+            t.extend(paths(&probe, columns)?);
+            Table::Multibody(t)
         } else {
-            Table::Longitudinal(longitudinal::summary::metrics(&longitudinal::Model::build(
-                &s,
-            )?))
+            let m = longitudinal::Model::build(&short)?;
+            let probe = longitudinal::Summary::of(&m, &longitudinal::run(&m, &never)?);
+            let mut t = longitudinal::summary::metrics(&longitudinal::Model::build(&s)?, &probe);
+            t.extend(paths(&probe, columns)?);
+            Table::Longitudinal(t)
         })
     }
 
@@ -154,9 +167,29 @@ impl Table {
     }
 }
 
+/// Samples of the base's short run that lists a table's columns (`Table::of`).
+const PROBE_SAMPLES: f64 = 4.0;
+
+/// The columns named by their summary paths, each checked on the probe's summary.
+fn paths<S: serde::Serialize>(probe: &S, columns: &[String]) -> Result<Vec<Metric<S>>> {
+    let tree = serde_json::to_value(probe)
+        .map_err(|e| Error::invalid("columns", "the summary", e.to_string()))?;
+    columns
+        .iter()
+        .map(|c| match crate::summary::read_path(&tree, c) {
+            Ok(_) => Ok(Metric::path(c)),
+            Err(why) => Err(Error::invalid(
+                "columns",
+                c,
+                format!("a path to a number, a verdict or a stage in the run's summary: {why}"),
+            )),
+        })
+        .collect()
+}
+
 /// A finished run's row: its metrics and the kept channels; its status says whether an
 /// outcome ended it early (`stop`).
-fn outcome<S>(
+fn outcome<S: serde::Serialize>(
     table: &[Metric<S>],
     summary: S,
     rec: &Recording,
@@ -175,10 +208,19 @@ fn outcome<S>(
             }
         }
     }
+    // The summary's JSON, made only for the columns read by their paths.
+    let tree = table
+        .iter()
+        .any(Metric::is_path)
+        .then(|| serde_json::to_value(&summary).ok())
+        .flatten();
     Outcome {
         status: stop.map_or(Status::Ok, |s| Status::Stopped(s.kind)),
         message: stop.map_or_else(String::new, |s| s.message.clone()),
-        metrics: table.iter().map(|m| m.of(&summary)).collect(),
+        metrics: table
+            .iter()
+            .map(|m| m.of(&summary, tree.as_ref()))
+            .collect(),
         channels,
     }
 }
@@ -281,7 +323,7 @@ pub fn run_batch(
     threads: usize,
     cancel: &AtomicBool,
 ) -> Result<(Table, Vec<Outcome>)> {
-    let table = Table::of(base)?;
+    let table = Table::of(base, &keep.columns)?;
     let width = table.width();
     let rows = rows(values, n_runs, paths.len())?;
     let pool = pool(threads)?;
@@ -370,4 +412,79 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .or_else(|| payload.downcast_ref::<String>().cloned())
         .unwrap_or_else(|| "unknown panic".into());
     format!("internal error (a bug; please report it): {what}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn base(fixture: &str) -> Value {
+        let path = format!(
+            "{}/benches/fixtures/{fixture}.json",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    }
+
+    /// Every engine column named like a summary path reads, by that path, the value its
+    /// typed getter reads: the names are the summary's own, one mechanism for both.
+    #[test]
+    fn engine_columns_named_as_paths_read_their_own_values() {
+        let base = base("reference-1d");
+        let cancel = AtomicBool::new(false);
+        let engine = Table::of(&base, &[]).unwrap().names();
+        let s = longitudinal::Model::build(&parse(&base).unwrap()).unwrap();
+        let tree = serde_json::to_value(longitudinal::Summary::of(
+            &s,
+            &longitudinal::run(&s, &cancel).unwrap(),
+        ))
+        .unwrap();
+        let as_paths: Vec<String> = engine
+            .iter()
+            .filter(|n| crate::summary::read_path(&tree, n).is_ok())
+            .cloned()
+            .collect();
+        for must in [
+            "en15227.passed",
+            "cars.M1.mean_deceleration",
+            "couplers.M1-M2.stage_reached",
+        ] {
+            assert!(as_paths.iter().any(|n| n == must), "{must} is not a path");
+        }
+        assert!(as_paths
+            .iter()
+            .any(|n| n.starts_with("en15227.survival_space.M1.front.")));
+        assert!(as_paths
+            .iter()
+            .any(|n| n.starts_with("energy.by_unit.units[0].cars.M1.")));
+        let keep = Keep {
+            columns: as_paths.clone(),
+            every: 1,
+            ..Keep::default()
+        };
+        let (table, out) = run_batch(&base, &[], &[], 1, &keep, 1, &cancel).unwrap();
+        let names = table.names();
+        let row = &out[0].metrics;
+        for p in &as_paths {
+            let engine_col = names.iter().position(|n| n == p).unwrap();
+            let path_col = names.iter().rposition(|n| n == p).unwrap();
+            assert!(path_col > engine_col);
+            assert_eq!(row[engine_col].to_bits(), row[path_col].to_bits(), "{p}");
+        }
+    }
+
+    #[test]
+    fn a_path_the_summary_lacks_is_refused_naming_what_is_there() {
+        let keep = Keep {
+            columns: vec!["cars.M9.mean_deceleration".into()],
+            ..Keep::default()
+        };
+        let e = run_batch(&base("b1"), &[], &[], 0, &keep, 1, &AtomicBool::new(false)).unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.contains("columns = cars.M9.mean_deceleration"),
+            "{text}"
+        );
+        assert!(text.contains("no item named \"M9\""), "{text}");
+    }
 }

@@ -507,26 +507,43 @@ impl EnergyShares {
 }
 
 /// One column of a batch's table: its name, its unit and how it is read from a summary
-/// `S` (`item` picks the coupler, car or wheelset).
+/// `S`: by a function of the typed summary (`item` picks the coupler, car or wheelset), or
+/// by the name itself as a path into the summary's JSON (`read_path`), for any field a
+/// user asks for.
 #[derive(Debug)]
 pub struct Metric<S> {
     pub name: String,
     pub unit: &'static str,
-    item: usize,
-    get: fn(&S, usize) -> f64,
+    read: Read<S>,
+}
+
+#[derive(Debug)]
+enum Read<S> {
+    Field {
+        item: usize,
+        get: fn(&S, usize) -> f64,
+    },
+    Path,
 }
 
 /// The unit of a coupler's stage in a batch's table.
 pub const STAGE_UNIT: &str = "stage number (COUPLER_STAGES names it)";
 
+/// The unit of a verdict in a batch's table.
+pub const VERDICT_UNIT: &str = "- (1: true, 0: false)";
+
 /// What both engines' summaries hold alike: the columns their tables share are declared
-/// once, over it (`coupler_columns`, `front_columns`, `energy_columns`).
+/// once, over it (`coupler_columns`, `front_columns`, `car_columns`, `acceptance_columns`,
+/// `energy_columns`).
 pub trait Shared {
     fn coupler(&self, i: usize) -> &CouplerPeaks;
     /// The front's largest summed force (N) and largest crush (m).
     fn front(&self) -> [f64; 2];
     /// The final kinetic and the dissipated energy (J), and the balance error.
     fn energy_end(&self) -> [f64; 3];
+    fn car(&self, i: usize) -> &CarMotion;
+    fn en15227(&self) -> &En15227;
+    fn energy_by_unit(&self) -> &EnergyByUnit;
 }
 
 /// Coupler `i`'s columns both engines give: peak force, stroke, stage.
@@ -550,9 +567,75 @@ pub fn front_columns<S: Shared>() -> [Metric<S>; 2] {
     ]
 }
 
-/// The energy columns; `balance_unit` says what the balance error is a fraction of.
-pub fn energy_columns<S: Shared>(balance_unit: &'static str) -> [Metric<S>; 3] {
+/// Car `i`'s deceleration columns both engines give: its peak and its mean over its own
+/// window (what EN 15227 limits).
+pub fn car_columns<S: Shared>(car: &str, i: usize) -> [Metric<S>; 2] {
+    let name = |q: &str| format!("cars.{car}.{q}");
     [
+        Metric::new(name("max_deceleration"), "m/s²", i, |s: &S, i| {
+            s.car(i).max_deceleration
+        }),
+        Metric::new(name("mean_deceleration"), "m/s²", i, |s: &S, i| {
+            s.car(i).mean_deceleration
+        }),
+    ]
+}
+
+/// The acceptance's verdicts, criterion by criterion, as `probe` (a summary of the same
+/// model) lists them: the whole verdict and whether the collision was over, each car's
+/// mean-deceleration verdict, each end's crush and its survival-space verdict.
+pub fn acceptance_columns<S: Shared>(probe: &S) -> Vec<Metric<S>> {
+    let a = probe.en15227();
+    let mut t = vec![
+        Metric::new("en15227.passed".into(), VERDICT_UNIT, 0, |s: &S, _| {
+            verdict(s.en15227().passed)
+        }),
+        Metric::new("en15227.complete".into(), VERDICT_UNIT, 0, |s: &S, _| {
+            verdict(s.en15227().complete)
+        }),
+    ];
+    for (i, d) in a.decelerations.iter().enumerate() {
+        let name = format!("en15227.decelerations.{}.passed", d.name);
+        t.push(Metric::new(name, VERDICT_UNIT, i, |s: &S, i| {
+            verdict(s.en15227().decelerations[i].passed)
+        }));
+    }
+    for (i, e) in a.survival_space.iter().enumerate() {
+        let name = |q: &str| format!("en15227.survival_space.{}.{q}", e.name);
+        t.push(Metric::new(name("crush"), "m", i, |s: &S, i| {
+            s.en15227().survival_space[i].crush
+        }));
+        t.push(Metric::new(name("passed"), VERDICT_UNIT, i, |s: &S, i| {
+            verdict(s.en15227().survival_space[i].passed)
+        }));
+    }
+    if a.wheel_lift.is_some() {
+        t.push(Metric::new(
+            "en15227.within_limit".into(),
+            VERDICT_UNIT,
+            0,
+            |s: &S, _| {
+                verdict(
+                    s.en15227()
+                        .wheel_lift
+                        .as_ref()
+                        .is_some_and(|w| w.within_limit),
+                )
+            },
+        ));
+    }
+    t
+}
+
+fn verdict(b: bool) -> f64 {
+    f64::from(u8::from(b))
+}
+
+/// The energy columns; `balance_unit` says what the balance error is a fraction of. Each
+/// unit's absorbed energy and each car's, as `probe` lists them, are read by their paths
+/// in `energy.by_unit`.
+pub fn energy_columns<S: Shared>(probe: &S, balance_unit: &'static str) -> Vec<Metric<S>> {
+    let mut t = vec![
         Metric::new("energy.final_kinetic".into(), "J", 0, |s: &S, _| {
             s.energy_end()[0]
         }),
@@ -565,7 +648,26 @@ pub fn energy_columns<S: Shared>(balance_unit: &'static str) -> [Metric<S>; 3] {
             0,
             |s: &S, _| s.energy_end()[2],
         ),
-    ]
+    ];
+    let mut car = 0;
+    for (u, unit) in probe.energy_by_unit().units.iter().enumerate() {
+        let prefix = format!("energy.by_unit.units[{u}]");
+        t.push(Metric::new(
+            format!("{prefix}.absorbed"),
+            "J",
+            u,
+            |s: &S, u| s.energy_by_unit().units[u].absorbed,
+        ));
+        for c in &unit.cars {
+            let name = format!("{prefix}.cars.{}.absorbed", c.name);
+            t.push(Metric::new(name, "J", car, |s: &S, car| {
+                let mut cars = s.energy_by_unit().units.iter().flat_map(|u| &u.cars);
+                cars.nth(car).map_or(f64::NAN, |c| c.absorbed)
+            }));
+            car += 1;
+        }
+    }
+    t
 }
 
 impl<S> Metric<S> {
@@ -573,19 +675,178 @@ impl<S> Metric<S> {
         Metric {
             name,
             unit,
-            item,
-            get,
+            read: Read::Field { item, get },
         }
     }
 
-    pub fn of(&self, s: &S) -> f64 {
-        (self.get)(s, self.item)
+    /// The column a user asked for by its path (`read_path`), its unit named by the
+    /// field's name (`unit_of_field`).
+    pub fn path(path: &str) -> Self {
+        let leaf = path.rsplit('.').next().unwrap_or(path);
+        Metric {
+            name: path.to_string(),
+            unit: unit_of_field(leaf),
+            read: Read::Path,
+        }
+    }
+
+    /// Whether it is read from the summary's JSON (which the batch then makes, once per
+    /// run, for it).
+    pub fn is_path(&self) -> bool {
+        matches!(self.read, Read::Path)
+    }
+
+    /// Its value in summary `s`, whose JSON is `tree` (needed by a path column only).
+    pub fn of(&self, s: &S, tree: Option<&serde_json::Value>) -> f64 {
+        match &self.read {
+            Read::Field { item, get } => get(s, *item),
+            Read::Path => tree.map_or(f64::NAN, |t| read_path(t, &self.name).unwrap_or(f64::NAN)),
+        }
+    }
+}
+
+/// A summary field named by its path, read from the summary's JSON: keys by dots, a
+/// list's item by `[i]` or by its name (`cars.M1`, `en15227.survival_space.M1.front`, a
+/// name that may hold dots itself); a verdict reads 1 or 0, a coupler's stage its number
+/// (`COUPLER_STAGES`), an absent value (null) NaN. Err says what does not resolve.
+pub fn read_path(tree: &serde_json::Value, path: &str) -> std::result::Result<f64, String> {
+    use serde_json::Value;
+    let words: Vec<&str> = path.split('.').collect();
+    let mut node = tree;
+    let mut at = 0;
+    while at < words.len() {
+        let (key, indices) = match words[at].find('[') {
+            Some(i) => words[at].split_at(i),
+            None => (words[at], ""),
+        };
+        node = match node {
+            Value::Object(map) => map.get(key).ok_or_else(|| {
+                let keys: Vec<&str> = map.keys().map(String::as_str).collect();
+                format!("no field {key:?} here (there are {})", keys.join(", "))
+            })?,
+            Value::Array(items) => {
+                // The longest run of words that names an item: names may hold dots.
+                let named = (at + 1..=words.len()).rev().find_map(|end| {
+                    let name = words[at..end].join(".");
+                    let item = items
+                        .iter()
+                        .find(|it| it.get("name") == Some(&Value::from(name.as_str())))?;
+                    Some((end, item))
+                });
+                let (end, item) = named.ok_or_else(|| {
+                    let names: Vec<&str> = items
+                        .iter()
+                        .filter_map(|it| it.get("name")?.as_str())
+                        .collect();
+                    format!(
+                        "no item named {:?} here (there are {})",
+                        words[at],
+                        names.join(", ")
+                    )
+                })?;
+                at = end;
+                node = item;
+                continue;
+            }
+            _ => return Err(format!("{:?} is past a value", words[at])),
+        };
+        for idx in indices.split('[').filter(|s| !s.is_empty()) {
+            let i: usize = idx
+                .trim_end_matches(']')
+                .parse()
+                .map_err(|_| format!("{idx:?}: expected an index in [brackets]"))?;
+            node = node
+                .get(i)
+                .ok_or_else(|| format!("no item [{i}] in {key:?}"))?;
+        }
+        at += 1;
+    }
+    match node {
+        Value::Number(x) => Ok(x.as_f64().unwrap_or(f64::NAN)),
+        Value::Bool(b) => Ok(verdict(*b)),
+        Value::Null => Ok(f64::NAN),
+        Value::String(s) => match COUPLER_STAGES.iter().position(|n| n == s) {
+            Some(k) => Ok(k as f64),
+            None => Err(format!("it is the text {s:?}, not a number")),
+        },
+        _ => Err("it is a table, not a number, a verdict or a stage".into()),
+    }
+}
+
+/// The unit of a summary field, by its name (SI; the summary's docs give each).
+pub fn unit_of_field(leaf: &str) -> &'static str {
+    let leaf = leaf.split('[').next().unwrap_or(leaf);
+    match leaf {
+        "passed" | "complete" | "within_limit" | "derailed" => VERDICT_UNIT,
+        "stage_reached" => STAGE_UNIT,
+        "balance_error" | "max_balance_error" => "- (a fraction of the energy)",
+        "unit" | "steps" | "events_dropped" => "count",
+        "final_velocity" => "m/s",
+        "mean_window" => "s",
+        _ if leaf.contains("deceleration") || leaf == "limit" => "m/s²",
+        _ if leaf.starts_with("time") || leaf.ends_with("time") || leaf.starts_with("dt") => "s",
+        _ if leaf.contains("force") => "N",
+        _ if leaf.contains("yaw") || leaf.contains("pitch") || leaf.contains("roll") => "rad",
+        "crush" | "crush_zone" | "intrusion" | "allowed" | "max_stroke" | "stroke" => "m",
+        _ if leaf.contains("lift") || leaf.contains("lateral") || leaf.contains("buckling") => "m",
+        _ if leaf.contains("energy")
+            || leaf.contains("kinetic")
+            || leaf.contains("work")
+            || leaf.contains("absorbed")
+            || leaf.contains("dissipated")
+            || [
+                "initial",
+                "stored",
+                "braking",
+                "outside",
+                "potential_change",
+            ]
+            .contains(&leaf) =>
+        {
+            "J"
+        }
+        _ => "SI (the summary's docs give it)",
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_path_reads_keys_indices_names_with_dots_verdicts_stages_and_nulls() {
+        let tree = serde_json::json!({
+            "energy": {"units": [{"absorbed": 2.5, "cars": [{"name": "M1", "absorbed": 1.0}]}]},
+            "ends": [{"name": "M1.front", "crush": 0.3}, {"name": "M1", "crush": 0.1}],
+            "passed": true, "stage": "buckling", "onset": null, "label": "x",
+        });
+        let read = |p: &str| read_path(&tree, p);
+        assert_eq!(read("energy.units[0].absorbed"), Ok(2.5));
+        assert_eq!(read("energy.units[0].cars.M1.absorbed"), Ok(1.0));
+        // The longest name wins: "M1.front" is an item, "M1" another.
+        assert_eq!(read("ends.M1.front.crush"), Ok(0.3));
+        assert_eq!(read("ends.M1.crush"), Ok(0.1));
+        assert_eq!(read("passed"), Ok(1.0));
+        assert_eq!(read("stage"), Ok(4.0));
+        assert!(read("onset").unwrap().is_nan());
+        assert!(read("label").unwrap_err().contains("text"));
+        assert!(read("energy").unwrap_err().contains("table"));
+        assert!(read("energy.units[3].absorbed")
+            .unwrap_err()
+            .contains("[3]"));
+        assert!(read("ends.M2.crush").unwrap_err().contains("M1.front, M1"));
+        assert!(read("nope").unwrap_err().contains("no field \"nope\""));
+    }
+
+    #[test]
+    fn a_fields_unit_is_named_by_its_name() {
+        assert_eq!(unit_of_field("time_of_max_force"), "s");
+        assert_eq!(unit_of_field("max_force_cfc60"), "N");
+        assert_eq!(unit_of_field("mean_deceleration"), "m/s²");
+        assert_eq!(unit_of_field("crush"), "m");
+        assert_eq!(unit_of_field("absorbed"), "J");
+        assert_eq!(unit_of_field("passed"), VERDICT_UNIT);
+    }
 
     #[test]
     fn a_steady_braking_has_its_deceleration_as_peak_and_mean() {

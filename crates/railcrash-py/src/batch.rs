@@ -10,8 +10,9 @@ use crate::{errors, from_py, guarded, interrupt};
 
 /// Run every row of `values` (n_runs × len(paths), float64) as a variant of `base` on
 /// `threads` rayon workers (0: one per core), without the GIL; Ctrl-C stops between runs.
+/// `columns`: summary fields by their paths, kept beside the engine's own columns.
 #[pyfunction]
-#[pyo3(signature = (base, paths, values, threads = 0, channels = vec![], every = 1))]
+#[pyo3(signature = (base, paths, values, threads = 0, channels = vec![], every = 1, columns = vec![]))]
 pub fn run_batch<'py>(
     py: Python<'py>,
     base: &Bound<'py, PyAny>,
@@ -20,6 +21,7 @@ pub fn run_batch<'py>(
     threads: usize,
     channels: Vec<String>,
     every: usize,
+    columns: Vec<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(py, || {
         let tree: Value = from_py(base, "")?;
@@ -39,7 +41,11 @@ pub fn run_batch<'py>(
             pyo3::exceptions::PyValueError::new_err("values: expected a C-contiguous float64 array")
         })?;
         let (table, outcomes) = interrupt::run_detached(py, |cancel| {
-            let keep = batch::Keep { channels, every };
+            let keep = batch::Keep {
+                columns,
+                channels,
+                every,
+            };
             batch::run_batch(&tree, &paths, flat, n_runs, &keep, threads, cancel)
         })?;
         let width = table.width();

@@ -421,6 +421,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "COUPLER_STAGES",
         railcrash_core::summary::COUPLER_STAGES.to_vec(),
     )?;
+    m.add("VERDICT_UNIT", railcrash_core::summary::VERDICT_UNIT)?;
+    m.add("STAGE_UNIT", railcrash_core::summary::STAGE_UNIT)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     Ok(())
 }

@@ -5,9 +5,9 @@ use serde::Serialize;
 use super::{ElementKind, Model, Output};
 use crate::laws::AxialLaw;
 use crate::summary::{
-    coupler_columns, energy_columns, event_rows, front_columns, max_abs, summed_peak, ByKind,
-    CarMotion, CouplerPeaks, En15227, EnergyByUnit, EnergyShares, EventRow, FilteredPeaks, Metric,
-    RunInfo, Shared, Stage,
+    acceptance_columns, car_columns, coupler_columns, energy_columns, event_rows, front_columns,
+    max_abs, summed_peak, ByKind, CarMotion, CouplerPeaks, En15227, EnergyByUnit, EnergyShares,
+    EventRow, FilteredPeaks, Metric, RunInfo, Shared, Stage,
 };
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -234,10 +234,20 @@ impl Shared for Summary {
         let e = &self.energy;
         [e.final_kinetic, e.dissipated, e.balance_error]
     }
+    fn car(&self, i: usize) -> &CarMotion {
+        &self.cars[i]
+    }
+    fn en15227(&self) -> &En15227 {
+        &self.en15227
+    }
+    fn energy_by_unit(&self) -> &EnergyByUnit {
+        &self.energy.by_unit
+    }
 }
 
-/// The columns of a batch's table, each read from the summary.
-pub fn metrics(m: &Model) -> Vec<Metric<Summary>> {
+/// The columns of a batch's table, each read from the summary; `probe` (a summary of the
+/// same model) lists the ends and units.
+pub fn metrics(m: &Model, probe: &Summary) -> Vec<Metric<Summary>> {
     let mut t = vec![];
     let couplers = m.elements.iter().filter(|e| e.kind == ElementKind::Coupler);
     for (i, e) in couplers.enumerate() {
@@ -245,11 +255,9 @@ pub fn metrics(m: &Model) -> Vec<Metric<Summary>> {
     }
     t.extend(front_columns());
     for (i, c) in m.cars.iter().enumerate() {
-        let name = format!("cars.{}.max_deceleration", c.name);
-        t.push(Metric::new(name, "m/s²", i, |s: &Summary, i| {
-            s.cars[i].max_deceleration
-        }));
+        t.extend(car_columns(&c.name, i));
     }
-    t.extend(energy_columns("- (fraction of the initial energy)"));
+    t.extend(acceptance_columns(probe));
+    t.extend(energy_columns(probe, "- (fraction of the initial energy)"));
     t
 }

@@ -11,9 +11,9 @@ use super::elements::AxialKind;
 use super::{Model, Output, State};
 use crate::laws::AxialLaw;
 use crate::summary::{
-    coupler_columns, energy_columns, event_rows, front_columns, max_abs, max_of, summed_peak,
-    ByKind, CarMotion, CouplerPeaks, En15227, EnergyByUnit, EnergyShares, EventRow, FilteredPeaks,
-    Metric, RunInfo, Shared, Stage, WheelLift,
+    acceptance_columns, car_columns, coupler_columns, energy_columns, event_rows, front_columns,
+    max_abs, max_of, summed_peak, ByKind, CarMotion, CouplerPeaks, En15227, EnergyByUnit,
+    EnergyShares, EventRow, FilteredPeaks, Metric, RunInfo, Shared, Stage, WheelLift, VERDICT_UNIT,
 };
 use crate::timestep::Recording;
 
@@ -512,12 +512,22 @@ impl Shared for Summary {
         let e = &self.energy;
         [e.final_kinetic, e.dissipated, e.balance_error]
     }
+    fn car(&self, i: usize) -> &CarMotion {
+        &self.cars[i].motion
+    }
+    fn en15227(&self) -> &En15227 {
+        &self.en15227
+    }
+    fn energy_by_unit(&self) -> &EnergyByUnit {
+        &self.energy.by_unit
+    }
 }
 
 type M = Metric<Summary>;
 
-/// The columns of a batch's table, each read from the summary.
-pub fn metrics(m: &Model) -> Vec<Metric<Summary>> {
+/// The columns of a batch's table, each read from the summary; `probe` (a summary of the
+/// same model) lists the ends and units.
+pub fn metrics(m: &Model, probe: &Summary) -> Vec<Metric<Summary>> {
     let mut t = vec![];
     for (i, c) in m.couplers.iter().enumerate() {
         let name = |q: &str| format!("couplers.{}.{q}", c.name);
@@ -536,10 +546,8 @@ pub fn metrics(m: &Model) -> Vec<Metric<Summary>> {
     t.extend(front_columns());
     for (i, c) in m.cars.iter().enumerate() {
         let name = |q: &str| format!("cars.{}.{q}", c.name);
+        t.extend(car_columns(&c.name, i));
         t.extend([
-            M::new(name("max_deceleration"), "m/s²", i, |s, i| {
-                s.cars[i].motion.max_deceleration
-            }),
             M::new(name("lateral_buckling"), "m", i, |s, i| {
                 s.cars[i].lateral_buckling
             }),
@@ -555,7 +563,7 @@ pub fn metrics(m: &Model) -> Vec<Metric<Summary>> {
             M::new(name("max_lateral"), "m", i, |s, i| {
                 s.wheelsets[i].max_lateral
             }),
-            M::new(name("derailed"), "- (1: derailed)", i, |s, i| {
+            M::new(name("derailed"), VERDICT_UNIT, i, |s, i| {
                 f64::from(u8::from(s.wheelsets[i].derailed))
             }),
         ]);
@@ -577,7 +585,8 @@ pub fn metrics(m: &Model) -> Vec<Metric<Summary>> {
                 .fold(0.0, f64::max)
         }),
     ]);
-    t.extend(energy_columns("- (fraction of the energy put in)"));
+    t.extend(acceptance_columns(probe));
+    t.extend(energy_columns(probe, "- (fraction of the energy put in)"));
     t
 }
 
