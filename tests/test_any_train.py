@@ -100,7 +100,8 @@ def test_a_staged_coupler_facing_a_wall_only_pushes():
         end_time=0.8,
     )
     users = user_train.into_wall(2.0)
-    users = users.replace(train=users.train.replace(front=[Device(name="head_coupler", law=coupler)]))
+    # It leaves the wall at about 1.1 s: 1.5 s gives the collision's quiet time to pass.
+    users = users.replace(train=users.train.replace(front=[Device(name="head_coupler", law=coupler)]), end_time=1.5)
     for model in ("longitudinal", "multibody"):
         for case in (s, users):
             r = railcrash.run(case.replace(model=model))

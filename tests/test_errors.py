@@ -163,16 +163,16 @@ def test_file_and_sweep_inputs_are_named_not_tracebacks(tmp_path):
 
 def test_a_verdict_on_a_collision_still_going_on_says_so(tmp_path, capsys):
     """The single absorber run only 0.05 s: still crushing, so its acceptance is flagged as
-    incomplete, and --check refuses it; run to its end it is complete."""
+    incomplete, and --check refuses it; run until the collision is over it is complete."""
     from railcrash.cli import EXIT_ACCEPTANCE, main
 
     s = railcrash.presets.get("single-absorber")
-    assert railcrash.run(s).summary()["en15227"]["complete"]
+    assert railcrash.run(railcrash.presets.until_over(s)).summary()["en15227"]["complete"]
     short = s.replace(end_time=0.05, output_interval=1e-3)
     assert not railcrash.run(short).summary()["en15227"]["complete"]
     short.to_toml(tmp_path / "short.toml")
     assert main(["run", str(tmp_path / "short.toml"), "--check"]) == EXIT_ACCEPTANCE
-    assert "still in contact" in capsys.readouterr().out
+    assert "the collision is not over at end_time" in capsys.readouterr().out
 
 
 def test_a_crush_through_the_length_an_element_has_ends_the_run_as_an_outcome():

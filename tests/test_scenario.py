@@ -131,7 +131,9 @@ def test_cli_runs_the_reference_by_default(capsys, tmp_path):
     summary = json.loads(out.read_text())
     assert summary["scenario"] == "reference-1d"
     assert (tmp_path / "res" / "channels.npz").is_file()
-    assert railcrash.Scenario.from_toml(tmp_path / "res" / "scenario.toml") == presets.reference_1d()
+    # The main job runs the reference until its collision is over, and saves what it ran.
+    saved = railcrash.Scenario.from_toml(tmp_path / "res" / "scenario.toml")
+    assert saved == presets.until_over(presets.reference_1d()) and summary["en15227"]["complete"]
 
 
 def test_cli_runs_a_toml_file(capsys, tmp_path):

@@ -135,7 +135,7 @@ def format_summary(s: dict[str, Any], wall_time: float | None = None, speed: flo
     ]
     if s["model"] == "multibody":
         out += _multibody_sections(s)
-    out += _acceptance_table(s["en15227"])
+    out += _acceptance_table(s["en15227"], s.get("collision_over_at"))
     key = [ev for ev in s["events"] if ev["kind"] not in ("contact_closed", "contact_opened")]
     if key:
         out += ["", "Events"]
@@ -154,7 +154,7 @@ def _deceleration(a: float) -> str:
     return f"{a:.1f} ({a / STANDARD_GRAVITY:.2f} g)"
 
 
-def _acceptance_table(en: dict[str, Any]) -> list[str]:
+def _acceptance_table(en: dict[str, Any], over_at: float | None) -> list[str]:
     ok = lambda p: "pass" if p else "FAIL"  # noqa: E731
     unit = lambda d: " (struck unit)" if d.get("unit") == 1 else ""  # noqa: E731
     rows = [
@@ -190,7 +190,9 @@ def _acceptance_table(en: dict[str, Any]) -> list[str]:
         )
     verdict = "PASS" if en["passed"] else "FAIL"
     if not en.get("complete", True):
-        verdict += " (not a verdict yet: the train and the obstacle are still in contact at end_time; run longer)"
+        verdict += " (not a verdict yet: the collision is not over at end_time; --until-over runs it until it is)"
+    elif over_at is not None:
+        verdict += f" (the collision was over at {over_at:.3f} s)"
     return ["", f"EN 15227-style acceptance: {verdict}", _table(["check", "value", "limit", "result"], rows)]
 
 
@@ -274,11 +276,14 @@ def _sets(items: list[str] | None) -> dict[str, float]:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from .presets import until_over
     from .run import model_info
     from .sweep import with_values
 
-    scenario = _load(args.scenario or DEFAULT_PRESET)
-    scenario = with_values(scenario, _sets(args.set))
+    scenario = with_values(_load(args.scenario or DEFAULT_PRESET), _sets(args.set))
+    # The main job gives a verdict: the reference scenario runs until its collision is over.
+    if args.until_over or args.scenario is None:
+        scenario = until_over(scenario)
     if args.end_time is not None:
         scenario = scenario.replace(end_time=args.end_time)
     # Where the answer goes is checked before it is computed.
@@ -311,7 +316,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"railcrash: the run ended early: {result.stop['message']}", file=sys.stderr)
         return EXIT_OUTCOME
     if args.check and "en15227" in summary and not (summary["en15227"]["passed"] and summary["en15227"]["complete"]):
-        what = "failed" if not summary["en15227"]["passed"] else "is not over at end_time (still in contact)"
+        what = (
+            "failed" if not summary["en15227"]["passed"] else "is not a verdict: the collision is not over at end_time"
+        )
         print(f"railcrash: the EN 15227-style acceptance {what} (--check)", file=sys.stderr)
         return EXIT_ACCEPTANCE
     return 0
@@ -522,6 +529,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="set a field of the scenario (SI), e.g. speed=10 or couplers.buckling_force=4.5e6; repeatable",
     )
     r.add_argument("--end-time", type=float, default=None, metavar="S", help="simulated time, s")
+    r.add_argument(
+        "--until-over",
+        action="store_true",
+        help="end the run when the collision is over (collision_end), end_time (at least 3 s) the longest it may "
+        "run; the default scenario runs so",
+    )
     r.add_argument(
         "--check",
         action="store_true",

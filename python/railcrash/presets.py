@@ -9,11 +9,12 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable
+from typing import Any
 
 from .errors import ScenarioError
 from .laws import Crush, PiecewiseLinear, StagedCoupler, StiffnessUnloading
 from .scenario import Car, Coupler, Device, FreeMass, Interface, RigidWall, Scenario, Train, TrainObstacle
-from .vehicle import Sides
+from .vehicle import CollisionEnd, Sides
 
 KMH = 1 / 3.6
 """One km/h in m/s."""
@@ -121,9 +122,18 @@ def reference_train(buckling_force: float | None = 4.994e6) -> Train:
     return Train.uniform(cars, itf, front=[*honeycomb_absorbers(), *anti_climbers()])
 
 
+UNTIL_OVER = CollisionEnd(stop=True)
+"""A run that ends when the collision is over (its end_time the cap), so that its
+acceptance is a verdict."""
+
+UNTIL_OVER_CAP = 3.0
+"""The longest such a run may go on, s."""
+
+
 def reference_1d() -> Scenario:
     """The reference study's 8-car EMU at 25 km/h into a rigid wall carrying the same
-    front devices, four-stage couplers at 4994 kN; longitudinal model."""
+    front devices, four-stage couplers at 4994 kN; longitudinal model, for the study's
+    0.6 s (``until_over`` runs it until the collision is over)."""
     return Scenario(
         name="reference-1d",
         speed=REFERENCE_SPEED,
@@ -133,10 +143,20 @@ def reference_1d() -> Scenario:
     )
 
 
+def until_over(s: Scenario) -> Scenario:
+    """``s`` run until its collision is over (``collision_end.stop``), for at most
+    ``UNTIL_OVER_CAP`` or its own end_time, whichever is longer."""
+    return s.replace(
+        end_time=max(s.end_time, UNTIL_OVER_CAP),
+        collision_end=s.collision_end.model_copy(update={"stop": True}),
+    )
+
+
 def reference_3d() -> Scenario:
     """The reference study's train in the multibody model: Model 3 couplers (four-stage at
-    4994 kN), every rear end weaker on its right side, into the rigid wall at 25 km/h."""
-    return reference_1d().replace(name="reference-3d", model="multibody")
+    4994 kN), every rear end weaker on its right side, into the rigid wall at 25 km/h, for
+    the study's 0.6 s."""
+    return reference_1d().replace(name="reference-3d", model="multibody", end_time=0.6, collision_end=CollisionEnd())
 
 
 # --- exact-oracle cases ----------------------------------------------------------------
@@ -308,6 +328,14 @@ def b1(buckling_force: float = 4.994e6, speed: float = 25 * KMH, dt: float = 1e-
     )
 
 
+def _until_over(model: str, study_time: float) -> dict[str, Any]:
+    """A 1D EN 15227 run ends when the collision is over (at most 3 s), so that its
+    acceptance is a verdict; a 3D one runs its ``study_time`` (s), as long as it costs."""
+    if model == "longitudinal":
+        return {"end_time": UNTIL_OVER_CAP, "collision_end": UNTIL_OVER}
+    return {"end_time": study_time}
+
+
 def en15227_1(model: str = "longitudinal") -> Scenario:
     """Inspired by EN 15227 scenario 1: the reference train at 36 km/h into an identical,
     standing, unbraked unit whose interfaces sit 40 mm higher (the offset acts in the
@@ -320,7 +348,7 @@ def en15227_1(model: str = "longitudinal") -> Scenario:
         speed=EN_SPEED_1_2,
         train=train,
         obstacle=TrainObstacle(train=train, speed=0.0, vertical_offset=EN_OFFSET),
-        end_time=0.6,
+        **_until_over(model, 0.6),
     )
 
 
@@ -338,7 +366,7 @@ def en15227_2(model: str = "longitudinal") -> Scenario:
         speed=EN_SPEED_1_2,
         train=reference_train(4.994e6),
         obstacle=FreeMass(name="wagon", mass=80_000.0, devices=buffers),
-        end_time=0.6,
+        **_until_over(model, 0.6),
     )
 
 
@@ -358,7 +386,7 @@ def en15227_3(model: str = "longitudinal") -> Scenario:
             mass=15_000.0,
             devices=[Device(name="body", law=Crush(plateau_force=0.5e6, stroke=1.5), z=1.2)],
         ),
-        end_time=0.4,
+        **_until_over(model, 0.4),
         acceptance=Acceptance(max_mean_deceleration=7.5 * 9.80665),
     )
 

@@ -25,7 +25,7 @@ from ._io import read_text
 from ._model import Frozen, register_tag
 from .errors import ScenarioError
 from .laws import AxialLaw, BucklingModel, Hinge, StagedCoupler
-from .vehicle import Acceptance, Criteria, Imperfection, Push, Sides, Vehicle
+from .vehicle import Acceptance, CollisionEnd, Criteria, Imperfection, Push, Sides, Vehicle
 
 __all__ = ["Car", "Coupler", "Interface", "Device", "Train", "RigidWall", "TrainObstacle", "FreeMass", "Scenario"]
 
@@ -244,6 +244,10 @@ class Scenario(Frozen):
     push: Push | None = Field(None, description="a slowly rising force on the last car (multibody model)")
     criteria: Criteria = Field(default_factory=Criteria, description="thresholds of the multibody summary")
     acceptance: Acceptance = Field(default_factory=Acceptance, description="EN 15227-style acceptance limits")
+    collision_end: CollisionEnd = Field(
+        default_factory=CollisionEnd,
+        description="when the collision is over, and whether the run stops there (end_time the cap)",
+    )
 
     @model_validator(mode="after")
     def _output_within_run(self) -> Scenario:

@@ -20,6 +20,7 @@ from .laws import AxialLaw, BumpStop, Hinge
 
 __all__ = [
     "Acceptance",
+    "CollisionEnd",
     "Inertia",
     "Primary",
     "Secondary",
@@ -342,6 +343,31 @@ class Criteria(Frozen):
         gt=0,
         description="buckling onset of a compressed coupler whose law never buckles: its yaw to either car passes "
         "this, rad (otherwise the onset is the law's buckling stage)",
+    )
+
+
+class CollisionEnd(Frozen):
+    """When a collision is over (the summary's ``collision_over_at``, ``en15227.complete``),
+    and whether the run stops there (``end_time`` is then the cap)."""
+
+    stop: bool = Field(
+        False,
+        description="end the run when the collision is over (end_time is then the longest it may run); "
+        "without it the run goes to end_time and only reports when the collision was over",
+    )
+    quiet_time: float = Field(
+        0.1,
+        gt=0,
+        description="how long the collision must have been over, s: the contact with the obstacle carrying no "
+        "force, or the motion relative to the centre of mass at rest, for this long (estimate: about half the "
+        "period of a car on its couplers, so that one rebound does not pass for the end)",
+    )
+    kinetic_fraction: float = Field(
+        1e-3,
+        gt=0,
+        lt=1,
+        description="at rest: the kinetic energy of the motion relative to the centre of mass (all of it against "
+        "a fixed obstacle) below this fraction of its initial value, -",
     )
 
 

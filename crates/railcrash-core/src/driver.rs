@@ -44,6 +44,178 @@ pub(crate) trait Engine {
     fn stream(&self, s: &Self::State, out: &mut Vec<f64>);
     /// How many values `stream` pushes.
     fn stream_width(&self) -> usize;
+    /// What says whether the collision is over (`Watch`).
+    fn settling(&self, s: &Self::State) -> Settling;
+}
+
+/// What says whether a collision is over, at one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Settling {
+    /// The summed force magnitude of the devices that meet the obstacle (front and
+    /// obstacle devices), N; None if there are none.
+    pub contact: Option<f64>,
+    /// The kinetic energy of the motion relative to the centre of mass of everything that
+    /// moves (all of it when the obstacle is fixed), J.
+    pub relative_kinetic: f64,
+    /// The striking unit's and the struck unit's (None: a fixed obstacle) mean speed,
+    /// m/s, and braking deceleration, m/s².
+    pub units: [Option<[f64; 2]>; 2],
+}
+
+impl Settling {
+    /// From the devices that meet the obstacle (`front`, `obstacle`: their indices, `force`
+    /// of one), the kinetic energy of all that moves, each body's mass and longitudinal
+    /// speed (None: a fixed body), and the units' motion.
+    pub(crate) fn new(
+        [front, obstacle]: [&[usize]; 2],
+        force: impl Fn(usize) -> f64,
+        kinetic: f64,
+        bodies: impl Iterator<Item = Option<(f64, f64)>>,
+        units: [Option<[f64; 2]>; 2],
+    ) -> Self {
+        let contact = front.iter().chain(obstacle).map(|&i| force(i).abs()).sum();
+        let (mut momentum, mut mass, mut fixed) = (0.0, 0.0, false);
+        for b in bodies {
+            match b {
+                Some((m, v)) => {
+                    momentum += m * v;
+                    mass += m;
+                }
+                None => fixed = true,
+            }
+        }
+        // Against a fixed obstacle all motion is relative; between free bodies the centre
+        // of mass keeps its own (along the track).
+        let drift = if fixed || mass == 0.0 {
+            0.0
+        } else {
+            0.5 * momentum * momentum / mass
+        };
+        Settling {
+            contact: (front.len() + obstacle.len() > 0).then_some(contact),
+            relative_kinetic: (kinetic - drift).max(0.0),
+            units,
+        }
+    }
+}
+
+/// The two colliding units as the collision's end sees them: the bodies of each (a car's
+/// body, or a free obstacle), their mass (kg) and their brakes' sliding force (N).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Units {
+    pub bodies: [Vec<usize>; 2],
+    pub mass: [f64; 2],
+    pub braking: [f64; 2],
+}
+
+impl Units {
+    /// From each body's (index, unit, mass in kg) and each brake's (unit, sliding force in N).
+    pub(crate) fn new(
+        bodies: impl Iterator<Item = (usize, usize, f64)>,
+        brakes: impl Iterator<Item = (usize, f64)>,
+    ) -> Self {
+        let mut units = Units::default();
+        for (body, unit, mass) in bodies {
+            units.bodies[unit].push(body);
+            units.mass[unit] += mass;
+        }
+        for (unit, force) in brakes {
+            units.braking[unit] += force;
+        }
+        units
+    }
+
+    /// Each unit's mean speed (m/s; `v` of a body's index) and braking deceleration.
+    pub(crate) fn motion(&self, v: impl Fn(usize) -> f64) -> [Option<[f64; 2]>; 2] {
+        std::array::from_fn(|u| {
+            let m = self.mass[u];
+            (m > 0.0).then(|| {
+                let momentum: f64 = self.bodies[u].iter().map(|&b| v(b)).sum();
+                [momentum / m, self.braking[u] / m]
+            })
+        })
+    }
+}
+
+/// Whether two parted units never meet again, braking at constant decelerations: the
+/// striker's remaining travel is no longer than the struck unit's (a fixed obstacle has
+/// none). Their gap is then smallest at an end of the braking, so this is exact for
+/// constant decelerations; internal motion within a unit is left to the quiet time.
+fn parted_for_good(units: [Option<[f64; 2]>; 2]) -> bool {
+    let travel = |[v, b]: [f64; 2]| {
+        if v <= 0.0 {
+            0.0
+        } else if b <= 0.0 {
+            f64::INFINITY
+        } else {
+            v * v / (2.0 * b)
+        }
+    };
+    match units {
+        [Some(a), None] => a[0] <= 0.0,
+        [Some(a), Some(b)] => {
+            let (da, db) = (travel(a), travel(b));
+            b[0] >= a[0] && (da <= db || (da.is_infinite() && db.is_infinite()))
+        }
+        _ => true,
+    }
+}
+
+/// Watches, sample by sample, whether the collision is over: the contact with the
+/// obstacle has carried no force (below 1e-6 of its peak, after it first carried one), or
+/// the relative motion has been at rest (below `kinetic_fraction` of its initial
+/// kinetic energy), for `quiet_time` on end. Trains pressed together meet the second;
+/// trains that part, the first.
+#[derive(Clone, Debug)]
+struct Watch {
+    end: crate::scenario::CollisionEnd,
+    initial: f64,
+    peak_contact: f64,
+    parted_since: Option<f64>,
+    resting_since: Option<f64>,
+    over_at: Option<f64>,
+}
+
+impl Watch {
+    fn new(end: crate::scenario::CollisionEnd, first: Settling) -> Self {
+        Watch {
+            end,
+            initial: first.relative_kinetic,
+            peak_contact: 0.0,
+            parted_since: None,
+            resting_since: None,
+            over_at: None,
+        }
+    }
+
+    /// Observe a sample at `time`; true once the collision is known to be over (a quiet
+    /// time after it ended).
+    fn observe(&mut self, time: f64, now: Settling) -> bool {
+        if self.over_at.is_some() {
+            return true;
+        }
+        let since = |held: bool, at: &mut Option<f64>| {
+            *at = if held { Some(at.unwrap_or(time)) } else { None };
+        };
+        // Parted (no force where they meet), and so that they never meet again.
+        let mut apart = false;
+        if let Some(c) = now.contact {
+            self.peak_contact = self.peak_contact.max(c);
+            apart = self.peak_contact > 0.0 && c <= 1e-6 * self.peak_contact;
+        }
+        let for_good = parted_for_good(now.units);
+        since(apart && for_good, &mut self.parted_since);
+        // At rest relative to each other: pressed together, or apart for good (two
+        // units drifting apart slowly are not over if brakes will close them again).
+        let resting = now.relative_kinetic <= self.end.kinetic_fraction * self.initial;
+        since(resting && (!apart || for_good), &mut self.resting_since);
+        // A sliver below the quiet time is rounding in the sample times.
+        let quiet = self.end.quiet_time * (1.0 - 1e-9);
+        // Over since the quiet began: the time it ended, known a quiet time later.
+        let held = |at: Option<f64>| at.filter(|t0| time - t0 >= quiet);
+        self.over_at = held(self.parted_since).or(held(self.resting_since));
+        self.over_at.is_some()
+    }
 }
 
 /// A few quantities kept at a fine, uniform interval (`Clock::stream_every` steps) for
@@ -79,6 +251,9 @@ pub(crate) struct Run<E: Engine> {
     pub reference: E::Reference,
     pub events: Events,
     pub stop: Option<Stop>,
+    /// When the collision ended (`Watch`: the start of the quiet time that followed), if
+    /// it had by the run's end.
+    pub over_at: Option<f64>,
 }
 
 /// What ended a run before its end time with a result: not a numerical failure but what
@@ -131,6 +306,7 @@ pub(crate) fn run<E: Engine>(engine: &E, cancel: &AtomicBool) -> Result<Run<E>> 
         data: Vec::with_capacity((clock.n_steps / every + 2) as usize * engine.stream_width()),
     };
     engine.stream(&s, &mut stream.data);
+    let mut watch = Watch::new(clock.collision_end, engine.settling(&s));
     let mut countdown = every;
     for k in 1..n {
         // The last sample may come sooner: the run ends at end_time, not at the last
@@ -147,9 +323,11 @@ pub(crate) fn run<E: Engine>(engine: &E, cancel: &AtomicBool) -> Result<Run<E>> 
             }
         }
         let stop = engine.check(&s, &mut events)?;
-        // A run an outcome ends keeps its samples so far, this one its last (the one that
+        let over = watch.observe(E::time_and_step(&s).0, engine.settling(&s));
+        let ends = stop.is_some() || (over && clock.collision_end.stop);
+        // A run that ends early keeps its samples so far, this one its last (the one that
         // has the stored energy).
-        let n = if stop.is_some() {
+        let n = if ends {
             recording.truncate(k + 1);
             k + 1
         } else {
@@ -169,7 +347,7 @@ pub(crate) fn run<E: Engine>(engine: &E, cancel: &AtomicBool) -> Result<Run<E>> 
                 err,
             ));
         }
-        if stop.is_some() {
+        if ends {
             return Ok(Run {
                 recording,
                 stream,
@@ -177,6 +355,7 @@ pub(crate) fn run<E: Engine>(engine: &E, cancel: &AtomicBool) -> Result<Run<E>> 
                 reference,
                 events,
                 stop,
+                over_at: watch.over_at,
             });
         }
         if cancel.load(Ordering::Relaxed) {
@@ -190,6 +369,7 @@ pub(crate) fn run<E: Engine>(engine: &E, cancel: &AtomicBool) -> Result<Run<E>> 
         reference,
         events,
         stop: None,
+        over_at: watch.over_at,
     })
 }
 
@@ -276,4 +456,54 @@ pub(crate) fn check<'a, const N: usize>(
         }
     }
     Ok(None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Constant decelerations from a parting at speeds va (striker) < vb (struck): the
+    /// striker travels va²/2a, the struck vb²/2b; they meet again iff the first is longer.
+    #[test]
+    fn parted_units_meet_again_exactly_when_the_striker_travels_further() {
+        let unit = |v: f64, b: f64| Some([v, b]);
+        // Both coasting, the struck faster: never. Only the struck braked: always.
+        assert!(parted_for_good([unit(4.0, 0.0), unit(5.0, 0.0)]));
+        assert!(!parted_for_good([unit(4.0, 0.0), unit(5.0, 1.0)]));
+        // 4²/(2·1) = 8 m against 5²/(2·1.5) = 8.33 m: apart; against 5²/(2·2) = 6.25 m: not.
+        assert!(parted_for_good([unit(4.0, 1.0), unit(5.0, 1.5)]));
+        assert!(!parted_for_good([unit(4.0, 1.0), unit(5.0, 2.0)]));
+        // Still closing: not parted. A fixed obstacle: the striker must be going back.
+        assert!(!parted_for_good([unit(5.0, 1.0), unit(4.0, 0.0)]));
+        assert!(parted_for_good([unit(-0.5, 1.0), None]));
+        assert!(!parted_for_good([unit(0.1, 1.0), None]));
+    }
+
+    fn settling(contact: f64, relative_kinetic: f64) -> Settling {
+        Settling {
+            contact: Some(contact),
+            relative_kinetic,
+            units: [Some([-1.0, 0.0]), None],
+        }
+    }
+
+    /// The collision ends when the contact parts for good and is known a quiet time later;
+    /// a contact that closes again within it starts the quiet time over.
+    #[test]
+    fn the_end_is_the_start_of_a_quiet_time_that_held() {
+        let end = crate::scenario::CollisionEnd {
+            stop: true,
+            quiet_time: 0.1,
+            kinetic_fraction: 1e-3,
+        };
+        let mut w = Watch::new(end, settling(0.0, 100.0));
+        assert!(!w.observe(0.0, settling(0.0, 100.0)), "no contact yet is not an end");
+        assert!(!w.observe(0.05, settling(1e6, 50.0)));
+        assert!(!w.observe(0.10, settling(0.0, 40.0)));
+        assert!(!w.observe(0.15, settling(2e5, 40.0)), "it closed again");
+        assert!(!w.observe(0.20, settling(0.0, 40.0)));
+        assert!(!w.observe(0.25, settling(0.0, 40.0)));
+        assert!(w.observe(0.30, settling(0.0, 40.0)));
+        assert_eq!(w.over_at, Some(0.20));
+    }
 }

@@ -16,5 +16,5 @@ pub mod scenario;
 pub mod summary;
 pub mod timestep;
 
-pub use driver::{Stop, StopKind, Stream};
+pub use driver::{Stop, StopKind, Stream, Units};
 pub use error::{Error, Result};

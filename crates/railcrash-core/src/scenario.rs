@@ -52,6 +52,32 @@ pub struct Scenario {
     pub criteria: Criteria,
     /// The summary's EN 15227-style acceptance limits.
     pub acceptance: Acceptance,
+    /// When the collision is over, and whether the run stops there.
+    #[serde(default)]
+    pub collision_end: CollisionEnd,
+}
+
+/// When a collision is over: the contact with the obstacle has carried no force, or the
+/// motion relative to the centre of mass has been at rest, for `quiet_time`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CollisionEnd {
+    /// End the run there (end_time is then the cap).
+    pub stop: bool,
+    /// s
+    pub quiet_time: f64,
+    /// At rest: the relative kinetic energy below this fraction of its initial value.
+    pub kinetic_fraction: f64,
+}
+
+impl Default for CollisionEnd {
+    /// The Python schema's defaults (which document them), for a tree written without it.
+    fn default() -> Self {
+        CollisionEnd {
+            stop: false,
+            quiet_time: 0.1,
+            kinetic_fraction: 1e-3,
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

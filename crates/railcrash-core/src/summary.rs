@@ -27,10 +27,15 @@ pub struct RunInfo {
     pub dt_limited_by: String,
     /// The steps taken.
     pub steps: u64,
-    /// "complete" (it ran to end_time), or the outcome that ended it: "crushed_through",
+    /// "complete" (it ran to end_time, or to the collision's end with
+    /// `collision_end.stop`), or the outcome that ended it: "crushed_through",
     /// "bodies_overlap" (`stop` says where and when).
     pub status: &'static str,
     pub stop: Option<Stop>,
+    /// When the collision ended, s: the contact with the obstacle without force for good,
+    /// or the relative motion at rest, from then on for `collision_end.quiet_time` (a run
+    /// told to stop there ends a quiet time later). None: not by the end of the run.
+    pub collision_over_at: Option<f64>,
     /// How the `_cfc60` peaks were read (None: the stream was too coarse for the class).
     pub peak_filter: Option<PeakFilter>,
 }
@@ -87,7 +92,8 @@ impl FilteredPeaks {
 }
 
 impl RunInfo {
-    /// `steps`: the steps taken; `stop`: what ended the run early, if anything; `peaks`:
+    /// `steps`: the steps taken; `stop`: what ended the run early, if anything; `over_at`:
+    /// when the collision was over, if it was; `peaks`:
     /// the filtered peaks, if the stream allowed them.
     pub fn new(
         scenario: &str,
@@ -96,6 +102,7 @@ impl RunInfo {
         time: &[f64],
         steps: u64,
         stop: Option<&Stop>,
+        over_at: Option<f64>,
         peaks: Option<&FilteredPeaks>,
     ) -> Self {
         RunInfo {
@@ -108,6 +115,7 @@ impl RunInfo {
             steps,
             status: stop.map_or("complete", |s| s.kind.as_str()),
             stop: stop.cloned(),
+            collision_over_at: over_at,
             peak_filter: peaks.map(|p| p.filter.clone()),
         }
     }
@@ -293,9 +301,20 @@ pub struct CarMotion {
 }
 
 impl CarMotion {
-    /// From the car's speed over the samples, and its filtered peak.
-    pub fn new(name: &str, unit: usize, time: &[f64], v: &[f64], filtered: Option<f64>) -> Self {
-        let (max_deceleration, mean_deceleration, mean_window) = accelerations(time, v);
+    /// From the car's speed over the samples, and its filtered peak. The mean is over the
+    /// collision (`over_at`: when it ended, if it did): the brakes' work after it, or a
+    /// rebound's ringing, is not the collision's deceleration.
+    pub fn new(
+        name: &str,
+        unit: usize,
+        time: &[f64],
+        v: &[f64],
+        filtered: Option<f64>,
+        over_at: Option<f64>,
+    ) -> Self {
+        let (max_deceleration, ..) = accelerations(time, v);
+        let n = over_at.map_or(time.len(), |end| time.partition_point(|&t| t <= end));
+        let (_, mean_deceleration, mean_window) = accelerations(&time[..n], &v[..n]);
         CarMotion {
             name: name.to_string(),
             unit,
@@ -349,19 +368,19 @@ pub struct En15227 {
     #[serde(flatten)]
     pub wheel_lift: Option<WheelLift>,
     pub passed: bool,
-    /// Every contact force has fallen to 1e-6 of the largest: a verdict on a collision
-    /// still going on at end_time is not a verdict.
+    /// The collision was over by the end of the run (`RunInfo::collision_over_at`): a
+    /// verdict on a collision still going on is not a verdict.
     pub complete: bool,
 }
 
 impl En15227 {
     /// `cars`: every car of both units; `ends`: (name, crush, crush zone), m;
-    /// `contact`: the force channels of the devices that touch the obstacle.
+    /// `complete`: whether the collision was over.
     pub fn new<'a>(
         limits: &Acceptance,
         cars: impl Iterator<Item = &'a CarMotion>,
         ends: impl Iterator<Item = (String, f64, f64)>,
-        contact: impl Iterator<Item = &'a [f64]>,
+        complete: bool,
         wheel_lift: Option<WheelLift>,
     ) -> Self {
         let decelerations: Vec<CarDeceleration> = cars
@@ -390,11 +409,6 @@ impl En15227 {
         let passed = decelerations.iter().all(|d| d.passed)
             && survival_space.iter().all(|i| i.passed)
             && wheel_lift.as_ref().is_none_or(|w| w.within_limit);
-        let contact: Vec<&[f64]> = contact.collect();
-        let peak = contact.iter().map(|f| max_abs(f)).fold(0.0, f64::max);
-        let complete = contact
-            .iter()
-            .all(|f| f.last().is_none_or(|l| l.abs() <= 1e-6 * peak));
         En15227 {
             decelerations,
             survival_space,

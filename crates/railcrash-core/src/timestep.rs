@@ -53,6 +53,8 @@ pub struct Clock {
     pub max_element_steps: f64,
     /// The step is the scenario's own `dt`, not the stable estimate.
     pub user_dt: bool,
+    /// When the collision is over (`driver::Watch`), and whether the run stops there.
+    pub collision_end: crate::scenario::CollisionEnd,
 }
 
 impl Clock {
@@ -180,6 +182,12 @@ impl Clock {
         let max_recording_bytes = positive("max_recording_bytes", s.max_recording_bytes)?;
         let crush_allowance = non_negative("crush_allowance", s.crush_allowance)?;
         let max_element_steps = positive("max_element_steps", s.max_element_steps)?;
+        let mut collision_end = s.collision_end;
+        collision_end.quiet_time = positive("collision_end.quiet_time", collision_end.quiet_time)?;
+        collision_end.kinetic_fraction = positive(
+            "collision_end.kinetic_fraction",
+            collision_end.kinetic_fraction,
+        )?;
         Ok(Clock {
             dt,
             dt_critical: critical,
@@ -196,6 +204,7 @@ impl Clock {
             crush_allowance,
             max_element_steps,
             user_dt: user.is_some(),
+            collision_end,
         })
     }
 

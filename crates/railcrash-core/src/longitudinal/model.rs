@@ -1,6 +1,7 @@
 //! The immutable longitudinal model: nodes (point masses on one axis), axial elements
 //! between them, and brakes to ground, built from a `Scenario`.
 
+use crate::driver::Units;
 use crate::error::{non_negative, positive, Error, Result};
 use crate::laws::{AxialLaw, Friction};
 use crate::timestep::{Clock, Reach};
@@ -103,6 +104,11 @@ pub struct Model {
     /// The train's front devices (element indices), whose summed force the fine stream
     /// keeps.
     pub front_devices: Vec<usize>,
+    /// The obstacle's devices (element indices): with the front devices, what meets the
+    /// obstacle (`driver::Settling`).
+    pub obstacle_devices: Vec<usize>,
+    /// The colliding units, for when the collision is over (`driver::Settling`).
+    pub units: Units,
     /// The summary's acceptance limits.
     pub acceptance: super::spec::Acceptance,
     pub clock: Clock,
@@ -591,10 +597,28 @@ impl Model {
         let clock = Clock::new(s, dt_crit, limiter)?;
         let element_steps =
             clock.check_size(b.nodes.len() + b.elements.len(), SECONDS_PER_ELEMENT_STEP)?;
-        let front_devices = (b.elements.iter().enumerate())
-            .filter(|(_, e)| e.kind == ElementKind::FrontDevice)
-            .map(|(i, _)| i)
-            .collect();
+        let of_kind = |kind| {
+            (b.elements.iter().enumerate())
+                .filter(|(_, e)| e.kind == kind)
+                .map(|(i, _)| i)
+                .collect()
+        };
+        let front_devices = of_kind(ElementKind::FrontDevice);
+        let obstacle_devices = of_kind(ElementKind::ObstacleDevice);
+        // The colliding units: each its cars' bodies (a free obstacle its own), its brakes.
+        let free = match &s.obstacle {
+            Obstacle::FreeMass { name, .. } => b.nodes.iter().position(|n| &n.name == name),
+            _ => None,
+        };
+        let units = Units::new(
+            (b.cars.iter().map(|c| (c.node, c.unit)))
+                .chain(free.map(|n| (n, 1)))
+                .map(|(n, u)| (n, u, b.nodes[n].mass)),
+            (b.brakes.iter()).filter_map(|br| {
+                let c = b.nodes[br.node].car?;
+                Some((b.cars[c].unit, br.friction.coefficient * br.normal))
+            }),
+        );
         let model = Model {
             name: s.name.clone(),
             inv_mass: b.nodes.iter().map(|n| n.inv_mass).collect(),
@@ -605,6 +629,8 @@ impl Model {
             elements: b.elements,
             brakes: b.brakes,
             front_devices,
+            obstacle_devices,
+            units,
             cars: b.cars,
             acceptance: s.acceptance.clone(),
             clock,

@@ -14,7 +14,7 @@ use crate::laws::AxialHistory;
 use crate::timestep::{ChannelList, Recording};
 
 use super::channels::record;
-use super::model::Model;
+use super::model::{Model, Node};
 
 /// Everything that changes during a run.
 #[derive(Clone, Debug)]
@@ -205,6 +205,8 @@ pub struct Output {
     pub dt: f64,
     /// What ended the run before end_time, if anything did (its recording stops there).
     pub stop: Option<Stop>,
+    /// When the collision was over (`driver::Settling`), if it was.
+    pub over_at: Option<f64>,
 }
 
 impl Output {
@@ -301,6 +303,20 @@ impl crate::driver::Engine for Model {
         out.extend(self.cars.iter().map(|c| s.v[c.node]));
         out.push(self.front_devices.iter().map(|&i| s.element_force[i]).sum());
     }
+    fn settling(&self, s: &State) -> crate::driver::Settling {
+        let moving = |(n, v): (&Node, &f64)| (n.inv_mass > 0.0).then_some((n.mass, *v));
+        let kinetic = (self.nodes.iter().zip(&s.v))
+            .filter_map(moving)
+            .map(|(m, v)| 0.5 * m * v * v)
+            .sum();
+        crate::driver::Settling::new(
+            [&self.front_devices, &self.obstacle_devices],
+            |i| s.element_force[i],
+            kinetic,
+            self.nodes.iter().zip(&s.v).map(moving),
+            self.units.motion(|n| self.nodes[n].mass * s.v[n]),
+        )
+    }
     fn stream_width(&self) -> usize {
         self.cars.len() + 1
     }
@@ -317,5 +333,6 @@ pub fn run(model: &Model, cancel: &AtomicBool) -> Result<Output> {
         initial_energy: r.reference,
         dt: model.clock.dt,
         stop: r.stop,
+        over_at: r.over_at,
     })
 }

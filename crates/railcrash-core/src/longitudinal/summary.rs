@@ -125,6 +125,7 @@ impl Summary {
                     time,
                     rec.row(ch.velocity.at(j, 0)),
                     filtered,
+                    out.over_at,
                 )
             })
             .collect();
@@ -148,9 +149,6 @@ impl Summary {
             max_balance_error: max_abs(rec.row(ch.energy("balance_error"))),
             by_unit,
         };
-        let contact = of_kind(ElementKind::FrontDevice)
-            .chain(of_kind(ElementKind::ObstacleDevice))
-            .map(|i| rec.row(ch.force.at(i, 0)));
         // Every end that has a structure, against its own crush zone.
         let ends = m.cars.iter().flat_map(|c| {
             ["front", "rear"]
@@ -162,7 +160,13 @@ impl Summary {
                     Some((name, p.crush, zone))
                 })
         });
-        let en15227 = En15227::new(&m.acceptance, cars.iter(), ends, contact, None);
+        let en15227 = En15227::new(
+            &m.acceptance,
+            cars.iter(),
+            ends,
+            out.over_at.is_some(),
+            None,
+        );
         Summary {
             run: RunInfo::new(
                 &m.name,
@@ -171,6 +175,7 @@ impl Summary {
                 time,
                 out.state.step,
                 out.stop.as_ref(),
+                out.over_at,
                 peaks.as_ref(),
             ),
             couplers,

@@ -6,6 +6,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
+use crate::driver::Units;
 use crate::error::{non_negative, positive, Error, Result};
 use crate::laws::{AxialLaw, SpringDamper};
 use crate::scenario::{self as spec, Obstacle, Scenario, Vehicle};
@@ -72,6 +73,11 @@ pub struct Model {
     pub cars: Vec<CarParts>,
     /// The train's front devices (axial indices), whose summed force the fine stream keeps.
     pub front_devices: Vec<usize>,
+    /// The obstacle's devices (axial indices): with the front devices, what meets the
+    /// obstacle (`driver::Settling`).
+    pub obstacle_devices: Vec<usize>,
+    /// The colliding units, for when the collision is over (`driver::Settling`).
+    pub units: Units,
     pub wheelsets: Vec<WheelsetInfo>,
     /// The pushed body, the force (N) and its ramp time (s).
     pub push: Option<(usize, f64, f64)>,
@@ -1227,10 +1233,28 @@ impl Model {
         let parts =
             b.bodies.len() + b.bushings.len() + b.axials.len() + b.couplers.len() + b.wheels.len();
         let element_steps = clock.check_size(parts, SECONDS_PER_ELEMENT_STEP)?;
-        let front_devices = (b.axials.iter().enumerate())
-            .filter(|(_, a)| a.kind == AxialKind::FrontDevice)
-            .map(|(i, _)| i)
-            .collect();
+        let of_kind = |kind| {
+            (b.axials.iter().enumerate())
+                .filter(|(_, a)| a.kind == kind)
+                .map(|(i, _)| i)
+                .collect()
+        };
+        let front_devices = of_kind(AxialKind::FrontDevice);
+        let obstacle_devices = of_kind(AxialKind::ObstacleDevice);
+        // The colliding units: each its cars' bodies (a free obstacle its own), its brakes.
+        let free = match &s.obstacle {
+            Obstacle::FreeMass { name, .. } => b.bodies.iter().position(|x| &x.name == name),
+            _ => None,
+        };
+        let units = Units::new(
+            (b.cars.iter().map(|c| (c.body, c.unit)))
+                .chain(free.map(|n| (n, 1)))
+                .map(|(n, u)| (n, u, b.bodies[n].mass)),
+            (brakes.iter()).filter_map(|br| {
+                let c = b.cars.iter().find(|c| c.wheelsets.contains(&br.wheelset))?;
+                Some((c.unit, br.torque / br.radius))
+            }),
+        );
         let model = Model {
             name: s.name.clone(),
             bodies: b.bodies,
@@ -1248,6 +1272,8 @@ impl Model {
             couplers: b.couplers,
             wheels: b.wheels,
             front_devices,
+            obstacle_devices,
+            units,
             cars: b.cars,
             wheelsets: b.wheelsets,
             push,

@@ -388,6 +388,8 @@ pub struct Output {
     pub dt: f64,
     /// What ended the run before end_time, if anything did (its recording stops there).
     pub stop: Option<Stop>,
+    /// When the collision was over (`driver::Settling`), if it was.
+    pub over_at: Option<f64>,
 }
 
 impl Output {
@@ -511,6 +513,17 @@ impl crate::driver::Engine for Model {
     fn stream_width(&self) -> usize {
         self.cars.len() + 1
     }
+    fn settling(&self, s: &State) -> crate::driver::Settling {
+        let bodies = (self.bodies.iter().zip(&s.v))
+            .map(|(b, v)| (!matches!(b.motion, Motion::Fixed)).then_some((b.mass, v.x)));
+        crate::driver::Settling::new(
+            [&self.front_devices, &self.obstacle_devices],
+            |j| s.axials[j].f,
+            s.kinetic_energy(self),
+            bodies,
+            self.units.motion(|b| self.bodies[b].mass * s.v[b].x),
+        )
+    }
 }
 
 impl Model {
@@ -556,5 +569,6 @@ pub fn run(m: &Model, cancel: &AtomicBool) -> Result<Output> {
         reference: r.reference,
         dt: m.clock.dt,
         stop: r.stop,
+        over_at: r.over_at,
     })
 }

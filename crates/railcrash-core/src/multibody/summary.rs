@@ -179,7 +179,7 @@ impl Summary {
                 .unwrap_or(0.0),
         };
         let wheelsets = wheelsets(m, s);
-        let cars = cars(m, rec, ch, &wheelsets, peaks.as_ref());
+        let cars = cars(m, rec, ch, &wheelsets, peaks.as_ref(), out.over_at);
         let connections = connections(m, rec, ch);
         let flange = m.wheels.first().map_or(0.0, |w| w.flange_height);
         let lift_limit = m.acceptance.wheel_lift_fraction * flange;
@@ -207,14 +207,11 @@ impl Summary {
                 ),
             ]
         });
-        let contact = of_kind(AxialKind::FrontDevice)
-            .chain(of_kind(AxialKind::ObstacleDevice))
-            .map(|j| rec.row(ch.face.at(j, 0)));
         let en15227 = En15227::new(
             &m.acceptance,
             cars.iter().map(|c| &c.motion),
             ends,
-            contact,
+            out.over_at.is_some(),
             Some(wheel_lift),
         );
         let r = &out.reference;
@@ -248,6 +245,7 @@ impl Summary {
                 time,
                 out.state.step,
                 out.stop.as_ref(),
+                out.over_at,
                 peaks.as_ref(),
             ),
             couplers,
@@ -338,6 +336,7 @@ fn cars(
     ch: &Channels,
     wheelsets: &[Wheelset],
     peaks: Option<&FilteredPeaks>,
+    over_at: Option<f64>,
 ) -> Vec<Car> {
     let time = rec.row(ch.time);
     m.cars
@@ -367,6 +366,7 @@ fn cars(
                     time,
                     rec.row(ch.car(i, "velocity")),
                     peaks.map(|p| p.cars[i]),
+                    over_at,
                 ),
                 lateral_buckling: buckling,
                 lateral_buckling_sign: sign,
