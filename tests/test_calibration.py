@@ -66,13 +66,18 @@ def test_predicted_model_2_buckles_m2_further_than_model_3(calibrated, predicted
     assert np.mean(m2) > np.mean(m3)
 
 
+@pytest.mark.slow
 def test_calibrate_fits_within_the_ranges_and_measures_how_well_the_targets_identify_them():
     """A small budget: the fit stays in the ranges, every target has its residual, the
     sensitivity matrix has a rank between 0 and the number of unknowns, each band holds
     the fit, and the 0.8 s check ran."""
     from railcrash.study.calibration import calibrate
 
-    c = calibrate(maxiter=1, popsize=2, band_scan=(3, 3))
+    told: list[str] = []
+    c = calibrate(maxiter=1, popsize=2, band_scan=(3, 3), progress=told.append)
+    # Each generation (maxiter of them) and each stage after the fit.
+    assert sum(m.startswith("fit: generation") for m in told) == 1
+    assert sum(m.startswith("band of") for m in told) == len(UNKNOWNS) and "0.8 s" in told[-1]
     for u in UNKNOWNS:
         v = c.values[u.path]
         assert u.low <= v <= u.high

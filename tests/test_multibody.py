@@ -395,6 +395,7 @@ def test_the_reference_train_runs_on_to_100_s_with_its_balance_closed():
     assert abs(sm["energy"]["max_balance_error"]) < 1e-3
 
 
+@pytest.mark.slow
 def test_a_loose_mounting_base_yawed_far_does_not_flutter():
     """The mechanism of the 91.3 s divergence. A base whose end halves carry no tension
     hangs on its tilt tie and swings free in yaw. The tie measured its tilt as the

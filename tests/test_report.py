@@ -9,10 +9,15 @@ import pytest
 from railcrash.cli import main
 
 
+@pytest.mark.slow
 def test_study_writes_the_report_figures_and_numbers(tmp_path, capsys):
     pytest.importorskip("matplotlib")
     out = tmp_path / "report"
     assert main(["study", "reference", "--out", str(out), "--ensemble", "8"]) == 0
+    # Each of its seven stages is told on stderr as it starts, in order.
+    printed = capsys.readouterr()
+    told = [line for line in printed.err.splitlines() if line.startswith("railcrash study: [")]
+    assert [line.split("]")[0].split("[")[1] for line in told] == [f"{k}/7" for k in range(1, 8)]
     html = (out / "report.html").read_text()
     for name in ("coupler_forces.png", "wheel_lift.png", "plan_view.png", "energy.png", "car_body_test.png"):
         assert (out / name).stat().st_size > 1000
@@ -46,9 +51,10 @@ def test_study_writes_the_report_figures_and_numbers(tmp_path, capsys):
     assert [e["model"] for e in doc["ensemble"]] == [1, 2, 3, 4] and all(e["runs"] == 8 for e in doc["ensemble"])
     assert set(doc["stability"]) == {"1", "2", "3", "4"} and "Linearised stability" in html
     assert "published numbers beside railcrash" in html and "3,948 kN at 0.79° pitch" in html
-    assert "Design recommendation" in capsys.readouterr().out
+    assert "Design recommendation" in printed.out
 
 
+@pytest.mark.slow
 def test_study_set_changes_every_model_and_is_recorded(tmp_path):
     """``--set`` reaches the runs, the car-body test and the coupler check: with the lateral
     pivot doubled, the check's joint offset doubles (it is pivot × turn of the same crush)

@@ -143,6 +143,7 @@ def test_store_resumes_without_loss_or_duplicates(tmp_path):
         railcrash.sweep(base(), {"speed": [5.0]}, store=store, progress=False)
 
 
+@pytest.mark.slow
 def test_store_survives_a_killed_process(tmp_path):
     store = tmp_path / "killed.parquet"
     script = textwrap.dedent(f"""

@@ -18,7 +18,7 @@ import math
 import sys
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -427,21 +427,26 @@ def cmd_fit(args: argparse.Namespace) -> int:
     import tomli_w
 
     from .dyna import curve_from_csv, curve_from_dyna
-    from .laws import fit_staged
+    from .laws import StagedCoupler, fit_staged_report
 
     if args.curve is not None:
         law = curve_from_dyna(Path(args.file), args.curve, units=args.units)
         x, f = np.array([p[0] for p in law.points]), np.array([p[1] for p in law.points])
     else:
         x, f = curve_from_csv(Path(args.file), args.x, args.y, units=args.units)
-    from .laws import StagedCoupler
+    if args.units == "SI" and len(x) and (np.max(np.abs(x)) > 5.0 or np.max(np.abs(f)) < 1e4):
+        # No coupler strokes 5 m, and none holds a train at under 10 kN: these are mm and kN.
+        raise ScenarioError(
+            f"{args.file}: displacements up to {np.max(np.abs(x)):.4g} and forces up to {np.max(np.abs(f)):.4g} "
+            "look like mm and kN, not m and N: expected SI, or --units mm-ms-kg-kN"
+        )
 
     base = StagedCoupler()
     buffer = {
         k: v for k, v in (("buffer_stroke", args.buffer_stroke), ("buffer_force", args.buffer_force)) if v is not None
     }
     base = base.replace(**buffer) if buffer else base
-    fitted = fit_staged(x, f, args.max_stroke, base)
+    fitted, report = fit_staged_report(x, f, args.max_stroke, base, slope=args.slope)
     print(f"fitted four-stage coupler law (SI) from {len(x)} points of {args.file}:")
     print(
         f"  (buffer stage {base.buffer_stroke:g} m / {base.buffer_force:g} N: "
@@ -449,7 +454,21 @@ def cmd_fit(args: argparse.Namespace) -> int:
         + ")"
     )
     for k, v in fitted.model_dump().items():
-        print(f"  {k} = {v}")
+        print(f"  {k} = {_rounded(v)}")
+    lo, hi = report["slope_range"]
+    how = "from x2 to the peak, the study's method" if args.slope == "study" else "on the stage's straight part"
+    print("what the fit chose, and how far the law lies from the curve (RMS):")
+    print(
+        f"  tube stage: mean force over [{args.max_stroke / 2:.4g}, {args.max_stroke:.4g}] m; "
+        f"residual {report['tube_residual'] / 1e3:.1f} kN"
+    )
+    print(
+        f"  rigid stage: peak at x3 = {report['peak_displacement']:.4g} m (the first point within 0.2 % of the "
+        f"smoothed peak); slope {fitted.rigid_stiffness / 1e6:.2f} MN/m fitted on {report['slope_points']} points "
+        f"over [{lo:.4g}, {hi:.4g}] m ({how}); residual {report['rigid_residual'] / 1e3:.1f} kN"
+    )
+    if args.slope == "study":
+        print("  (--slope stage fits the stage's own slope, which a rounded peak does not pull down)")
     if args.out:
         write_text_atomic(
             Path(args.out), tomli_w.dumps({k: v for k, v in fitted.model_dump().items() if v is not None})
@@ -458,12 +477,27 @@ def cmd_fit(args: argparse.Namespace) -> int:
     return 0
 
 
+def _rounded(v: Any) -> Any:
+    """A number to 6 significant figures (what a table of a fitted law needs)."""
+    return f"{v:.6g}" if isinstance(v, float) else v
+
+
+def _progress(command: str) -> Callable[[str], None]:
+    """Each stage of a long command, one line on stderr as it starts (stdout keeps the
+    answer)."""
+
+    def say(message: str) -> None:
+        print(f"railcrash {command}: {message}", file=sys.stderr, flush=True)
+
+    return say
+
+
 def cmd_study(args: argparse.Namespace) -> int:
     from .study.report import reference_study
 
     values = {}
     values.update(_sets(args.set))
-    doc = reference_study(args.out, values, ensemble_runs=args.ensemble)
+    doc = reference_study(args.out, values, ensemble_runs=args.ensemble, progress=_progress("study"))
     print(
         f"reference study: 4 models, the car-body test, the joint map ({len(doc['joint_map'])} runs), the "
         f"calibration and predictions, and an ensemble of {args.ensemble} runs per model in {doc['wall_time']:.2f} s; "
@@ -483,7 +517,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         ) from None
     from .study.calibration import calibrate
 
-    c = calibrate(maxiter=args.maxiter, popsize=args.popsize)
+    c = calibrate(maxiter=args.maxiter, popsize=args.popsize, progress=_progress("calibrate"))
     print(c)
     if args.out:
         write_text_atomic(Path(args.out), json.dumps(c.as_dict(), indent=1, default=float))
@@ -580,6 +614,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     ft.add_argument("--curve", type=int, default=None, metavar="LCID", help="read *DEFINE_CURVE LCID from a .k file")
     ft.add_argument("--units", default="SI", choices=["SI", "mm-ms-kg-kN"], help="units of the file")
     ft.add_argument("--out", metavar="LAW.toml", help="write the fitted law as TOML")
+    ft.add_argument(
+        "--slope",
+        default="study",
+        choices=["study", "stage"],
+        help="the rigid stage's slope: study (default: least squares from x2 to the peak, the study's method, "
+        "which a rounded peak pulls down) or stage (the stage's own straight part, 10-90 %% of its rise)",
+    )
     ft.add_argument(
         "--buffer-stroke",
         type=float,

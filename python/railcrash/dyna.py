@@ -321,10 +321,18 @@ def curve_from_csv(
             raise ScenarioError(f"column = {c!r}: expected one of the header's names {header}")
         return header.index(c)
 
+    if not rows:
+        raise ScenarioError(f"{source}: a header and no data rows: expected a table of displacement and force")
     ix, iy = col(x), col(y)
+    width = min(len(r) for r in rows)
+    for name, i in (("x", ix), ("y", iy)):
+        if i >= width:
+            raise ScenarioError(
+                f"{name} = {i} (--{name}): expected a column index below {width} (the table has {width} columns, from 0)"
+            )
     try:
         data = np.array([[float(r[ix]), float(r[iy])] for r in rows], dtype=float)
-    except (ValueError, IndexError) as e:
+    except ValueError as e:
         raise ScenarioError(f"{source}: unreadable row ({e})") from None
     fl, ff = _units(units)
     return data[:, 0] / fl, data[:, 1] / ff

@@ -40,6 +40,7 @@ __all__ = [
     "AxialLaw",
     "LawResponse",
     "fit_staged",
+    "fit_staged_report",
 ]
 
 ArrayLike = npt.ArrayLike
@@ -426,13 +427,35 @@ def _per_point(value: ArrayLike | float, ref: np.ndarray, name: str, ref_name: s
 
 
 def fit_staged(
-    displacement: ArrayLike, force: ArrayLike, max_stroke: float, base: StagedCoupler | None = None
+    displacement: ArrayLike,
+    force: ArrayLike,
+    max_stroke: float,
+    base: StagedCoupler | None = None,
+    slope: str = "study",
 ) -> StagedCoupler:
     """Fit a four-stage coupler law to a force–displacement curve by the reference study's
     third-stage method: Fmax is the peak force, k3 the least-squares slope between the
-    maximum stroke x2 (``max_stroke``, m) and the displacement x3 of the peak, the tube
-    force the mean force over [x2/2, x2]. Buffer, unloading and tension parameters come
-    from ``base`` (default: :class:`StagedCoupler` defaults)."""
+    maximum stroke x2 (``max_stroke``, m) and the displacement x3 of the peak (the first
+    point within 0.2 % of the smoothed peak), the tube force the mean force over
+    [x2/2, x2]. Buffer, unloading and tension parameters come from ``base`` (default:
+    :class:`StagedCoupler` defaults). ``slope="stage"`` fits k3 on the stage's own straight
+    part instead (its points between 10 % and 90 % of the rise from the tube force to the
+    peak), which a rounded peak or smoothing does not pull down; the study's slope is the
+    default because it defines the study's Models 3 and 4."""
+    return fit_staged_report(displacement, force, max_stroke, base, slope)[0]
+
+
+def fit_staged_report(
+    displacement: ArrayLike,
+    force: ArrayLike,
+    max_stroke: float,
+    base: StagedCoupler | None = None,
+    slope: str = "study",
+) -> tuple[StagedCoupler, dict[str, Any]]:
+    """:func:`fit_staged`, and what the fit chose: ``peak_displacement`` (x3, m),
+    ``slope_range`` (m) and ``slope_points``, and each stage's RMS residual between the
+    curve and the law's loading envelope (``tube_residual`` over [x2/2, x2],
+    ``rigid_residual`` over [x2, x3], N)."""
     base = base or StagedCoupler()
-    params = _core.fit_staged(_f64(displacement), _f64(force), float(max_stroke), base.model_dump(exclude={"kind"}))
-    return StagedCoupler(**params)
+    out = _core.fit_staged(_f64(displacement), _f64(force), float(max_stroke), base.model_dump(exclude={"kind"}), slope)
+    return StagedCoupler(**out["law"]), dict(out["report"])

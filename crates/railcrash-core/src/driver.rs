@@ -497,7 +497,10 @@ mod tests {
             kinetic_fraction: 1e-3,
         };
         let mut w = Watch::new(end, settling(0.0, 100.0));
-        assert!(!w.observe(0.0, settling(0.0, 100.0)), "no contact yet is not an end");
+        assert!(
+            !w.observe(0.0, settling(0.0, 100.0)),
+            "no contact yet is not an end"
+        );
         assert!(!w.observe(0.05, settling(1e6, 50.0)));
         assert!(!w.observe(0.10, settling(0.0, 40.0)));
         assert!(!w.observe(0.15, settling(2e5, 40.0)), "it closed again");

@@ -368,6 +368,50 @@ fn fit_recovers_a_synthetic_curve() {
     assert!((p.buckling_force.unwrap() / 4994e3 - 1.0).abs() < 1e-3);
 }
 
+/// The synthetic curve with its peak rounded: from 90 % of its rise the force bends over
+/// into the peak along a quarter sine half as long as the rise. The study's slope, from x2
+/// to the first point within 0.2 % of the peak, takes the bend in and falls well short of
+/// the true 41.6 MN/m; the stage's own slope, on its straight 10–90 % part, recovers it.
+/// The report names the points each chose, and each stage's residual.
+#[test]
+fn the_stage_slope_survives_a_rounded_peak_that_pulls_the_study_slope_down() {
+    use railcrash_core::laws::fit::{fit_staged_with, Slope};
+    let truth = StagedCoupler::new(reference_coupler(Some(4994.0 * KN))).unwrap();
+    let (x2, x3, f3) = (
+        truth.max_stroke(),
+        truth.buckling_start().unwrap(),
+        4994.0 * KN,
+    );
+    let (knee, long) = (x2 + 0.9 * (x3 - x2), 0.5 * (x3 - x2));
+    let x: Vec<f64> = (0..=900).map(|i| i as f64 * 1e-3).collect();
+    let f: Vec<f64> = (x.iter())
+        .map(|&d| {
+            let f0 = truth.envelope(knee);
+            if d < knee {
+                truth.envelope(d)
+            } else {
+                let s = ((d - knee) / long).min(1.0);
+                f0 + (f3 - f0) * (s * std::f64::consts::FRAC_PI_2).sin()
+            }
+        })
+        .collect();
+    let study = fit_staged_with(&x, &f, x2, truth.params(), Slope::Study).unwrap();
+    let stage = fit_staged_with(&x, &f, x2, truth.params(), Slope::Stage).unwrap();
+    let k = |fit: &railcrash_core::laws::fit::StagedFit| fit.law.params().rigid_stiffness;
+    assert!(k(&study) < 0.85 * 41.614e6, "{}", k(&study));
+    assert!((k(&stage) / 41.614e6 - 1.0).abs() < 0.01, "{}", k(&stage));
+    let r = &stage.report;
+    assert!(
+        r.slope_range[0] > x2 && r.slope_range[1] <= knee,
+        "{:?}",
+        r.slope_range
+    );
+    assert!(r.peak_displacement > knee && r.peak_displacement <= knee + long);
+    assert!(study.report.slope_range == [x2, study.report.peak_displacement]);
+    assert!(stage.report.rigid_residual < study.report.rigid_residual);
+    assert!(r.tube_residual < 1e-6 * f3, "{}", r.tube_residual);
+}
+
 #[test]
 fn tension_failure_takes_only_the_energy_up_to_the_break() {
     use railcrash_core::laws::{axial_response, AxialLaw, StagedCoupler, StagedCouplerParams};

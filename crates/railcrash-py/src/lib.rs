@@ -260,25 +260,40 @@ fn friction_response<'py>(
     })
 }
 
-/// Fit a staged law (the study's third-stage method); returns the law's parameters.
+/// Fit a staged law (the study's third-stage method, or the rigid stage's own slope with
+/// `slope = "stage"`); returns the law's parameters and the fit's report.
 #[pyfunction]
+#[pyo3(signature = (displacement, force, max_stroke, base, slope = "study"))]
 fn fit_staged<'py>(
     py: Python<'py>,
     displacement: PyReadonlyArray1<'py, f64>,
     force: PyReadonlyArray1<'py, f64>,
     max_stroke: f64,
     base: &Bound<'py, PyAny>,
+    slope: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     guarded(py, || {
         let base: StagedCouplerParams = from_py(base, "base")?;
-        let fitted = laws::fit::fit_staged(
+        let slope = match slope {
+            "study" => laws::fit::Slope::Study,
+            "stage" => laws::fit::Slope::Stage,
+            other => {
+                let e = railcrash_core::Error::invalid("slope", other, "'study' or 'stage'");
+                return Err(errors::to_py(py, e));
+            }
+        };
+        let fitted = laws::fit::fit_staged_with(
             slice(&displacement, "displacement")?,
             slice(&force, "force")?,
             max_stroke,
             &base,
+            slope,
         )
         .map_err(errors::CoreError)?;
-        Ok(pythonize::pythonize(py, fitted.params())?)
+        let d = PyDict::new(py);
+        d.set_item("law", pythonize::pythonize(py, fitted.law.params())?)?;
+        d.set_item("report", pythonize::pythonize(py, &fitted.report)?)?;
+        Ok(d.into_any())
     })
 }
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from functools import lru_cache
@@ -294,14 +294,17 @@ def calibrate(
     popsize: int = 5,
     seed: int = 0,
     band_scan: tuple[int, int] = (11, 21),
+    progress: Callable[[str], None] | None = None,
 ) -> Calibration:
     """Fit ``unknowns`` to ``targets`` by differential evolution (scipy) over the unknowns'
     ranges, then measure how well the targets identify them (sensitivity and its rank, the
     band of each: a scan of ``band_scan[0]`` points over the range and ``band_scan[1]``
-    within a tenth of it around the fit) and whether the outcome holds to 0.8 s."""
+    within a tenth of it around the fit) and whether the outcome holds to 0.8 s.
+    ``progress`` is told of each generation and stage (the CLI prints them)."""
     from scipy.optimize import differential_evolution
 
     t0 = time.perf_counter()
+    say = progress or (lambda message: None)
     lows = np.array([u.low for u in unknowns])
     spans = np.array([u.high - u.low for u in unknowns])
     evaluations = 0
@@ -315,6 +318,16 @@ def calibrate(
         evaluations += 1
         return evaluate(values_at(np.clip(x, 0.0, 1.0)), targets)["objective"]
 
+    generations = 0
+
+    def on_generation(intermediate_result: Any) -> None:  # scipy calls it once per generation
+        nonlocal generations
+        generations += 1
+        say(
+            f"fit: generation {generations} of {maxiter}, best objective {intermediate_result.fun:.4g}, "
+            f"{evaluations} runs ({time.perf_counter() - t0:.0f} s)"
+        )
+
     res = differential_evolution(
         objective,
         [(0.0, 1.0)] * len(unknowns),
@@ -325,11 +338,13 @@ def calibrate(
         polish=False,
         init="sobol",
         updating="immediate",
+        callback=on_generation,
     )
     x = np.clip(res.x, 0.0, 1.0)
     best = evaluate(values_at(x), targets)
 
     # Sensitivity of the length targets (mean log over the seeds) to each unknown.
+    say(f"sensitivity of the targets to each unknown ({time.perf_counter() - t0:.0f} s)")
     lengths = [i for i, t in enumerate(targets) if not isinstance(t.value, bool)]
     h = 0.05
     sens = np.zeros((len(lengths), len(unknowns)))
@@ -345,6 +360,7 @@ def calibrate(
     # The band of each unknown: a scan of its range with the other at its value.
     bands, derailment_bands = {}, {}
     for j, u in enumerate(unknowns):
+        say(f"band of {u.path}: a scan of its range ({time.perf_counter() - t0:.0f} s)")
         inside, derails = [], []
         coarse, fine = band_scan
         for xi in sorted(
@@ -363,6 +379,7 @@ def calibrate(
         derailment_bands[u.path] = (min(derails + [v]), max(derails + [v]))
 
     # Robust: the yes/no targets, run on to 0.8 s.
+    say(f"the yes/no targets run on to 0.8 s ({time.perf_counter() - t0:.0f} s)")
     yes_no = [t for t in targets if isinstance(t.value, bool)]
     late = evaluate(best["values"], yes_no, end_time=0.8)
     changed = [f"{t['preset']} {t['metric']}" for t in late["targets"] if t["residual"] != 0]

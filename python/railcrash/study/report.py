@@ -16,6 +16,7 @@ import io
 import json
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -739,24 +740,41 @@ def _html(
 
 
 def reference_study(
-    out_dir: str | Path, values: dict[str, float] | None = None, ensemble_runs: int = 100
+    out_dir: str | Path,
+    values: dict[str, float] | None = None,
+    ensemble_runs: int = 100,
+    progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Run the four models and the car-body test, with the field paths in ``values`` set
     in every model (``railcrash.sweep.with_values``: e.g. ``vehicle.car_end.lateral_pivot``,
     ``interfaces.end_gap``), the calibration's targets and the predictions, and an ensemble
     of ``ensemble_runs`` per model (0: none); write the report, figures and numbers into
-    ``out_dir``. Returns the numbers (as in ``study.json``) with the wall time (s)."""
+    ``out_dir``. Returns the numbers (as in ``study.json``) with the wall time (s).
+    ``progress`` is told of each stage as it starts (the CLI prints them)."""
     values = dict(values or {})
     models = {n: with_values(presets.get(f"reference-model-{n}"), values) for n in MODELS}
     out = Path(out_dir)
     make_dir(out)
     t0 = time.perf_counter()
+    stages = iter(range(1, 8))
+
+    def stage(what: str) -> None:
+        if progress is not None:
+            progress(f"[{next(stages)}/7] {what} ({time.perf_counter() - t0:.0f} s)")
+
+    stage("the four models")
     results = {n: run(s) for n, s in models.items()}
+    stage("the car-body test")
     test = car_body_test(models[3])
+    stage("the joint map")
     points = joint_map(tuple(MODELS), values=values)
+    stage("the calibration's targets")
     calibrated = evaluate(values)
+    stage("the predictions")
     predicted = evaluate(values, PREDICTION_METRICS)
+    stage("the stability margins")
     margins = {n: stability(s, STABILITY_TIME) for n, s in models.items()}
+    stage(f"the ensemble, {ensemble_runs} runs per model")
     ens = ensemble(tuple(MODELS), n=ensemble_runs, values=values) if ensemble_runs > 0 else []
     wall = time.perf_counter() - t0
     numbers = {n: _model_numbers(r) for n, r in results.items()}

@@ -5,18 +5,68 @@
 //! - k3 is the least-squares slope of the curve between the maximum stroke x2 and x3;
 //! - the tube force is the mean (displacement-weighted) force over the second half of the
 //!   stroke, [x2/2, x2], where a collapse tube is on its plateau.
+//!
+//! The study's slope runs from x2 to the peak, so a rounded peak or smoothing pulls it
+//! down (it defines the study's Models 3 and 4, so it is the default); `Slope::Stage`
+//! fits the rigid stage's own straight part instead.
+
+use serde::Serialize;
 
 use super::staged::{StagedCoupler, StagedCouplerParams};
 use crate::error::{positive, Error, Result};
 
-/// Fit a staged law to (displacement m, force N); the buffer, unloading and tension
-/// parameters come from `base`. The fitted law is four-stage with Fmax at the peak.
+/// Which points give the rigid stage's slope k3.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Slope {
+    /// Every point from the maximum stroke x2 to the peak's displacement x3 (the study's).
+    Study,
+    /// The stage's straight part: the points of [x2, x3] whose force is between 10 % and
+    /// 90 % of the way from the tube force to the peak (the knee and the rounded top left
+    /// out).
+    Stage,
+}
+
+/// A fitted law and what the fit chose, for the engineer to judge it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StagedFit {
+    pub law: StagedCoupler,
+    pub report: FitReport,
+}
+
+/// The points a fit chose and how far the law lies from the curve on each stage.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FitReport {
+    /// x3: the first point within 0.2 % of the smoothed peak, m.
+    pub peak_displacement: f64,
+    /// The range of displacement (m) and the number of points the slope k3 was fitted on.
+    pub slope_range: [f64; 2],
+    pub slope_points: usize,
+    /// The RMS difference between the curve and the law's loading envelope, N, on each
+    /// stage's points: the tube window [x2/2, x2] and the rigid stage [x2, x3].
+    pub tube_residual: f64,
+    pub rigid_residual: f64,
+}
+
+/// Fit a staged law to (displacement m, force N) by the study's method; the buffer,
+/// unloading and tension parameters come from `base`. The fitted law is four-stage with
+/// Fmax at the peak.
 pub fn fit_staged(
     x: &[f64],
     f: &[f64],
     max_stroke: f64,
     base: &StagedCouplerParams,
 ) -> Result<StagedCoupler> {
+    fit_staged_with(x, f, max_stroke, base, Slope::Study).map(|fit| fit.law)
+}
+
+/// `fit_staged` with the slope fitted on `slope`'s points, and the fit's report.
+pub fn fit_staged_with(
+    x: &[f64],
+    f: &[f64],
+    max_stroke: f64,
+    base: &StagedCouplerParams,
+    slope: Slope,
+) -> Result<StagedFit> {
     if x.len() != f.len() {
         return Err(Error::invalid(
             "force",
@@ -81,26 +131,6 @@ pub fn fit_staged(
             format!("a stroke below the displacement of the peak force, {x3} m"),
         ));
     }
-    // Least-squares slope over [x2, x3].
-    let pts: Vec<(f64, f64)> = x
-        .iter()
-        .zip(f)
-        .filter(|(xi, _)| **xi >= x2 && **xi <= x3)
-        .map(|(a, b)| (*a, *b))
-        .collect();
-    if pts.len() < 2 {
-        return Err(Error::invalid(
-            "displacement",
-            "fewer than 2 points between max_stroke and the peak",
-            "at least 2",
-        ));
-    }
-    let n = pts.len() as f64;
-    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
-    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
-    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    let k3 = sxy / sxx;
     // Mean force over [x2/2, x2] by the trapezoid rule on the curve, interpolated at the ends.
     let lo = 0.5 * x2;
     let interp = |t: f64| -> f64 {
@@ -134,11 +164,59 @@ pub fn fit_staged(
             format!("at least the buffer's end, {tube_start} m"),
         ));
     }
-    StagedCoupler::new(StagedCouplerParams {
+    // Least-squares slope over [x2, x3], or over the stage's straight part of it.
+    let rise = f_max - tube_force;
+    let pts: Vec<(f64, f64)> = x
+        .iter()
+        .zip(f)
+        .filter(|(xi, _)| **xi >= x2 && **xi <= x3)
+        .filter(|(_, fi)| {
+            slope == Slope::Study || (**fi >= tube_force + 0.1 * rise && **fi <= f_max - 0.1 * rise)
+        })
+        .map(|(a, b)| (*a, *b))
+        .collect();
+    if pts.len() < 2 {
+        return Err(Error::invalid(
+            "displacement",
+            format!(
+                "{} points between max_stroke and the peak{}",
+                pts.len(),
+                if slope == Slope::Stage {
+                    " on the stage's straight part"
+                } else {
+                    ""
+                }
+            ),
+            "at least 2",
+        ));
+    }
+    let n = pts.len() as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let k3 = sxy / sxx;
+    let law = StagedCoupler::new(StagedCouplerParams {
         tube_force,
         tube_stroke,
         rigid_stiffness: k3,
         buckling_force: Some(f_max),
         ..base.clone()
-    })
+    })?;
+    let rms = |lo: f64, hi: f64| {
+        let (sum, count) = (x.iter().zip(f))
+            .filter(|(xi, _)| **xi >= lo && **xi <= hi)
+            .fold((0.0, 0usize), |(s, c), (xi, fi)| {
+                (s + (law.envelope(*xi) - fi).powi(2), c + 1)
+            });
+        (sum / count.max(1) as f64).sqrt()
+    };
+    let report = FitReport {
+        peak_displacement: x3,
+        slope_range: [pts[0].0, pts[pts.len() - 1].0],
+        slope_points: pts.len(),
+        tube_residual: rms(lo, x2),
+        rigid_residual: rms(x2, x3),
+    };
+    Ok(StagedFit { law, report })
 }
