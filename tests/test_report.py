@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import json
+import re
 
+import numpy as np
 import pytest
 
+import railcrash
 from railcrash.cli import main
 
 
@@ -19,6 +22,11 @@ def test_study_writes_the_report_figures_and_numbers(tmp_path, capsys):
     told = [line for line in printed.err.splitlines() if line.startswith("railcrash study: [")]
     assert [line.split("]")[0].split("[")[1] for line in told] == [f"{k}/7" for k in range(1, 8)]
     html = (out / "report.html").read_text()
+    # Every finding is whole and its figures rounded (no message cut mid-word, no
+    # 9.621404708847279e-4): a sentence that ends, parentheses that close.
+    for f in json.loads((out / "study.json").read_text())["findings"]:
+        assert f.endswith(".") and f.count("(") == f.count(")"), f
+        assert not re.search(r"\d\.\d{6,}|\de-\d", f), f
     for name in ("coupler_forces.png", "wheel_lift.png", "plan_view.png", "energy.png", "car_body_test.png"):
         assert (out / name).stat().st_size > 1000
         assert name in html
@@ -76,3 +84,27 @@ def test_study_set_changes_every_model_and_is_recorded(tmp_path):
     assert doc["matching"]["couplers"][1]["joint_offset"] == pytest.approx(2 * before, rel=1e-9)
     assert "vehicle.car_end.lateral_pivot = 1" in (out / "report.html").read_text()
     assert main(["study", "reference", "--out", str(out), "--set", "vehicle.car_end.lateral_pivt=1"]) == 2
+
+
+def test_the_wheel_lift_figure_draws_what_the_tables_count():
+    """Model 3 derails: its wheels on the sleepers lift by about 0.3 m, but the figure
+    draws each wheel's lift on its rail, so its largest value is the summary's EN 15227
+    wheel lift (the tables' and caption's 28 mm), not the sleepers' lift."""
+    from railcrash.study.report import wheel_lifts_on_rail
+
+    r = railcrash.run(railcrash.presets.get("reference-model-3"))
+    raw = max(np.max(a) for k, a in r.channels.items() if k.startswith("lift:"))
+    drawn = max(np.nanmax(a) for a in wheel_lifts_on_rail(r).values())
+    counted = r.summary()["en15227"]["max_wheel_lift"]
+    assert raw > 5 * counted, "the case: a derailed wheel lifts far beyond what counts"
+    assert drawn == pytest.approx(counted, rel=0.02)
+
+
+def test_the_coupler_matching_advice_is_given_once_in_full():
+    """Every interface of the reference train breaks the same rules: the advice is given
+    in full once and named by the first interface after that."""
+    from railcrash.study.design import check_coupler_matching
+
+    text = str(check_coupler_matching(railcrash.presets.get("reference-model-3")))
+    first = check_coupler_matching(railcrash.presets.get("reference-model-3")).couplers[0].advice[0]
+    assert text.count(first) == 1 and text.count("as for M1-M2:") >= 6

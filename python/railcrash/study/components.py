@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from itertools import product
@@ -25,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import RailcrashError, ScenarioError
+from ..errors import RailcrashError, RailcrashWarning, ScenarioError
 from ..laws import PiecewiseLinear
 from ..run import run
 from ..scenario import Device, RigidWall, Scenario, Train
@@ -245,7 +246,10 @@ class MapPoint:
     """The force the coupler check holds it against (the buckling load, or what the weaker
     end carries), N."""
     error: str | None = None
-    """Why the run stopped, if it did (its metrics are then NaN; the others are kept)."""
+    """Why the run failed, if it did (its metrics are then NaN; the others are kept)."""
+    outcome: str | None = None
+    """The outcome that ended the run early, if one did (crushed through, bodies
+    overlapping): a result, its metrics up to then."""
 
     def as_dict(self) -> dict[str, Any]:
         from dataclasses import asdict
@@ -308,7 +312,10 @@ def joint_map(
         kink, worst = min(kinks, key=lambda kc: kc[0].critical_load)
         check_force = math.nan if worst.check_force is None else float(worst.check_force)
         try:
-            sm = run(variant).summary()
+            # An outcome is recorded in the point; its warning would only repeat it.
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RailcrashWarning)
+                sm = run(variant).summary()
         except RailcrashError as e:  # one failed run never loses the others
             nan = math.nan
             return MapPoint(
@@ -337,6 +344,7 @@ def joint_map(
             derailed_wheelsets=list(sm["derailed_wheelsets"]),
             max_y_over_q=max(w["max_y_over_q"] for w in sm["wheelsets"]),
             max_wheel_lift=max(max(w["max_lift"]) for w in sm["wheelsets"]),
+            outcome=None if sm["stop"] is None else sm["stop"]["message"],
             kink_load=kink.critical_load,
             check_force=check_force,
         )

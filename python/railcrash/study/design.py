@@ -216,8 +216,10 @@ class MatchingReport:
             if c.kink is not None and c.check_force:
                 kink += f" (margin {c.kink.critical_load / c.check_force:.2f})"
             lines.append(f"  {c.name}: buckling load {fb}{kink}")
+            # Advice the interface shares with the one above is named once, not repeated.
             for a in c.advice:
-                lines.append(f"    - {a}")
+                earlier = next((p.name for p in self.couplers[: self.couplers.index(c)] if a in p.advice), None)
+                lines.append(f"    - as for {earlier}: {a.split(':')[0]}" if earlier else f"    - {a}")
         if self.derailment is not None:
             e = self.derailment
             lines.append(
@@ -398,7 +400,7 @@ def check_coupler_matching(scenario: Scenario, side_tolerance: float = 0.02, ens
             elif check > kink.critical_load:
                 need = _joint_stiffness_for(scenario, i, check)
                 advice.append(
-                    f"at {check / 1e3:,.0f} kN the coupler kinks: its joints ({kink.joint_stiffness / 1e6:g} MN·m/rad) "
+                    f"at {check / 1e3:,.0f} kN the coupler kinks: its joints ({kink.joint_stiffness / 1e6:.3g} MN·m/rad) "
                     f"and the car ends' suspensions hold it straight only up to {kink.critical_load / 1e3:,.0f} kN; "
                     "unless the car bodies meet first, expect the cars to buckle sideways (joints stiffer than about "
                     f"{need / 1e6:.1f} MN·m/rad, or a buckling load below {kink.critical_load / 1e3:,.0f} kN, hold it)"
@@ -407,7 +409,7 @@ def check_coupler_matching(scenario: Scenario, side_tolerance: float = 0.02, ens
             need = _joint_stiffness_for(scenario, i, check, "pitch")
             advice.append(
                 f"at {check / 1e3:,.0f} kN the coupler also kinks up and down: its pitch joints "
-                f"({pitch_kink.joint_stiffness / 1e6:g} MN·m/rad) and the bogies' vertical suspensions hold it straight "
+                f"({pitch_kink.joint_stiffness / 1e6:.3g} MN·m/rad) and the bogies' vertical suspensions hold it straight "
                 f"only up to {pitch_kink.critical_load / 1e3:,.0f} kN, so it pitches until its stop holds it (pitch "
                 f"joints stiffer than about {need / 1e6:.1f} MN·m/rad hold it level)"
             )

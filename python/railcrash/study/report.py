@@ -75,9 +75,8 @@ def _plots(results: dict[int, Any], test: dict[str, Any]) -> dict[str, bytes]:
 
     def lifts(ax: Any, r: Any) -> None:
         limit = r.summary()["en15227"]["wheel_lift_limit"]
-        for k, a in r.channels.items():
-            if k.startswith("lift:"):
-                ax.plot(r.time, a * 1e3, lw=0.6, color="0.4")
+        for lift in wheel_lifts_on_rail(r).values():
+            ax.plot(r.time, lift * 1e3, lw=0.6, color="0.4")
         ax.axhline(limit * 1e3, color="r", ls="--", label=f"limit {limit * 1e3:.0f} mm")
 
     def energies(ax: Any, r: Any) -> None:
@@ -217,7 +216,7 @@ def _findings(numbers: dict[int, Any], matching: Any, points: list[MapPoint], en
         verdict = "the coupler kinks unless the car bodies meet first" if c.kinks else "the coupler stays straight"
         out.append(
             f"Kink check (Model 3's train, {c.name}): a {k.length:g} m coupler whose yaw joints have "
-            f"{k.joint_stiffness / 1e6:g} MN·m/rad holds straight up to {k.critical_load / 1e3:,.0f} kN with the car "
+            f"{k.joint_stiffness / 1e6:.3g} MN·m/rad holds straight up to {k.critical_load / 1e3:,.0f} kN with the car "
             f"bodies free to slide and yaw on their bogies ({k.held_load / 1e3:,.0f} kN with them held: 2k/L + k_s·L), "
             f"against the {c.check_force / 1e3:,.0f} kN it must carry: {verdict}."
         )
@@ -232,7 +231,7 @@ def _findings(numbers: dict[int, Any], matching: Any, points: list[MapPoint], en
             c = min(pk, key=lambda c: c.pitch_kink.critical_load)
             line += (
                 f" Up and down the coupler kinks above {c.pitch_kink.critical_load / 1e3:,.0f} kN (pitch joints "
-                f"{c.pitch_kink.joint_stiffness / 1e6:g} MN·m/rad against the bogies' vertical suspensions), so it "
+                f"{c.pitch_kink.joint_stiffness / 1e6:.3g} MN·m/rad against the bogies' vertical suspensions), so it "
                 "pitches until its stop holds it: that, not the car bodies' dive under deceleration, sets the pitch."
             )
         out.append(line)
@@ -261,10 +260,25 @@ def _findings(numbers: dict[int, Any], matching: Any, points: list[MapPoint], en
     return out
 
 
+def wheel_lifts_on_rail(r: Any) -> dict[str, np.ndarray]:
+    """Each wheel's lift (m) while it is on its rail, as the summary and the tables count
+    it: a derailed wheelset's lift up to its derailment (NaN after), not on the sleepers."""
+    sm = r.summary()
+    derailed = {w["name"]: w["derail_time"] for w in sm["wheelsets"] if w["derailed"]}
+    out = {}
+    for k, a in r.channels.items():
+        if k.startswith("lift:"):
+            wheel = k.removeprefix("lift:")
+            until = derailed.get(wheel.rsplit(".", 1)[0], math.inf)
+            out[wheel] = np.where(r.time <= until, a, np.nan)
+    return out
+
+
 FIGURE_CAPTIONS = {
     "coupler_forces.png": "Coupler forces against time, every interface, one panel per model.",
     "wheel_lift.png": "EN 15227 wheel lift of every wheel while it is on its rail, one panel per model; the dashed "
-    "line is the 21 mm limit (75 % of the flange height). A derailed wheel's lift stops counting.",
+    "line is the 21 mm limit (75 % of the flange height). A derailed wheel is drawn up to its derailment: its "
+    "lift on the sleepers after it is not a wheel lift.",
     "plan_view.png": "The train from above at 0.3 s and 0.6 s, car bodies as bars; the lateral axis is magnified "
     f"{LATERAL_SCALE:g} times, the same for every model, so a train in line looks in line.",
     "energy.png": "Kinetic, stored and dissipated energy of the whole train against time, one panel per model.",
@@ -565,8 +579,15 @@ def _map_findings(points: list[MapPoint]) -> list[str]:
             + f". Largest Y/Q {max((p.max_y_over_q for p in mine if not p.error), default=math.nan):.2f}, wheel "
             f"lift {max((p.max_wheel_lift for p in mine if not p.error), default=math.nan) * 1e3:.0f} mm"
             + (
-                f"; {sum(1 for p in mine if p.error)} runs stopped ({next(p.error for p in mine if p.error)[:120]})"
+                # The first message whole, to its first clause: a cut one reads as a typo.
+                f"; {sum(1 for p in mine if p.error)} runs failed ({next(p.error for p in mine if p.error)})"
                 if any(p.error for p in mine)
+                else ""
+            )
+            + (
+                f"; {sum(1 for p in mine if p.outcome)} runs ended early as an outcome, their results up to then "
+                f"({next(p.outcome for p in mine if p.outcome).split(';')[0]})"
+                if any(p.outcome for p in mine)
                 else ""
             )
             + "."
