@@ -290,3 +290,66 @@ def test_a_variant_of_the_scenarios_vehicle_reaches_a_car_with_overrides_of_its_
 
     assert early_pitch(varied) / early_pitch(base) == pytest.approx(0.5, abs=0.03)
     assert early_pitch(by_hand) == early_pitch(varied)
+
+
+def test_a_coupler_s_pull_on_rebound_is_reported_beside_its_push():
+    """The user's train into a wall at 10 m/s through its elastic head absorber... the cars
+    spring back and the couplers pull: each coupler's ``max_tension`` is the largest draw
+    force it carried (its channel, sampled, reads no more than the per-step peak, within a
+    sample's change of it), in both engines, and a coupler that never pulled reads 0."""
+    for model in ("longitudinal", "multibody"):
+        r = railcrash.run(user_train.into_wall(10.0).replace(model=model, output_interval=1e-4, end_time=1.5))
+        pulled = 0
+        for c in r.summary()["couplers"]:
+            sampled = max(0.0, -float(np.min(r.force(c["name"]))))
+            assert c["max_tension"] >= sampled * (1 - 1e-9), (model, c["name"])
+            assert c["max_tension"] <= sampled + 0.02 * max(c["max_force"], 1.0), (model, c["name"])
+            pulled += c["max_tension"] > 0
+        assert pulled > 0, f"{model}: no coupler pulled on the rebound"
+
+
+def test_device_stacks_that_cannot_be_right_are_refused_or_warned():
+    """Two devices of one stack with one name (the channels would keep one), a buffer
+    outside the car body (y = 8 m on a 2.8 m end), refused naming the field; a pair of
+    buffers both on one side of the centre line, warned."""
+    s = user_train.into_wall()
+    buffer = Device(name="buffer", law=laws.Crush(plateau_force=1e6, stroke=0.1), y=0.875)
+    with pytest.raises(railcrash.ScenarioError, match=r"train.front = names \['buffer'\] given twice"):
+        s.replace(train=s.train.replace(front=[buffer, buffer.replace(y=-0.875)]))
+    with pytest.raises(railcrash.ScenarioError, match=r"train.front\[1\].y = 8.0: expected within the car body"):
+        s.replace(train=s.train.replace(front=[buffer, buffer.replace(name="other", y=8.0)]))
+    with pytest.warns(railcrash.RailcrashWarning, match="every device sits on one side"):
+        s.replace(train=s.train.replace(front=[buffer, buffer.replace(name="other", y=0.5)]))
+
+
+def test_buffers_between_cars_are_filed_under_their_own_kind():
+    """Side buffers between the user's cars (rigid–plastic at 400 kN, under the coupler's
+    1 MN so that they crush) and no end contact: their dissipation is filed under
+    ``interface_device``, not ``end_contact`` (which the user never defined), in both
+    engines, and in 1D each buffer is listed with its crush, their energy bounded by the work
+    of their law to that crush (the buffers bottom out: past their stroke they densify)."""
+    s = user_train.into_wall()
+    force = 0.4e6
+    buffers = [
+        Device(name=f"buffer_{side}", law=laws.Crush(plateau_force=force, stroke=0.15, initial_stiffness=1e10), y=y)
+        for side, y in (("L", 0.875), ("R", -0.875))
+    ]
+    interfaces = [itf.replace(devices=buffers, end_contact=None) for itf in s.train.interfaces]
+    s = s.replace(train=s.train.replace(interfaces=interfaces))
+    for model in ("longitudinal", "multibody"):
+        sm = railcrash.run(s.replace(model=model)).summary()
+        by_kind = sm["energy"]["dissipated_by_kind" if model == "longitudinal" else "work_by_kind"]
+        assert by_kind.get("interface_device", 0.0) > 0.0, (model, by_kind)
+        assert by_kind.get("end_contact", 0.0) == 0.0, (model, by_kind)
+        if model == "longitudinal":
+            listed = sm["interface_devices"]
+            assert len(listed) == 2 * len(interfaces)
+
+            def work(crush: float, law: laws.Crush = buffers[0].law) -> float:
+                x = np.linspace(0.0, crush, 2001)
+                return float(np.trapezoid(law.envelope(x), x))
+
+            # No more than the loading work to each buffer's largest crush (what it still
+            # holds at the end is stored, not dissipated), and most of it.
+            loading = sum(work(d["crush"]) for d in listed)
+            assert 0.9 * loading <= by_kind["interface_device"] <= loading * (1 + 1e-3)

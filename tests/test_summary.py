@@ -90,7 +90,7 @@ COMMON_TOP = {
     "scenario", "model", "end_time", "dt", "dt_critical", "dt_limited_by", "steps",
     "couplers", "front", "cars", "energy", "en15227", "events", "events_dropped",
 }  # fmt: skip
-COUPLER_KEYS = {"name", "max_force", "time_of_max_force", "max_stroke", "stage_reached"}
+COUPLER_KEYS = {"name", "max_force", "time_of_max_force", "max_stroke", "max_tension", "stage_reached"}
 LONGITUDINAL_KEYS = {
     "top": COMMON_TOP | {"structures", "end_contacts", "obstacle_devices"},
     "couplers": COUPLER_KEYS | {"energy_dissipated"},

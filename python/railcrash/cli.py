@@ -73,12 +73,13 @@ def format_summary(s: dict[str, Any], wall_time: float | None = None, speed: flo
         out.append("Couplers")
         out.append(
             _table(
-                ["interface", "peak force kN", "at s", "stroke mm", "stage reached"],
+                ["interface", "peak force kN", "at s", "peak pull kN", "stroke mm", "stage reached"],
                 [
                     [
                         c["name"],
                         kn(c["max_force"]),
                         f"{c['time_of_max_force']:.3f}",
+                        kn(c["max_tension"]),
                         mm(c["max_stroke"]),
                         c["stage_reached"] or "-",
                     ]

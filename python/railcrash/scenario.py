@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import re
 import sys
+import warnings
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -23,7 +24,7 @@ else:  # pragma: no cover - Python 3.10
 
 from ._io import read_text
 from ._model import Frozen, register_tag
-from .errors import ScenarioError
+from .errors import RailcrashWarning, ScenarioError
 from .laws import AxialLaw, BucklingModel, Hinge, StagedCoupler
 from .vehicle import Acceptance, CollisionEnd, Criteria, Imperfection, Push, Sides, Vehicle
 
@@ -254,7 +255,44 @@ class Scenario(Frozen):
         if self.output_interval > self.end_time:
             raise ValueError(f"output_interval = {self.output_interval}: expected at most end_time = {self.end_time} s")
         self._check_car_vehicles()
+        self._check_device_stacks()
         return self
+
+    def _check_device_stacks(self) -> None:
+        """Each stack of devices (a front, an interface's, an obstacle's): names unique
+        (the channels are keyed by them), each device within the car body's width
+        (``vehicle.car_end.face_half_width``), and a warning for a stack of several whose
+        devices all sit on one side (buffers come in pairs about the centre line)."""
+        stacks: list[tuple[str, list[Device]]] = []
+        trains = [("train", self.train)]
+        if isinstance(self.obstacle, TrainObstacle):
+            trains.append(("obstacle.train", self.obstacle.train))
+        elif self.obstacle.devices:
+            stacks.append(("obstacle.devices", self.obstacle.devices))
+        for name, train in trains:
+            stacks.append((f"{name}.front", train.front))
+            stacks += [(f"{name}.interfaces[{i}].devices", itf.devices) for i, itf in enumerate(train.interfaces)]
+        half = self.vehicle.car_end.face_half_width
+        for field, devices in stacks:
+            names = [d.name for d in devices]
+            twice = sorted({n for n in names if names.count(n) > 1})
+            if twice:
+                raise ValueError(f"{field} = names {twice} given twice: expected names unique within the stack")
+            if isinstance(self.obstacle, RigidWall) and field == "obstacle.devices":
+                continue  # a wall is as wide as it is built
+            for j, d in enumerate(devices):
+                if abs(d.y) > half:
+                    raise ValueError(
+                        f"{field}[{j}].y = {d.y}: expected within the car body's half width, "
+                        f"|y| <= vehicle.car_end.face_half_width = {half} m"
+                    )
+            if len(devices) > 1 and (all(d.y > 0 for d in devices) or all(d.y < 0 for d in devices)):
+                warnings.warn(
+                    f"{field}: every device sits on one side of the centre line (y = {[d.y for d in devices]} m); "
+                    "buffers come in pairs about it",
+                    RailcrashWarning,
+                    stacklevel=2,
+                )
 
     def _check_car_vehicles(self) -> None:
         """Each car's own ``vehicle`` merged over the scenario's validates whole (the core

@@ -275,6 +275,9 @@ pub struct CouplerPeaks {
     pub time_of_max_force: f64,
     /// m
     pub max_stroke: f64,
+    /// The largest draw (tension) force, N, as a magnitude (0: it never pulled). A coupler
+    /// pulls on rebound: `max_force` is the largest push.
+    pub max_tension: f64,
     /// The last stage a staged coupler reached (None: another law).
     pub stage_reached: Option<Stage>,
 }
@@ -560,11 +563,14 @@ pub trait Shared {
     fn energy_by_unit(&self) -> &EnergyByUnit;
 }
 
-/// Coupler `i`'s columns both engines give: peak force, stroke, stage.
-pub fn coupler_columns<S: Shared>(coupler: &str, i: usize) -> [Metric<S>; 3] {
+/// Coupler `i`'s columns both engines give: peak push and pull, stroke, stage.
+pub fn coupler_columns<S: Shared>(coupler: &str, i: usize) -> [Metric<S>; 4] {
     let name = |q: &str| format!("couplers.{coupler}.{q}");
     [
         Metric::new(name("max_force"), "N", i, |s: &S, i| s.coupler(i).max_force),
+        Metric::new(name("max_tension"), "N", i, |s: &S, i| {
+            s.coupler(i).max_tension
+        }),
         Metric::new(name("max_stroke"), "m", i, |s: &S, i| {
             s.coupler(i).max_stroke
         }),

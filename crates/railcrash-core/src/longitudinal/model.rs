@@ -29,6 +29,8 @@ pub enum ElementKind {
     Coupler,
     Structure,
     EndContact,
+    /// A device between two car bodies (an interface's buffer or anti-climber).
+    InterfaceDevice,
     FrontDevice,
     ObstacleDevice,
 }
@@ -39,6 +41,7 @@ impl ElementKind {
             ElementKind::Coupler => "coupler",
             ElementKind::Structure => "structure",
             ElementKind::EndContact => "end_contact",
+            ElementKind::InterfaceDevice => "interface_device",
             ElementKind::FrontDevice => "front_device",
             ElementKind::ObstacleDevice => "obstacle_device",
         }
@@ -174,7 +177,10 @@ impl Builder<'_> {
         };
         let contact = matches!(
             kind,
-            ElementKind::EndContact | ElementKind::FrontDevice | ElementKind::ObstacleDevice
+            ElementKind::EndContact
+                | ElementKind::InterfaceDevice
+                | ElementKind::FrontDevice
+                | ElementKind::ObstacleDevice
         );
         // A contact cannot pull: its law's tension branch does not act there.
         let law = if contact { law.pushing_only()? } else { law };
@@ -316,7 +322,7 @@ impl Builder<'_> {
                 self.element(
                     facing,
                     format!("{name}.{}", d.name),
-                    ElementKind::EndContact,
+                    ElementKind::InterfaceDevice,
                     car_nodes[i],
                     car_nodes[i + 1],
                     d.law.clone(),

@@ -20,6 +20,8 @@ pub struct Summary {
     pub cars: Vec<CarMotion>,
     pub structures: Vec<Part>,
     pub end_contacts: Vec<Part>,
+    /// The devices between car bodies (each interface's), m and N.
+    pub interface_devices: Vec<Part>,
     pub energy: Energy,
     pub en15227: En15227,
     pub events: Vec<EventRow>,
@@ -89,6 +91,7 @@ impl Summary {
                         max_force: s.stats[i].max_force,
                         time_of_max_force: s.stats[i].time_of_max_force,
                         max_stroke: s.stats[i].max_deflection,
+                        max_tension: (-s.stats[i].min_force).max(0.0),
                         stage_reached: Stage::reached(
                             matches!(e.law, AxialLaw::StagedCoupler(_)),
                             s.history[i].max_stage,
@@ -184,6 +187,12 @@ impl Summary {
             cars,
             structures,
             end_contacts: of_kind(ElementKind::EndContact)
+                .map(|i| Part {
+                    crush: s.stats[i].max_deflection.max(0.0),
+                    ..part(i)
+                })
+                .collect(),
+            interface_devices: of_kind(ElementKind::InterfaceDevice)
                 .map(|i| Part {
                     crush: s.stats[i].max_deflection.max(0.0),
                     ..part(i)

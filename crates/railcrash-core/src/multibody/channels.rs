@@ -156,7 +156,10 @@ impl Model {
 fn is_face(k: AxialKind) -> bool {
     matches!(
         k,
-        AxialKind::FrontDevice | AxialKind::ObstacleDevice | AxialKind::EndContact
+        AxialKind::FrontDevice
+            | AxialKind::ObstacleDevice
+            | AxialKind::EndContact
+            | AxialKind::InterfaceDevice
     )
 }
 

@@ -245,6 +245,8 @@ pub enum AxialKind {
     FrontDevice,
     ObstacleDevice,
     EndContact,
+    /// A device between two car bodies (an interface's buffer or anti-climber).
+    InterfaceDevice,
 }
 
 impl AxialKind {
@@ -257,6 +259,7 @@ impl AxialKind {
             AxialKind::FrontDevice => "front_device",
             AxialKind::ObstacleDevice => "obstacle_device",
             AxialKind::EndContact => "end_contact",
+            AxialKind::InterfaceDevice => "interface_device",
         }
     }
 }

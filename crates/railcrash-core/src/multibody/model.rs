@@ -435,9 +435,10 @@ impl<'a> Builder<'a> {
         let s0 = (at_b - at_a)[axis];
         // A contact cannot pull: its law's tension branch does not act there.
         let law = match kind {
-            AxialKind::FrontDevice | AxialKind::ObstacleDevice | AxialKind::EndContact => {
-                law.pushing_only()?
-            }
+            AxialKind::FrontDevice
+            | AxialKind::ObstacleDevice
+            | AxialKind::EndContact
+            | AxialKind::InterfaceDevice => law.pushing_only()?,
             _ => law,
         };
         let idle_when_open = law.idle_when_open();
@@ -925,7 +926,7 @@ impl<'a> Builder<'a> {
                 &itf.devices,
                 &format!("{p}.devices"),
                 &format!("{name}."),
-                AxialKind::EndContact,
+                AxialKind::InterfaceDevice,
                 ba,
                 bb,
                 x_face,

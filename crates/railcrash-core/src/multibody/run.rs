@@ -27,6 +27,8 @@ use super::wheel::WheelState;
 pub struct CouplerStats {
     pub max_force: f64,
     pub time_of_max_force: f64,
+    /// The most negative (draw) force, N.
+    pub min_force: f64,
     pub max_deflection: f64,
     /// Largest pitch and yaw of the bar to either car, rad (absolute).
     pub max_pitch: f64,
@@ -250,6 +252,7 @@ fn forces(m: &Model, s: &mut State, ev: &mut Events) {
             AxialKind::FrontDevice
                 | AxialKind::ObstacleDevice
                 | AxialKind::EndContact
+                | AxialKind::InterfaceDevice
                 | AxialKind::LateralStop
         );
         let now = loaded(st.f);
@@ -277,6 +280,7 @@ fn forces(m: &Model, s: &mut State, ev: &mut Events) {
             cs.max_force = st.f;
             cs.time_of_max_force = s.time;
         }
+        cs.min_force = cs.min_force.min(st.f);
         cs.max_deflection = cs.max_deflection.max(st.d);
         if st.hinge.yielded {
             cs.kink = st.hinge.kink_angle(m.couplers[i].length);

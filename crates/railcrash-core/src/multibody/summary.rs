@@ -283,6 +283,7 @@ fn couplers(m: &Model, s: &State) -> Vec<Coupler> {
                 max_force: st.max_force,
                 time_of_max_force: st.time_of_max_force,
                 max_stroke: st.max_deflection,
+                max_tension: (-st.min_force).max(0.0),
                 stage_reached: Stage::reached(
                     matches!(c.law, AxialLaw::StagedCoupler(_)),
                     cs.h.max_stage,
