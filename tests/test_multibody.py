@@ -411,3 +411,33 @@ def test_a_loose_mounting_base_yawed_far_does_not_flutter():
     yaw = max(float(np.max(np.abs(v))) for k, v in r.channels.items() if k.startswith("base_yaw:"))
     assert yaw > 0.05  # the base did swing past the old threshold
     assert abs(r.summary()["energy"]["max_balance_error"]) < 1e-3
+
+
+def test_the_stable_step_names_the_body_its_degree_of_freedom_and_what_sets_it():
+    """The reference train's step is set by the roll of the leading mounting base: the
+    message names the field that sets its inertia and the stiffness and damping against
+    it, and the step follows from them (2/ω, reduced by the damping ratio ζ:
+    2/ω·(√(1+ζ²) − ζ)). Raising that inertia lengthens the step: the field named is the
+    one that matters (raising base_mass, which the old message left a user to try, does not)."""
+    import re
+
+    s = railcrash.presets.get("reference-3d")
+    info = railcrash.model_info(s)
+    text = info["dt_limited_by"]
+    m = re.match(
+        r"roll \(about x\) of M1\.front_base: vehicle\.car_end\.base_inertia ([\d.]+) kg·m² against ([\d.e+]+) N·m/rad "
+        r"and ([\d.e+]+) N·m·s/rad \(most from element front\.",
+        text,
+    )
+    assert m, text
+    inertia, k, c = (float(g) for g in m.groups())
+    assert inertia == s.vehicle.car_end.base_inertia
+    omega = math.sqrt(k / inertia)
+    zeta = c / (2 * inertia * omega)
+    assert info["dt_critical"] == pytest.approx(2 / omega * (math.sqrt(1 + zeta**2) - zeta), rel=2e-3)
+    heavier = s.replace(vehicle=s.vehicle.replace(car_end=s.vehicle.car_end.replace(base_inertia=160.0)))
+    massive = s.replace(vehicle=s.vehicle.replace(car_end=s.vehicle.car_end.replace(base_mass=1000.0)))
+    # Four times the inertia: the step grows until the next limiter (the wheelsets' spin) sets it.
+    assert railcrash.model_info(heavier)["dt_critical"] > 1.1 * info["dt_critical"]
+    assert not railcrash.model_info(heavier)["dt_limited_by"].startswith("roll (about x) of M1.front_base")
+    assert railcrash.model_info(massive)["dt_critical"] == pytest.approx(info["dt_critical"], rel=1e-9)

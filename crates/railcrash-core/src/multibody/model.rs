@@ -1298,7 +1298,8 @@ struct Rows {
     c: Vec<f64>,
     kr: Vec<V3>,
     cr: Vec<V3>,
-    strongest: Vec<(f64, String)>,
+    /// The element that adds most to each row: the translation's, then roll, pitch, yaw.
+    strongest: Vec<[(f64, String); 4]>,
 }
 
 impl Rows {
@@ -1307,17 +1308,46 @@ impl Rows {
         let w = if other_free { 2.0 } else { 1.0 };
         self.k[i] += w * k;
         self.c[i] += w * c;
+        self.note(i, 0, w * k, name);
         let r2 = arm.norm_squared();
         for j in 0..3 {
             let lever = r2 - arm[j] * arm[j];
             self.kr[i][j] += w * k * lever;
             self.cr[i][j] += w * c * lever;
+            self.note(i, j + 1, w * k * lever, name);
         }
-        if k > self.strongest[i].0 {
-            self.strongest[i] = (k, name.to_string());
+    }
+
+    /// A rotational stiffness (N·m/rad) and damping of `name` about body `i`'s axis `j`.
+    fn add_rotation(&mut self, i: usize, j: usize, k: f64, c: f64, name: &str) {
+        self.kr[i][j] += k;
+        self.cr[i][j] += c;
+        self.note(i, j + 1, k, name);
+    }
+
+    fn note(&mut self, i: usize, row: usize, k: f64, name: &str) {
+        if k > self.strongest[i][row].0 {
+            self.strongest[i][row] = (k, name.to_string());
         }
     }
 }
+
+/// `x` to three significant figures, for a message.
+fn three_figures(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let scale = 10f64.powi(x.abs().log10().floor() as i32 - 2);
+    (x / scale).round() * scale
+}
+
+/// The degrees of freedom of a body's rows, as `dt_limited_by` names them.
+const DOF_NAMES: [&str; 4] = [
+    "translation",
+    "roll (about x)",
+    "pitch (about y)",
+    "yaw (about z)",
+];
 
 /// What an element-step of this engine costs, s (measured: `reference-3d` on a 2-core
 /// machine in December 2026, about 3.3e-8 s in a quiet hour; kept above it, since these
@@ -1334,7 +1364,7 @@ fn stable_time_step(b: &Builder) -> (f64, String) {
         c: vec![0.0; nb],
         kr: vec![V3::zeros(); nb],
         cr: vec![V3::zeros(); nb],
-        strongest: vec![(0.0, String::new()); nb],
+        strongest: vec![std::array::from_fn(|_| (0.0, String::new())); nb],
     };
     let free = |i: usize| b.bodies[i].motion != Motion::Fixed;
     for e in &b.bushings {
@@ -1342,8 +1372,7 @@ fn stable_time_step(b: &Builder) -> (f64, String) {
             rows.add(me, arm, e.k.max(), e.c.max(), free(other), &e.name);
             for j in 0..3 {
                 let w = if free(other) { 2.0 } else { 1.0 };
-                rows.kr[me][j] += w * e.kr[j];
-                rows.cr[me][j] += w * e.cr[j];
+                rows.add_rotation(me, j, w * e.kr[j], w * e.cr[j], &e.name);
             }
         }
     }
@@ -1369,8 +1398,7 @@ fn stable_time_step(b: &Builder) -> (f64, String) {
                 &c.name,
             );
             for j in 0..3 {
-                rows.kr[me][j] += 2.0 * kh;
-                rows.cr[me][j] += 2.0 * ch;
+                rows.add_rotation(me, j, 2.0 * kh, 2.0 * ch, &c.name);
             }
         }
     }
@@ -1389,17 +1417,43 @@ fn stable_time_step(b: &Builder) -> (f64, String) {
             &w.name,
         );
     }
+    // The limiter names the body, the degree of freedom and what sets it: its mass or
+    // inertia against the summed stiffness (and damping), and the element adding most.
     let mut best = (f64::INFINITY, String::from("no element"));
-    let mut consider = |omega2: f64, c_over_m: f64, i: usize, rows: &Rows| {
-        let Some(dt) = crate::timestep::damped_stable_step(omega2.sqrt(), c_over_m) else {
+    let mut consider = |row: usize, inertia: f64, k: f64, c: f64, i: usize| {
+        let Some(dt) = crate::timestep::damped_stable_step((k / inertia).sqrt(), c / inertia)
+        else {
             return;
         };
         if dt < best.0 {
+            let (mut what, units) = if row == 0 {
+                ("mass", ["kg", "N/m", "N·s/m"])
+            } else {
+                ("inertia", ["kg·m²", "N·m/rad", "N·m·s/rad"])
+            };
+            // A mounting base's mass and inertia are the scenario's to set.
+            if b.bodies[i].name.ends_with("_base") {
+                what = if row == 0 {
+                    "vehicle.car_end.base_mass"
+                } else {
+                    "vehicle.car_end.base_inertia"
+                };
+            }
+            let damping = if c > 0.0 {
+                format!(" and {c:.3e} {}", units[2])
+            } else {
+                String::new()
+            };
             best = (
                 dt,
                 format!(
-                    "element {} at body {}",
-                    rows.strongest[i].1, b.bodies[i].name
+                    "{} of {}: {what} {} {} against {k:.3e} {}{damping} (most from element {})",
+                    DOF_NAMES[row],
+                    b.bodies[i].name,
+                    three_figures(inertia),
+                    units[0],
+                    units[1],
+                    rows.strongest[i][row].1,
                 ),
             );
         }
@@ -1409,15 +1463,10 @@ fn stable_time_step(b: &Builder) -> (f64, String) {
         if body.motion == Motion::Fixed {
             continue;
         }
-        consider(rows.k[i] / body.mass, rows.c[i] / body.mass, i, &rows);
+        consider(0, body.mass, rows.k[i], rows.c[i], i);
         if body.motion == Motion::Free {
             for j in 0..3 {
-                consider(
-                    rows.kr[i][j] / body.inertia[j],
-                    rows.cr[i][j] / body.inertia[j],
-                    i,
-                    &rows,
-                );
+                consider(j + 1, body.inertia[j], rows.kr[i][j], rows.cr[i][j], i);
             }
         }
     }
