@@ -24,7 +24,8 @@ class MultibodyResult(Result):
     ``base_y|base_yaw|underframe_z:<car>.<front|rear>`` (mounting base lateral position,
     its yaw on the car body, the underframe's vertical deflection there);
     ``crush:<car>.<end>.<left|right>`` (m); ``lift:<wheel>`` (m above the rail top);
-    ``lateral:<wheelset>`` (m); ``force|deflection:<device>``; ``energy:<term>`` (J).
+    ``lateral:<wheelset>`` (m); ``spin:<wheelset>`` (about the track's y axis, rad/s);
+    ``force|deflection:<device>``; ``energy:<term>`` (J).
     """
 
     def __init__(self, scenario: Scenario | Callable[[], Scenario], raw: dict[str, Any]) -> None:

@@ -112,7 +112,6 @@ impl AxialLaw {
         }
     }
 
-    /// Steepest tangent stiffness the law can present, N/m (sets the stable time step).
     /// The deflection the law describes, m: a crush device's stroke, a tabulated curve's
     /// last point, a staged coupler's maximum stroke (None: a spring or a stop, unbounded).
     /// Far past it the element has crushed through the length it physically has.
@@ -125,6 +124,7 @@ impl AxialLaw {
         }
     }
 
+    /// Steepest tangent stiffness the law can present, N/m (sets the stable time step).
     pub fn max_stiffness(&self) -> f64 {
         match self {
             AxialLaw::PiecewiseLinear(l) => l.max_stiffness(),
