@@ -101,6 +101,8 @@ def scenarios(draw) -> Scenario:
     )
 
 
+# A random stack may put every device on one side: valid, and warned of as unusual.
+@pytest.mark.filterwarnings("ignore:.*every device sits on one side")
 @FUZZ
 @given(scenarios())
 def test_random_valid_scenarios_run_or_diverge_cleanly(s):
