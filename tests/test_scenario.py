@@ -181,3 +181,15 @@ def test_a_key_error_inside_a_preset_is_not_an_unknown_preset(monkeypatch):
         presets.get("broken")
     with pytest.raises(railcrash.ScenarioError, match="did you mean 'broken'"):
         presets.get("brokn")
+
+
+def test_importing_railcrash_does_not_import_the_study():
+    """The study (calibration, ensembles, report) is imported when it is asked for, as
+    ``railcrash.calibrate`` still is (issue 31, item 4)."""
+    import subprocess
+    import sys
+
+    code = "import sys, railcrash; print(any(m.startswith('railcrash.study') for m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"
+    assert railcrash.calibrate.__name__ == "calibrate"

@@ -8,6 +8,8 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 from . import laws, presets
 from ._core import __version__
 from .errors import (
@@ -23,9 +25,21 @@ from .multibody_result import MultibodyResult
 from .result import Event, Result
 from .run import CompiledScenario, compile, model_info, run
 from .scenario import Car, Coupler, Device, FreeMass, Interface, RigidWall, Scenario, Train, TrainObstacle
-from .study.calibration import calibrate
 from .sweep import sweep
 from .vehicle import Vehicle
+
+if TYPE_CHECKING:
+    from .study.calibration import calibrate
+
+
+def __getattr__(name: str) -> Any:
+    """``railcrash.calibrate`` is imported when first asked for: importing railcrash does
+    not import the study (its calibration, ensembles and report)."""
+    if name == "calibrate":
+        from .study.calibration import calibrate
+
+        return calibrate
+    raise AttributeError(f"module 'railcrash' has no attribute {name!r}")
 
 __all__ = [
     "calibrate",
