@@ -41,6 +41,7 @@ def __getattr__(name: str) -> Any:
         return calibrate
     raise AttributeError(f"module 'railcrash' has no attribute {name!r}")
 
+
 __all__ = [
     "calibrate",
     "sweep",
