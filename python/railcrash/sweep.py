@@ -359,11 +359,12 @@ def sweep(
     names, table = design(vary, method, samples, seed)
     paths, values = _expand(spec, names, table)
     patterns = list(metrics) if metrics else ["*"]
-    engine = list(_core.run_batch(spec, [], np.zeros((0, 0)), 1)["names"])
+    header = _core.run_batch(spec, [], np.zeros((0, 0)), 1)
     # A name the engine's table lacks, with no wildcard in it, is a summary field asked
     # for by its path (``cars.M1.max_deceleration_cfc60``): the core checks and reads it.
-    columns = [p for p in patterns if not _GLOB.search(p) and p not in engine]
-    header = _core.run_batch(spec, [], np.zeros((0, 0)), 1, columns=columns)
+    columns = [p for p in patterns if not _GLOB.search(p) and p not in header["names"]]
+    if columns:  # the table again, with them (each call lists the columns from a probe run)
+        header = _core.run_batch(spec, [], np.zeros((0, 0)), 1, columns=columns)
     all_names: list[str] = list(header["names"])
     units = dict(zip(all_names, header["units"], strict=True))
     keep = [k for k, n in enumerate(all_names) if any(fnmatch.fnmatchcase(n, p) for p in patterns)]
