@@ -116,14 +116,17 @@ def test_the_design_check_reports_the_margin_and_the_derailment_probability():
 
 
 def test_a_train_at_rest_on_straight_track_has_no_growing_mode():
-    """Linearised at rest (no compression anywhere), nothing may grow: a sign error in the
-    tangent would show here."""
+    """Linearised at rest (no compression anywhere), nothing grows over a crash's seconds: a
+    sign error in the tangent would show here as rates of 10–100 /s. (Cylindrical treads on
+    crowned rails leave the whole train's sideways drift neutral to within a negative
+    gravitational stiffness of order 10 N/m per wheelset: its rate, some 1e-6 /s, is
+    allowed.)"""
     from railcrash.study import stability
 
     s = railcrash.presets.get("reference-3d").replace(speed=0.0)
     st = stability(s, 0.01)
-    assert st.sawtooth_rate == 0.0 and st.vertical_rate == 0.0
-    assert all(i.growth_rate == 0.0 for i in st.interfaces)
+    assert st.sawtooth_rate < 1e-3 and st.vertical_rate < 1e-3
+    assert all(i.growth_rate < 1e-3 for i in st.interfaces)
 
 
 @pytest.mark.parametrize("n", [2, 3])

@@ -84,8 +84,8 @@ MODELS = [1, 2, 3, 4]
 @pytest.mark.parametrize("n", MODELS)
 def test_buckling_direction_follows_the_weak_side_not_the_seed_sign(n):
     """The sign of a seeded imperfection does not decide how far the train buckles: with M2
-    set 1 mm to the left or 1 mm to the right, every front-half car buckles as far (within
-    the seed twice over plus 20 %). Which way: where the couplers push the ends past their
+    set 1 mm to the left or 1 mm to the right, the same cars derail and every front-half car
+    that stays on the rails buckles as far (within the seed twice over plus 20 %). Which way: where the couplers push the ends past their
     plastic onset (Models 2 and 3) the weak rear ends decide it, so a car that buckles
     clearly (more than five times the seed) buckles the same way both times; where they
     do not (Models 1 and 4: the weak half is weaker only past the onset) nothing but the
@@ -95,13 +95,17 @@ def test_buckling_direction_follows_the_weak_side_not_the_seed_sign(n):
 
     seed = 1e-3
     s = railcrash.presets.get(f"reference-model-{n}")
-    runs = [
-        railcrash.run(s.replace(imperfections=[Imperfection(car="M2", lateral=sd)])).summary()["cars"][:5]
-        for sd in (seed, -seed)
+    summaries = [
+        railcrash.run(s.replace(imperfections=[Imperfection(car="M2", lateral=sd)])).summary() for sd in (seed, -seed)
     ]
-    for cars in zip(*runs):
+    # The same cars derail either way; how far a car buckles once its wheels are off the
+    # rails is the wheels' motion on the sleepers, not the mode's, and is not compared.
+    derailed = [{w.split("-")[0] for w in sm["derailed_wheelsets"]} for sm in summaries]
+    assert derailed[0] == derailed[1], derailed
+    for cars in zip(*(sm["cars"][:5] for sm in summaries)):
         mags = [c["lateral_buckling"] for c in cars]
-        assert max(mags) - min(mags) <= 2 * seed + 0.2 * max(mags), (cars[0]["name"], mags)
+        if cars[0]["name"] not in derailed[0]:
+            assert max(mags) - min(mags) <= 2 * seed + 0.2 * max(mags), (cars[0]["name"], mags)
         if min(mags) > 5 * seed:
             signs = [c["lateral_buckling_sign"] for c in cars]
             assert (signs[0] == signs[1]) == (n in (2, 3)), (cars[0]["name"], mags, signs)

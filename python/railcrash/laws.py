@@ -242,8 +242,9 @@ class SpringDamper(_AxialLaw):
 
 class BumpStop(_AxialLaw):
     """Stop: free over ±gap, then a stiffness growing linearly from 0 to ``stiffness`` over
-    ``ramp``; on both sides (a lateral stop) or in compression only (a vertical stop that
-    the car body comes down onto and lifts off freely)."""
+    ``ramp``, and solid (the structure behind the rubber adding ``solid_stiffness``) from
+    ``solid_at`` past the gap; on both sides (a lateral stop) or in compression only (a
+    vertical stop that the car body comes down onto and lifts off freely)."""
 
     kind: Literal["bump_stop"] = "bump_stop"
     gap: float = Field(ge=0, description="free gap each side, m")
@@ -252,6 +253,13 @@ class BumpStop(_AxialLaw):
     sides: Literal["both", "compression"] = Field(
         "both", description="stops both ways, or only in compression (positive deflection)"
     )
+    solid_at: float | None = Field(
+        None,
+        ge=0,
+        description="travel past the gap at which the stop is compressed solid and the structure behind it "
+        "adds ``solid_stiffness``, m (None: it never is)",
+    )
+    solid_stiffness: float = Field(1e9, ge=0, description="stiffness the solid stop adds, N/m")
 
 
 AxialLaw = Annotated[

@@ -50,6 +50,14 @@ class Primary(Frozen):
     ky: float = Field(7.4e6, ge=0, description="lateral stiffness, N/m")
     kz: float = Field(1.17e6, gt=0, description="vertical stiffness, N/m")
     cz: float = Field(20e3, ge=0, description="vertical damper, N·s/m")
+    vertical_stop: BumpStop | None = Field(
+        default_factory=lambda: BumpStop(gap=0.03, ramp=0.01, stiffness=10e6, solid_at=0.02),
+        description="each axle box's bump stop against the bogie frame, vertical, both ways (the frame coming "
+        "down onto the box; the box hanging from the frame on its safety strap): 30 mm free, then a rubber stop "
+        "stiffening over 10 mm to 10 MN/m as the secondary stops do, solid 20 mm into it (estimates: docs/theory.md). It limits a "
+        "wheelset's travel and its roll relative to its bogie (±30 mm at the boxes 2 m apart: 1.7°), so a "
+        "wheelset pushed sideways at its boxes cannot tip over its flange alone; None: no stop",
+    )
 
 
 class Secondary(Frozen):
@@ -65,9 +73,10 @@ class Secondary(Frozen):
     )
     traction_stiffness: float = Field(10e6, ge=0, description="traction rod, longitudinal, N/m (estimate ~10 MN/m)")
     lateral_stop: BumpStop = Field(
-        default_factory=lambda: BumpStop(gap=0.03, ramp=0.01, stiffness=10e6),
+        default_factory=lambda: BumpStop(gap=0.03, ramp=0.01, stiffness=10e6, solid_at=0.03),
         description="lateral bump stop between the car body's traction pin and the bogie frame: 30 mm free gap, "
-        "then a stop stiffening over 10 mm to 10 MN/m (estimate)",
+        "then a rubber stop stiffening over 10 mm to 10 MN/m, solid 30 mm into it, where the pin bears on the "
+        "frame's structure (1 GN/m) (estimates: docs/theory.md)",
     )
     vertical_stop: BumpStop = Field(
         default_factory=lambda: BumpStop(gap=0.04, ramp=0.01, stiffness=10e6, sides="compression"),
@@ -150,6 +159,25 @@ class WheelRail(Frozen):
         return data
 
     sleeper_friction: float = Field(0.5, ge=0, description="friction of a derailed wheel on the sleepers, - (estimate)")
+    rail_crown_radius: float = Field(
+        0.3,
+        gt=0,
+        description="radius of the rail head's crown, m (60E1/UIC 60, EN 13674-1: R300 over the running band; "
+        "docs/theory.md): a rolled wheelset's tread contact runs across the head",
+    )
+    tread_inboard: float = Field(
+        0.03,
+        gt=0,
+        description="the tread's width inboard of the nominal contact circle, to the flange root, m (S1002, "
+        "EN 13715: the contact circle 70 mm from the back face, the flange root ~40 mm from it)",
+    )
+    tread_outboard: float = Field(
+        0.065,
+        gt=0,
+        description="the tread's width outboard of the nominal contact circle, to the wheel's outer face, m "
+        "(a 135 mm rim, EN 13715, less the contact circle's 70 mm): a wheel falls off the head once its tread "
+        "has left it",
+    )
 
 
 class CarEnd(Frozen):

@@ -509,6 +509,9 @@ impl Vehicle {
             ("wheel_rail.rail_head_width", w.rail_head_width),
             ("wheel_rail.rail_height", w.rail_height),
             ("wheel_rail.rail_flank_slope", w.rail_flank_slope),
+            ("wheel_rail.rail_crown_radius", w.rail_crown_radius),
+            ("wheel_rail.tread_inboard", w.tread_inboard),
+            ("wheel_rail.tread_outboard", w.tread_outboard),
             ("car_end.half_spacing", e.half_spacing),
             ("car_end.base_mass", e.base_mass),
             ("car_end.base_inertia", e.base_inertia),
@@ -564,6 +567,19 @@ impl Vehicle {
                 "an angle below π/2 rad",
             ));
         }
+        // The rail's profile is convex only if its flank falls faster than the crown does
+        // at the head's edge.
+        let crown_edge = 0.5 * w.rail_head_width / w.rail_crown_radius;
+        if w.rail_flank_slope <= crown_edge {
+            return Err(Error::invalid(
+                "vehicle.wheel_rail.rail_flank_slope",
+                w.rail_flank_slope,
+                format!(
+                    "a slope steeper than the crown's at the head's edge \
+                     (rail_head_width / 2 / rail_crown_radius = {crown_edge:.4})"
+                ),
+            ));
+        }
         Ok(())
     }
 }
@@ -576,6 +592,11 @@ pub struct Primary {
     pub kz: f64,
     /// Vertical damper per axle box, N·s/m.
     pub cz: f64,
+    /// Bump stop of each axle box against the bogie frame, vertical, both ways (the frame
+    /// coming down onto the box, the box hanging from its frame): it limits a wheelset's
+    /// travel and roll relative to its bogie (None: no stop).
+    #[serde(default)]
+    pub vertical_stop: Option<AxialLaw>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -631,6 +652,27 @@ pub struct WheelRail {
     pub rail_flank_slope: f64,
     /// Friction of a derailed wheel on the sleepers, -.
     pub sleeper_friction: f64,
+    /// Radius of the rail head's crown, m.
+    #[serde(default = "WheelRail::default_crown_radius")]
+    pub rail_crown_radius: f64,
+    /// The tread's width inboard of the nominal contact circle (to the flange root) and
+    /// outboard of it (to the wheel's outer face), m.
+    #[serde(default = "WheelRail::default_tread_inboard")]
+    pub tread_inboard: f64,
+    #[serde(default = "WheelRail::default_tread_outboard")]
+    pub tread_outboard: f64,
+}
+
+impl WheelRail {
+    fn default_crown_radius() -> f64 {
+        0.3
+    }
+    fn default_tread_inboard() -> f64 {
+        0.03
+    }
+    fn default_tread_outboard() -> f64 {
+        0.065
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -120,6 +120,36 @@ fn substepped_work(law: &AxialLaw, path: &[f64]) -> f64 {
     work
 }
 
+#[test]
+fn a_stop_compressed_solid_adds_the_structure_behind_it() {
+    // 30 mm free, a rubber stop reaching 1e7 N/m over 5 mm, solid 20 mm into it.
+    let stop = BumpStop::try_from(BumpStopParams {
+        gap: 0.03,
+        ramp: 0.005,
+        stiffness: 1e7,
+        sides: StopSides::Both,
+        solid_at: Some(0.02),
+        solid_stiffness: 1e9,
+    })
+    .unwrap();
+    // Before it is solid: the rubber alone, k·(u − ramp/2).
+    assert!((stop.force(0.045) - 1e7 * (0.015 - 0.0025)).abs() < 1e-6);
+    // 1 mm past solid: the rubber's force plus the structure's 1e9 N/m × 1 mm, both ways.
+    let f = 1e7 * (0.021 - 0.0025) + 1e9 * 0.001;
+    assert!((stop.force(0.051) - f).abs() < 1e-6 * f);
+    assert!((stop.force(-0.051) + f).abs() < 1e-6 * f);
+    // The force is the slope of the energy everywhere (a central difference).
+    for d in [0.02, 0.032, 0.04, 0.0499, 0.0501, 0.06] {
+        let h = 1e-7;
+        let slope = (stop.energy(d + h) - stop.energy(d - h)) / (2.0 * h);
+        assert!(
+            (slope - stop.force(d)).abs() <= 1e-5 * stop.force(d).abs().max(1.0),
+            "at {d}: {slope} against {}",
+            stop.force(d)
+        );
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(
         std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(64)
@@ -663,6 +693,8 @@ fn a_compression_only_stop_never_pulls() {
         ramp: 0.01,
         stiffness: 1e7,
         sides: StopSides::Both,
+        solid_at: None,
+        solid_stiffness: 1e9,
     })
     .unwrap();
     let down = BumpStop::try_from(BumpStopParams {
@@ -717,6 +749,8 @@ proptest! {
                 ramp: 0.01,
                 stiffness: plateau / stroke,
                 sides: if breaks { StopSides::Both } else { StopSides::Compression },
+                solid_at: breaks.then_some(0.02),
+                solid_stiffness: 1e9,
             }).unwrap()),
         };
         let mut h = AxialHistory::default();

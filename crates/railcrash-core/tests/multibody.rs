@@ -363,6 +363,9 @@ mod wheel_rail {
             rail_height: 0.172,
             rail_flank_slope: 2.5,
             sleeper_friction: 0.5,
+            crown_radius: 0.3,
+            tread_inboard: 0.03,
+            tread_outboard: 0.065,
         }
     }
 
@@ -404,6 +407,29 @@ mod wheel_rail {
 
     fn contact(w: &Wheel, s: &mut WheelState, y: f64, lift: f64, time: f64) -> V3 {
         contact_moving(w, s, y, lift, V3::zeros(), time, 1e-4)
+    }
+
+    /// The rail's force and moment on a wheelset at rest at `x`, turned by `r`.
+    fn at_rest(w: &Wheel, s: &mut WheelState, x: V3, r: Matrix3<f64>) -> (V3, V3) {
+        let (x, r, z) = ([x], [r], [V3::zeros()]);
+        let kin = Kinematics {
+            x: &x,
+            r: &r,
+            v: &z,
+            w: &z,
+        };
+        let (mut f, mut t) = ([V3::zeros()], [V3::zeros()]);
+        w.apply(
+            &kin,
+            1e-4,
+            0.0,
+            s,
+            &mut Loads {
+                f: &mut f,
+                t: &mut t,
+            },
+        );
+        (f[0], t[0])
     }
 
     #[test]
@@ -541,6 +567,99 @@ mod wheel_rail {
             "{f:?} {}",
             s.max_lift
         );
+    }
+
+    /// The height at which a level wheel at lateral offset `y` first touches, from its
+    /// tread force: none just above it, stiffness × 0.1 mm just below.
+    fn touches_at(w: &Wheel, y: f64, ground: f64) {
+        let mut s = WheelState::default();
+        contact(w, &mut s, 0.0, 0.029, 0.0); // derailed: the flange no longer acts
+        assert!(s.derailed);
+        let above = contact(w, &mut s, y, ground + 1e-4, 0.1);
+        assert_eq!(above.z, 0.0, "at y = {y}: touching above {ground}");
+        let below = contact(w, &mut s, y, ground - 1e-4, 0.1);
+        assert!(
+            (below.z - 1e9 * 1e-4).abs() < 1e-3 * 1e5,
+            "at y = {y}: {below:?} 0.1 mm below {ground}"
+        );
+    }
+
+    #[test]
+    fn a_wheel_moved_sideways_past_the_head_falls_by_the_height_the_geometry_gives() {
+        // The tread runs from 30 mm inside its contact circle to 65 mm outside it; the
+        // head (70 mm wide, crowned at R = 0.3 m) falls h²/2R = 2.04 mm by its edges, and
+        // 172 mm below its top are the sleepers.
+        let w = wheel(0.3);
+        let edge = -0.035f64.powi(2) / (2.0 * 0.3);
+        // The tread still over the crown's top: no fall.
+        touches_at(&w, -0.02, 0.0);
+        touches_at(&w, 0.025, 0.0);
+        // Its inner edge (outward) or outer edge (inward) at the head's edge.
+        touches_at(&w, 0.035 + 0.03, edge);
+        touches_at(&w, -0.035 - 0.065, edge);
+        // Off the rail either way: on the sleepers.
+        touches_at(&w, 0.25, -0.172);
+        touches_at(&w, -0.3, -0.172);
+    }
+
+    #[test]
+    fn a_rolled_wheel_touches_the_crown_where_its_tread_is_tangent() {
+        // Rolled by φ its tread rises outward at tan φ: it touches the crown R·tan φ
+        // inward of the rail centre, and the contact runs across the head as it rolls.
+        let w = wheel(0.3);
+        for phi in [0.02f64, 0.05, -0.05, 0.09] {
+            let mut s = WheelState::default();
+            let r = [
+                nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::x_axis(), phi)
+                    .into_inner(),
+            ];
+            // The contact circle's lowest point 10 mm inward of the rail centre (so that the
+            // tread covers the tangency) and 10 mm below the rail top.
+            let axle = r[0] * V3::new(0.0, 1.0, 0.0);
+            let down = (V3::new(0.0, 0.0, -1.0) + axle.z * axle).normalize();
+            let p0 = V3::new(0.0, 0.75 - 0.01, -0.01);
+            let x = [p0 - 0.43 * down - 0.75 * axle];
+            at_rest(&w, &mut s, x[0], r[0]);
+            let expected = -0.3 * phi.tan();
+            assert!(
+                (s.lateral - expected).abs() < 1e-12 && s.pen > 0.0,
+                "φ = {phi}: the contact {} m against {expected}",
+                s.lateral
+            );
+        }
+    }
+
+    #[test]
+    fn a_rolled_flange_meets_the_rail_at_its_angle_less_the_roll() {
+        // Rolled by φ towards its flanging wheel (that wheel's side down), the flange
+        // face's normal is at δ − φ: lifted off its tread, it is pushed back and up at
+        // Y/Q = tan(δ − φ).
+        let w = wheel(0.0);
+        for phi in [0.0f64, 0.1, 0.2] {
+            let mut s = WheelState::default();
+            let r = [
+                nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::x_axis(), -phi)
+                    .into_inner(),
+            ];
+            // Its flange point 0.1 mm into the rail's gauge corner, moved 20 mm up the face:
+            // the tread clear of the head.
+            let axle = r[0] * V3::new(0.0, 1.0, 0.0);
+            let down = (V3::new(0.0, 0.0, -1.0) + axle.z * axle).normalize();
+            let de = 70f64.to_radians() - phi;
+            let normal = V3::new(0.0, -de.sin(), de.cos());
+            let up_the_face = V3::new(0.0, de.cos(), de.sin());
+            let corner = V3::new(0.0, 0.75 - 0.035 + 0.009, -0.01);
+            let pf = corner - 1e-4 * normal + 0.02 * up_the_face;
+            let x = [pf + 0.035 * axle - 0.01 * down - 0.43 * down - 0.75 * axle];
+            let (f, _) = at_rest(&w, &mut s, x[0], r[0]);
+            assert!(s.flange_force > 0.0 && s.normal == 0.0, "φ = {phi}: {s:?}");
+            let expected = (70f64.to_radians() - phi).tan();
+            assert!(
+                (-f.y / f.z - expected).abs() < 1e-9,
+                "φ = {phi}: Y/Q {} against {expected}",
+                -f.y / f.z
+            );
+        }
     }
 
     #[test]
@@ -894,4 +1013,59 @@ fn car_bodies_closing_past_what_their_ends_can_take_overlap() {
     // Beside each other, they pass without touching.
     st.x[p.behind].y += p.width + 0.01;
     assert!(m.overlap(&st, 0.3).is_none());
+}
+
+/// A wheelset rolled on its bogie frame by θ moves its axle boxes (at ±b) by ±b·sin θ:
+/// within the stops' gap they add nothing, beyond it each box's stop carries its law's
+/// force and together they hold the roll with the moment 2·b·F(b·sin θ)·cos θ.
+#[test]
+fn a_wheelset_rolled_against_its_axle_box_stops_carries_their_moment() {
+    use nalgebra::{UnitQuaternion, Vector3};
+    use railcrash_core::laws::{BumpStop, BumpStopParams, StopSides};
+    use railcrash_core::multibody::run::forces_at;
+    use railcrash_core::multibody::{Model, State};
+    use railcrash_core::scenario::Scenario;
+    let params = BumpStopParams {
+        gap: 0.03,
+        ramp: 0.01,
+        stiffness: 1e7,
+        sides: StopSides::Both,
+        solid_at: Some(0.02),
+        solid_stiffness: 1e9,
+    };
+    let law = BumpStop::try_from(params.clone()).unwrap();
+    let roll_moment = |stop: Option<&BumpStopParams>, theta: f64| {
+        let mut tree = reference_3d_tree();
+        tree["vehicle"]["primary"]["vertical_stop"] = match stop {
+            Some(p) => {
+                let mut v = serde_json::to_value(p).unwrap();
+                v["kind"] = "bump_stop".into();
+                v
+            }
+            None => serde_json::Value::Null,
+        };
+        let s: Scenario = serde_json::from_value(tree).unwrap();
+        let m = Model::build(&s).unwrap();
+        let ws = m.wheelsets[0].body;
+        let mut st = State::new(&m);
+        let q = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), theta) * st.q[ws];
+        st.q[ws] = q;
+        st.r[ws] = *q.to_rotation_matrix().matrix();
+        forces_at(&m, &mut st);
+        (st.t[ws].x, s.vehicle.primary_half_spacing)
+    };
+    for theta in [0.01, 0.02, 0.04, 0.05, -0.06] {
+        let (with, b) = roll_moment(Some(&params), theta);
+        let (without, _) = roll_moment(None, theta);
+        let d: f64 = b * f64::sin(theta);
+        let expected = -2.0 * b * law.force(d) * theta.cos();
+        let stops = with - without;
+        assert!(
+            (stops - expected).abs() <= 1e-6 * expected.abs().max(1.0),
+            "θ = {theta}: the stops' moment {stops} N·m against {expected}"
+        );
+        if d.abs() <= 0.03 {
+            assert_eq!(stops, 0.0, "within the gap at θ = {theta}");
+        }
+    }
 }

@@ -64,7 +64,9 @@ impl SpringDamper {
 }
 
 /// A symmetric bump stop: free over ±gap, then a progressive stop whose stiffness grows
-/// linearly from zero to `stiffness` over `ramp`, and stays there.
+/// linearly from zero to `stiffness` over `ramp`, and stays there until, `solid_at` past
+/// the gap, its rubber is compressed solid and the structure behind it adds
+/// `solid_stiffness`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(
     deny_unknown_fields,
@@ -76,6 +78,8 @@ pub struct BumpStop {
     pub ramp: f64,
     pub stiffness: f64,
     pub sides: StopSides,
+    pub solid_at: Option<f64>,
+    pub solid_stiffness: f64,
 }
 
 /// Which ways a bump stop stops: both (a lateral stop, either side of the pin) or only
@@ -100,6 +104,18 @@ pub struct BumpStopParams {
     /// Both ways, or in compression only.
     #[serde(default)]
     pub sides: StopSides,
+    /// Travel past the gap at which the stop is solid, m (None: it never is).
+    #[serde(default)]
+    pub solid_at: Option<f64>,
+    /// Stiffness the solid stop adds, N/m.
+    #[serde(default = "BumpStopParams::default_solid_stiffness")]
+    pub solid_stiffness: f64,
+}
+
+impl BumpStopParams {
+    fn default_solid_stiffness() -> f64 {
+        1e9
+    }
 }
 
 impl From<BumpStop> for BumpStopParams {
@@ -109,6 +125,8 @@ impl From<BumpStop> for BumpStopParams {
             ramp: b.ramp,
             stiffness: b.stiffness,
             sides: b.sides,
+            solid_at: b.solid_at,
+            solid_stiffness: b.solid_stiffness,
         }
     }
 }
@@ -127,6 +145,11 @@ impl BumpStop {
             ramp: non_negative("ramp", p.ramp)?,
             stiffness: positive("stiffness", p.stiffness)?,
             sides: p.sides,
+            solid_at: p
+                .solid_at
+                .map(|s| non_negative("solid_at", s))
+                .transpose()?,
+            solid_stiffness: non_negative("solid_stiffness", p.solid_stiffness)?,
         })
     }
 }
@@ -142,20 +165,26 @@ impl BumpStop {
         } else {
             self.stiffness * (u - 0.5 * self.ramp)
         };
-        f.copysign(d)
+        (f + self.solid_stiffness * self.solid(u)).copysign(d)
+    }
+    /// Travel past the point where the stop is solid, m.
+    #[inline]
+    fn solid(&self, u: f64) -> f64 {
+        self.solid_at.map_or(0.0, |s| (u - s).max(0.0))
     }
     /// Potential energy at deflection d, J.
     pub fn energy(&self, d: f64) -> f64 {
         let u = d.abs() - self.gap;
-        if u <= 0.0 || (d < 0.0 && self.sides == StopSides::Compression) {
-            0.0
+        let rubber = if u <= 0.0 || (d < 0.0 && self.sides == StopSides::Compression) {
+            return 0.0;
         } else if u < self.ramp {
             self.stiffness * u.powi(3) / (6.0 * self.ramp)
         } else {
             let r = self.ramp;
             self.stiffness * r * r / 6.0
                 + self.stiffness * ((u - 0.5 * r).powi(2) - (0.5 * r).powi(2)) / 2.0
-        }
+        };
+        rubber + 0.5 * self.solid_stiffness * self.solid(u).powi(2)
     }
     pub fn update(&self, h: &mut AxialHistory, d: f64) -> f64 {
         let f = self.force(d);

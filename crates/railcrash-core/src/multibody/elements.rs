@@ -242,6 +242,8 @@ pub enum AxialKind {
     EndCrush,
     LateralStop,
     VerticalStop,
+    /// A wheelset's axle box against its bogie frame.
+    AxleBoxStop,
     FrontDevice,
     ObstacleDevice,
     EndContact,
@@ -256,6 +258,7 @@ impl AxialKind {
             AxialKind::EndCrush => "end_crush",
             AxialKind::LateralStop => "lateral_stop",
             AxialKind::VerticalStop => "vertical_stop",
+            AxialKind::AxleBoxStop => "axle_box_stop",
             AxialKind::FrontDevice => "front_device",
             AxialKind::ObstacleDevice => "obstacle_device",
             AxialKind::EndContact => "end_contact",

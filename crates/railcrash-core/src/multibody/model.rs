@@ -700,6 +700,22 @@ impl<'a> Builder<'a> {
                         V3::new(0.0, 0.0, p.cz),
                         V3::new(0.0, 0.0, -primary),
                     );
+                    if let Some(stop) = &p.vertical_stop {
+                        // Compressed by the wheelset rising towards its frame.
+                        self.axial(
+                            AxialSpec::new(
+                                format!(
+                                    "{wname}.axle_box_stop.{}",
+                                    if side > 0.0 { "L" } else { "R" }
+                                ),
+                                AxialKind::AxleBoxStop,
+                                (bogie, at),
+                                (ws, at),
+                                stop.clone(),
+                            )
+                            .along(2, 1.0),
+                        )?;
+                    }
                     wheel_ids[k] = self.wheel(
                         format!("{wname}.{}", if side > 0.0 { "L" } else { "R" }),
                         ws,
@@ -963,6 +979,9 @@ impl<'a> Builder<'a> {
             rail_height: wr.rail_height,
             rail_flank_slope: wr.rail_flank_slope,
             sleeper_friction: wr.sleeper_friction,
+            crown_radius: wr.rail_crown_radius,
+            tread_inboard: wr.tread_inboard,
+            tread_outboard: wr.tread_outboard,
         });
         self.wheels.len() - 1
     }

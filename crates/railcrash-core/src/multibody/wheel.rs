@@ -1,27 +1,35 @@
 //! Wheel–rail contact on straight, level track.
 //!
-//! Each wheel is a disc of radius r on its wheelset's axle. The tread touches the ground at
-//! the disc's lowest point: a unilateral penalty contact with damping, and regularised
-//! Coulomb friction on the sliding of that point. The ground is the rail top while the
-//! tread is over the rail head, and falls continuously down the rail's flank to the
-//! sleepers beyond it (a potential ½k·pen², its force along the gradient: a wheel that
-//! slides off the head goes down the flank, and one pushed back meets the flank instead of
-//! a step).
+//! Each wheel is a disc of radius r on its wheelset's axle whose tread is a cylinder of
+//! finite width: from the flange root, `tread_inboard` inside the nominal contact circle,
+//! to the outer face, `tread_outboard` outside it. The rail head is crowned (radius
+//! `crown_radius`), rounds into its flank over its ~13 mm corner, and its flank falls at
+//! `rail_flank_slope` to the sleepers `rail_height` below the rail top. The tread touches
+//! this ground where it penetrates it most: a tilted tread's generator touches the convex
+//! head where the head's slope equals the tread's (the contact runs across the head as the
+//! wheelset rolls), or at a tread edge once that point leaves the tread; a tread that has
+//! left the head falls onto the flank or the sleepers beyond it, so a wheel pushed far
+//! enough sideways drops by the height the geometry gives. The contact is a unilateral
+//! penalty with damping, its force along the gradient of the potential ½k·pen², and
+//! regularised Coulomb friction on the sliding of the contact point (the rail's, or the
+//! sleepers' once the tread is beyond the head).
 //!
 //! Beyond the flangeway clearance the flange meets the rail's gauge corner, at the flange
-//! contact point (inboard of and below the tread contact: the wheelset's roll moment comes
-//! from there), on a face inclined at the flange angle δ: its penetration is
-//! u·sin δ − h·cos δ (u: the flange point's lateral advance past the clearance, h: its
-//! rise). Friction on the flange is an elastic–slip element: it sticks until the shear
+//! contact point (inboard of and below the nominal tread contact: the wheelset's roll
+//! moment comes from there), on the flange's face, inclined at the flange angle δ to the
+//! wheel's axle: upright, its penetration is u·sin δ − h·cos δ (u: the flange point's
+//! lateral advance past the clearance, h: its rise). The face turns with the wheel, so a
+//! wheelset rolled by φ towards its flanging wheel meets the rail at δ − φ. Friction on the flange is an elastic–slip element: it sticks until the shear
 //! reaches μ × the flange force, so a wheel below Nadal's limit (tan δ − μ)/(1 + μ tan δ)
 //! holds on the flange and one above it climbs; nothing but the contact decides it.
 //!
 //! Wheel lift is EN 15227's: the rise of the flange contact point above its seated
 //! position while the wheel is still on its rail. A wheel whose flange rises past the
 //! flange height has climbed the rail: it is derailed (with its time), loses its flange
-//! restraint and runs on the rail head while its tread is over it, else on the sleepers.
-//! Y/Q above Nadal's limit is reported, not acted on: its longest spell (s) and the
-//! distance the wheel rolled in it (m), against `nadal_time` (the JNR criterion's 0.05 s).
+//! restraint and runs on whatever its tread finds: the rail head while it is over it, else
+//! the flank and sleepers. Y/Q above Nadal's limit is reported, not acted on: its longest
+//! spell (s) and the distance the wheel rolled in it (m), against `nadal_time` (the JNR
+//! criterion's 0.05 s).
 //!
 //! Tread friction is regularised Coulomb, μ·N·v/√(v² + v_s²): below the regularisation
 //! speed it acts like creep (a damper of μ·N/v_s).
@@ -64,6 +72,12 @@ pub struct Wheel {
     /// Fall of the rail's flank per metre of lateral travel past the rail head, -.
     pub rail_flank_slope: f64,
     pub sleeper_friction: f64,
+    /// Radius of the rail head's crown, m.
+    pub crown_radius: f64,
+    /// The tread's width inboard of the nominal contact circle (to the flange root) and
+    /// outboard of it (to the wheel's outer face), m.
+    pub tread_inboard: f64,
+    pub tread_outboard: f64,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -96,27 +110,54 @@ pub struct WheelState {
 }
 
 impl Wheel {
-    /// Ground height under the tread at `lateral` (m from the rail centre) and its slope:
-    /// the rail top, a rounded corner (its slope growing over `RAIL_CORNER`), the flank
-    /// at `rail_flank_slope`, and the sleepers `rail_height` below the rail top. Height and
-    /// slope are continuous.
+    /// Height and slope of the rail's surface at `lateral` (m from the rail centre, +:
+    /// outward), without the sleepers' floor: the crown, the corner (its slope growing
+    /// linearly over `RAIL_CORNER` to the flank's) and the flank. Concave, with height and
+    /// slope continuous.
     #[inline]
-    fn ground(&self, lateral: f64) -> (f64, f64) {
-        let past = lateral.abs() - 0.5 * self.rail_head_width;
-        let k = self.rail_flank_slope;
-        let b = RAIL_CORNER;
-        let (g, slope) = if past <= 0.0 {
-            (0.0, 0.0)
-        } else if past < b {
-            (-0.5 * k * past * past / b, -k * past / b)
+    fn rail_surface(&self, lateral: f64) -> (f64, f64) {
+        let (h, r, k, b) = (
+            0.5 * self.rail_head_width,
+            self.crown_radius,
+            self.rail_flank_slope,
+            RAIL_CORNER,
+        );
+        let a = lateral.abs();
+        let sh = h / r; // the crown's fall per metre at the head's edge
+        let (g, slope) = if a <= h {
+            (-0.5 * a * a / r, -a / r)
+        } else if a < h + b {
+            let u = a - h;
+            (
+                -0.5 * h * h / r - sh * u - 0.5 * (k - sh) * u * u / b,
+                -sh - (k - sh) * u / b,
+            )
         } else {
-            (-0.5 * k * b - k * (past - b), -k)
+            let u = a - h;
+            (-0.5 * h * h / r - 0.5 * (k + sh) * b - k * (u - b), -k)
         };
-        if g <= -self.rail_height {
-            (-self.rail_height, 0.0)
+        (g, slope * lateral.signum())
+    }
+
+    /// Where on the rail's surface a straight tread of slope `t` (its rise per metre
+    /// outward) touches first: where the surface's slope is `t`, m from the rail centre
+    /// (±∞ when the tread is steeper than the flank: then its lower end touches first).
+    #[inline]
+    fn tangency(&self, t: f64) -> f64 {
+        let (h, r, k) = (
+            0.5 * self.rail_head_width,
+            self.crown_radius,
+            self.rail_flank_slope,
+        );
+        let (m, sh) = (t.abs(), h / r);
+        let a = if m <= sh {
+            m * r
+        } else if m < k {
+            h + RAIL_CORNER * (m - sh) / (k - sh)
         } else {
-            (g, slope * lateral.signum())
-        }
+            f64::INFINITY
+        };
+        -a * t.signum()
     }
 
     /// Elastic energy of the contact: tread and flange penalties and the flange's stuck shear.
@@ -131,7 +172,8 @@ impl Wheel {
         let rot = &k.r[b];
         let axle = rot.column(1).into_owned();
         let centre = k.x[b] + rot * V3::new(0.0, self.side * self.half_spacing, 0.0);
-        // Lowest point of the disc: −z projected into the wheel's plane.
+        // Lowest point of the disc at the nominal contact circle: −z projected into the
+        // wheel's plane.
         let mut down = V3::new(0.0, 0.0, -1.0) + axle.z * axle;
         let nd = down.norm();
         down = if nd > 1e-12 {
@@ -139,15 +181,36 @@ impl Wheel {
         } else {
             V3::new(0.0, 0.0, -1.0)
         };
-        let p = centre + self.radius * down;
-        let vp = k.v[b] + k.w[b].cross(&(p - k.x[b]));
+        let p0 = centre + self.radius * down;
         // The side in the track's frame: a train turned half a turn has its left wheels
         // on the track's right.
         let side = if axle.y >= 0.0 { self.side } else { -self.side };
-        let lateral = side * p.y - self.half_spacing;
-        let (ground, slope) = self.ground(lateral);
-        let on_head = slope == 0.0 && ground == 0.0;
-        let mu = if on_head {
+        let lateral0 = side * p0.y - self.half_spacing;
+        // The tread's lowest generator, p0 + a·(outward along the axle), a from
+        // −tread_inboard to tread_outboard: in the track's lateral coordinate it runs from
+        // `lo` to `hi` at slope `t`.
+        let outward = self.side * axle;
+        let c = axle.y.abs().max(1e-12);
+        let t = outward.z / c;
+        let (lo, hi) = (
+            lateral0 - c * self.tread_inboard,
+            lateral0 + c * self.tread_outboard,
+        );
+        let at = self.tangency(t).clamp(lo, hi);
+        let (rail, rail_slope) = self.rail_surface(at);
+        let z_at = |l: f64| p0.z + t * (l - lateral0);
+        // The sleepers' floor, met first by the tread's lower end.
+        let low_end = if t >= 0.0 { lo } else { hi };
+        let floor = -self.rail_height;
+        let (lateral, ground, slope, on_rail) = if floor - z_at(low_end) > rail - z_at(at) {
+            (low_end, floor, 0.0, false)
+        } else {
+            let on_head = at.abs() <= 0.5 * self.rail_head_width + RAIL_CORNER;
+            (at, rail, rail_slope, on_head)
+        };
+        let p = p0 + ((lateral - lateral0) / c) * outward;
+        let vp = k.v[b] + k.w[b].cross(&(p - k.x[b]));
+        let mu = if on_rail {
             self.friction
         } else {
             self.sleeper_friction
@@ -173,7 +236,7 @@ impl Wheel {
         work += 0.5 * (s.normal + normal) * (pen.max(0.0) - s.pen.max(0.0));
 
         // Flange against the gauge corner, at the flange contact point.
-        let pf = p - self.side * self.flange_offset * axle + self.flange_drop * down;
+        let pf = p0 - self.side * self.flange_offset * axle + self.flange_drop * down;
         let vf = k.v[b] + k.w[b].cross(&(pf - k.x[b]));
         let lift = pf.z + self.flange_drop;
         let mut flange = 0.0;
@@ -181,13 +244,21 @@ impl Wheel {
         let mut shear = V3::zeros();
         let mut fforce = V3::zeros();
         if !s.derailed {
-            let advance = side * pf.y - (self.half_spacing - self.flange_offset);
-            fpen = (advance - self.clearance) * self.sin_flange - lift * self.cos_flange;
+            // The flange's face turns with the wheel: its normal (the rail corner's push on
+            // the wheel, inward and up) is at the flange angle from the wheel's own axis,
+            // so a wheelset rolled towards its flanging wheel meets the rail at a flatter
+            // angle (δ less the roll) and climbs sooner. The rail's gauge corner is where an
+            // upright flange meets it after the clearance.
+            let nrm = -self.sin_flange * outward - self.cos_flange * down;
+            let corner = V3::new(
+                pf.x,
+                side * (self.half_spacing - self.flange_offset + self.clearance),
+                -self.flange_drop,
+            );
+            fpen = (corner - pf).dot(&nrm);
             if fpen > 0.0 {
-                let rate = side * vf.y * self.sin_flange - vf.z * self.cos_flange;
+                let rate = -vf.dot(&nrm);
                 flange = (self.stiffness * fpen + self.damping * rate).max(0.0);
-                // Unit normal of the rail corner's push on the wheel: inward and up.
-                let nrm = V3::new(0.0, -side * self.sin_flange, self.cos_flange);
                 let slide = (vf - vf.dot(&nrm) * nrm) * dt;
                 let old = s.flange_shear - s.flange_shear.dot(&nrm) * nrm;
                 let trial = old - self.flange_shear_stiffness * slide;
