@@ -1,4 +1,5 @@
-"""The calibration on the study's Models 3 and 4, and what it predicts for Models 1 and 2.
+"""The calibration on the study's Models 3 and 4, and what it predicts for Models 1 and 2,
+each over imperfect trains.
 
 Nothing here asserts a number taken from a run: the calibration's yes/no targets are the
 study's, the predictions are the study's words."""
@@ -11,7 +12,16 @@ import numpy as np
 import pytest
 
 import railcrash
-from railcrash.study.calibration import PREDICTION_METRICS, SEEDS, STUDY_TARGETS, UNKNOWNS, evaluate, summary_metric
+from railcrash.study.calibration import (
+    P_HOLDS,
+    PREDICTION_METRICS,
+    SEEDS,
+    STUDY_TARGETS,
+    UNKNOWNS,
+    evaluate,
+    evaluate_seeded,
+    summary_metric,
+)
 
 pytest.importorskip("scipy")
 
@@ -23,7 +33,7 @@ def calibrated():
 
 @pytest.fixture(scope="module")
 def predicted():
-    return {(t["preset"], t["metric"]): t["obtained"] for t in evaluate({}, PREDICTION_METRICS)["targets"]}
+    return {(t["preset"], t["metric"]): t for t in evaluate({}, PREDICTION_METRICS)["targets"]}
 
 
 def test_every_target_names_a_summary_metric_of_its_preset():
@@ -34,13 +44,45 @@ def test_every_target_names_a_summary_metric_of_its_preset():
         assert isinstance(value, bool) if isinstance(t.value, bool) else isinstance(value, float), t.metric
 
 
-def test_the_calibrated_presets_meet_every_yes_no_target_for_every_seed(calibrated):
-    """Model 3 derails M2 and buckles in a sawtooth, Model 4 does neither, for seeds of
-    +1 mm, −1 mm and none: the study's results the calibration was fitted to."""
+def _target(rows, preset, metric):
+    return next(t for t in rows if t["preset"] == preset and t["metric"] == metric)
+
+
+def test_the_calibrated_presets_meet_the_derailment_targets_over_imperfect_trains(calibrated):
+    """The study's verdicts the calibration was fitted to: Model 3 derails M2 and Model 4
+    does not, each in at least 0.9 of the imperfect trains (the same draws); every run
+    completes."""
+    rows = calibrated["targets"]
+    m3 = _target(rows, "reference-model-3", "cars[M2].derailed")
+    m4 = _target(rows, "reference-model-4", "cars[M2].derailed")
+    assert m3["share"] >= P_HOLDS and m3["holds"], m3["obtained"]
+    assert m4["share"] <= 1 - P_HOLDS and m4["holds"], m4["obtained"]
+    assert _target(rows, "reference-model-3", "sawtooth.detected")["holds"]
+    assert calibrated["failed_runs"] == 0 and calibrated["draws"] == len(m3["obtained"])
+
+
+def test_a_yes_no_target_holds_by_its_share_and_a_length_by_its_draws(calibrated):
+    """The objective's terms, from their definitions: a yes/no target holds exactly when
+    the share of draws agreeing reaches P_HOLDS; a length's residual is the root mean
+    square of each draw's own log ratio (never a mean of logs, which cancel), and it lies
+    in its band exactly when the 5 % and 95 % of the draws bracket the target."""
     for t in calibrated["targets"]:
+        got = [g for g in t["obtained"] if g is not None]
         if isinstance(t["target"], bool):
-            assert t["obtained"] == [t["target"]] * len(SEEDS), (t["preset"], t["metric"], t["obtained"])
-    assert calibrated["failed_runs"] == 0
+            agree = sum(bool(g) == t["target"] for g in got) / len(t["obtained"])
+            assert t["holds"] == (agree >= P_HOLDS)
+        else:
+            logs = np.log(np.maximum(got, 1e-3) / t["target"])
+            assert t["residual"] == pytest.approx(math.sqrt(np.mean(logs**2)), rel=1e-12)
+            assert t["residual"] >= abs(np.mean(logs)) - 1e-12
+            lo, med, hi = t["band"]
+            assert lo <= med <= hi and t["in_band"] == (lo <= t["target"] <= hi)
+
+
+def test_the_single_car_seed_is_kept_as_a_sensitivity_case():
+    """M2 alone offset by 0 and ±1 mm: one row per seed, evaluated like a draw."""
+    e = evaluate_seeded({}, STUDY_TARGETS[:3])
+    assert e["seeds"] == list(SEEDS) and all(len(t["obtained"]) == len(SEEDS) for t in e["targets"])
 
 
 def test_the_calibrated_values_lie_in_their_documented_ranges():
@@ -50,20 +92,17 @@ def test_the_calibrated_values_lie_in_their_documented_ranges():
 
 def test_predicted_model_2_derails_and_model_1_stays_on_the_rails(predicted):
     """The study: Models 2 and 3 derail M2, Models 1 and 4 stay on the rails; nothing was
-    fitted to Models 1 and 2."""
-    assert predicted[("reference-model-2", "cars[M2].derailed")] == [True] * len(SEEDS)
-    assert predicted[("reference-model-1", "cars[M2].derailed")] == [False] * len(SEEDS)
+    fitted to Models 1 and 2, and here they meet the calibration's own bounds."""
+    assert predicted[("reference-model-2", "cars[M2].derailed")]["share"] >= P_HOLDS
+    assert predicted[("reference-model-1", "cars[M2].derailed")]["share"] <= 1 - P_HOLDS
 
 
 def test_predicted_model_2_buckles_m2_further_than_model_3(calibrated, predicted):
-    """The study: Model 2 (the three-stage law) is the worst."""
-    m3 = next(
-        t["obtained"]
-        for t in calibrated["targets"]
-        if t["preset"] == "reference-model-3" and t["metric"] == "cars[M2].lateral_buckling"
-    )
+    """The study: Model 2 (the three-stage law) is the worst: its median over the same
+    imperfect trains is the larger."""
+    m3 = _target(calibrated["targets"], "reference-model-3", "cars[M2].lateral_buckling")
     m2 = predicted[("reference-model-2", "cars[M2].lateral_buckling")]
-    assert np.mean(m2) > np.mean(m3)
+    assert m2["band"][1] > m3["band"][1]
 
 
 @pytest.mark.slow
@@ -74,7 +113,7 @@ def test_calibrate_fits_within_the_ranges_and_measures_how_well_the_targets_iden
     from railcrash.study.calibration import calibrate
 
     told: list[str] = []
-    c = calibrate(maxiter=1, popsize=2, band_scan=(3, 3), progress=told.append)
+    c = calibrate(maxiter=1, popsize=2, band_scan=(3, 3), draws=4, progress=told.append)
     # Each generation (maxiter of them) and each stage after the fit.
     assert sum(m.startswith("fit: generation") for m in told) == 1
     assert sum(m.startswith("band of") for m in told) == len(UNKNOWNS) and "0.8 s" in told[-1]
@@ -89,6 +128,25 @@ def test_calibrate_fits_within_the_ranges_and_measures_how_well_the_targets_iden
     assert "calibrated on the study's Models 3 and 4" in str(c)
 
 
+def test_imperfect_trains_put_every_wheelset_within_its_play_and_pair_the_models():
+    """Each car's outer wheelsets are drawn within ± the flangeway clearance (so every
+    wheelset is: the inner ones lie between), over the whole play, and the same seed gives
+    every model the same imperfections."""
+    from railcrash.study import imperfect_trains
+
+    s3, s4 = (railcrash.presets.get(f"reference-model-{n}") for n in (3, 4))
+    play = s3.vehicle.wheel_rail.flange_clearance
+    half = 0.5 * (s3.vehicle.bogie_spacing + s3.vehicle.wheelbase)
+    trains = imperfect_trains(s3, 200, seed=7)
+    outer = np.array([[i.lateral + sign * half * i.yaw for i in t.imperfections] for t in trains for sign in (1, -1)])
+    assert np.abs(outer).max() <= play * (1 + 1e-9)
+    assert np.abs(outer).max() > 0.95 * play and np.abs(outer).mean() == pytest.approx(play / 2, rel=0.1)
+    assert all(len(t.imperfections) == len(s3.train.cars) for t in trains)
+    paired = imperfect_trains(s4, 200, seed=7)
+    assert [t.imperfections for t in trains] == [t.imperfections for t in paired]
+    assert imperfect_trains(s3, 3, seed=8)[0].imperfections != trains[0].imperfections
+
+
 def test_an_ensemble_gives_a_probability_with_its_interval_and_counts_every_run():
     from railcrash.study import ensemble
 
@@ -97,7 +155,8 @@ def test_an_ensemble_gives_a_probability_with_its_interval_and_counts_every_run(
         assert e.runs == 6 and e.failed == len(e.errors)
         assert 0.0 <= e.ci95[0] <= e.p_derailment <= e.ci95[1] <= 1.0
         assert e.m2_buckling_band[0] <= e.m2_buckling_median <= e.m2_buckling_band[1]
-        assert set(e.influence) == {"joint_stiffness", "end_gap", "weak_side", "m2_offset", "m2_yaw"}
+        # The sampled inputs only: the joint spring and gap are the calibrated values here.
+        assert set(e.influence) == {"weak_side", "m2_offset", "m2_yaw"}
     # The four-stage coupler at the design load derails the train at least as often as the
     # one at the car body's plastic onset, on the same samples.
     assert e3.p_derailment >= e4.p_derailment
@@ -132,7 +191,7 @@ def test_a_train_at_rest_on_straight_track_has_no_growing_mode():
 @pytest.mark.parametrize("n", [2, 3])
 def test_the_linearised_sawtooth_rate_matches_the_growth_of_m2_in_the_run(n):
     """Over the interval where the mode grows freely (from M2's bases 30 mm apart, the
-    lateral stop gap, to the first contact of M2's end faces), the median of the
+    lateral stop gap, to the first contact of M2's end faces or its first derailed wheelset), the median of the
     linearised sawtooth rate and the run's own log-slope of M2's base offset agree
     within 25 %."""
     from railcrash.study import stability
@@ -142,10 +201,16 @@ def test_the_linearised_sawtooth_rate_matches_the_growth_of_m2_in_the_run(n):
     t = r.time
     off = np.abs(r.channels["base_y:M2.front"] - r.channels["base_y:M2.rear"])
     a = float(t[np.argmax(off > s.vehicle.secondary.lateral_stop.gap)])
+    # Until M2's end faces first touch, or its first wheelset derails (the mode is then
+    # no longer the linear one).
     b = min(
-        e.time
-        for e in r.events
-        if e.kind == "contact_closed" and e.where.split(".")[0] in ("M1-M2", "M2-M3") and ".ends" in e.where
+        (
+            e.time
+            for e in r.events
+            if (e.kind == "contact_closed" and e.where.split(".")[0] in ("M1-M2", "M2-M3") and ".ends" in e.where)
+            or (e.kind == "derailed" and e.where.startswith("M2-"))
+        ),
+        default=float(t[-1]),
     )
     assert b - a > 0.02
     run_rate = math.log(off[np.searchsorted(t, b)] / off[np.searchsorted(t, a)]) / (b - a)

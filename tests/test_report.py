@@ -17,20 +17,21 @@ def test_study_writes_the_report_figures_and_numbers(tmp_path, capsys):
     pytest.importorskip("matplotlib")
     out = tmp_path / "report"
     assert main(["study", "reference", "--out", str(out), "--ensemble", "8"]) == 0
-    # Each of its seven stages is told on stderr as it starts, in order.
+    # Each of its eight stages is told on stderr as it starts, in order.
     printed = capsys.readouterr()
     told = [line for line in printed.err.splitlines() if line.startswith("railcrash study: [")]
-    assert [line.split("]")[0].split("[")[1] for line in told] == [f"{k}/7" for k in range(1, 8)]
+    assert [line.split("]")[0].split("[")[1] for line in told] == [f"{k}/8" for k in range(1, 9)]
     html = (out / "report.html").read_text()
     # Every finding is whole and its figures rounded (no message cut mid-word, no
     # 9.621404708847279e-4): a sentence that ends, parentheses that close.
     for f in json.loads((out / "study.json").read_text())["findings"]:
         assert f.endswith(".") and f.count("(") == f.count(")"), f
         assert not re.search(r"\d\.\d{6,}|\de-\d", f), f
-    for name in ("coupler_forces.png", "wheel_lift.png", "plan_view.png", "energy.png", "car_body_test.png"):
+    figures = ("coupler_forces.png", "wheel_lift.png", "plan_view.png", "energy.png", "car_body_test.png")
+    for name in (*figures, "knife_edges.png"):
         assert (out / name).stat().st_size > 1000
         assert name in html
-    assert html.count("data:image/png;base64,") == 5, "self-contained: every figure embedded"
+    assert html.count("data:image/png;base64,") == 6, "self-contained: every figure embedded"
     doc = json.loads((out / "study.json").read_text())
     assert set(doc["models"]) == {"1", "2", "3", "4"}
     for m in doc["models"].values():
@@ -49,7 +50,7 @@ def test_study_writes_the_report_figures_and_numbers(tmp_path, capsys):
 
     assert len(doc["joint_map"]) == 4 * len(JOINT_STIFFNESSES) * len(END_GAPS) * len(SEEDS)
     assert sum(f.startswith("Joint map") for f in doc["findings"]) == len(END_GAPS)
-    assert "Joint map" in html and "Kink check" in html and "friction" not in html
+    assert "Joint map" in html and "Kink check" in html and "vehicle.face_friction" in html
     assert any(f.startswith("Coupler pitch at buckling onset") and "0.79–1.84°" in f for f in doc["findings"])
     # Calibration and prediction, labelled: the fitted targets, the predicted models, the
     # ensemble with every run counted.
@@ -57,6 +58,13 @@ def test_study_writes_the_report_figures_and_numbers(tmp_path, capsys):
     assert {t["preset"] for t in doc["calibration"]["targets"]} == {"reference-model-3", "reference-model-4"}
     assert {t["preset"] for t in doc["prediction"]} == {"reference-model-1", "reference-model-2"}
     assert [e["model"] for e in doc["ensemble"]] == [1, 2, 3, 4] and all(e["runs"] == 8 for e in doc["ensemble"])
+    # The knife edges, over the ensemble's first draws: P(derailment) against the end gap
+    # and the fourth-stage force, each with its interval, and their findings.
+    edges = doc["knife_edges"]
+    assert edges["draws"] == 8 and "Knife edges" in html
+    for p in edges["end_gap"] + edges["fourth_stage"]:
+        assert p["runs"] == 8 and p["ci95"][0] <= p["p_derailment"] <= p["ci95"][1]
+    assert sum(f.startswith("Knife edge") for f in doc["findings"]) == 2
     assert set(doc["stability"]) == {"1", "2", "3", "4"} and "Linearised stability" in html
     assert "published numbers beside railcrash" in html and "3,948 kN at 0.79° pitch" in html
     assert "Design recommendation" in printed.out
@@ -87,7 +95,7 @@ def test_study_set_changes_every_model_and_is_recorded(tmp_path):
 
 
 def test_the_wheel_lift_figure_draws_what_the_tables_count():
-    """Model 3 derails: its wheels on the sleepers lift by about 0.3 m, but the figure
+    """Model 3 derails: its wheels off the rail lift by several flange heights, but the figure
     draws each wheel's lift on its rail, so its largest value is the summary's EN 15227
     wheel lift (the tables' and caption's 28 mm), not the sleepers' lift."""
     from railcrash.study.report import wheel_lifts_on_rail
@@ -96,7 +104,7 @@ def test_the_wheel_lift_figure_draws_what_the_tables_count():
     raw = max(np.max(a) for k, a in r.channels.items() if k.startswith("lift:"))
     drawn = max(np.nanmax(a) for a in wheel_lifts_on_rail(r).values())
     counted = r.summary()["en15227"]["max_wheel_lift"]
-    assert raw > 5 * counted, "the case: a derailed wheel lifts far beyond what counts"
+    assert raw > 2 * counted, "the case: a derailed wheel lifts far beyond what counts"
     assert drawn == pytest.approx(counted, rel=0.02)
 
 

@@ -81,34 +81,26 @@ def test_model_1_buckles_below_the_design_load_and_lower_the_more_it_pitches():
 MODELS = [1, 2, 3, 4]
 
 
-@pytest.mark.parametrize("n", MODELS)
-def test_buckling_direction_follows_the_weak_side_not_the_seed_sign(n):
-    """The sign of a seeded imperfection does not decide how far the train buckles: with M2
-    set 1 mm to the left or 1 mm to the right, the same cars derail and every front-half car
-    that stays on the rails buckles as far (within the seed twice over plus 20 %). Which way: where the couplers push the ends past their
-    plastic onset (Models 2 and 3) the weak rear ends decide it, so a car that buckles
-    clearly (more than five times the seed) buckles the same way both times; where they
-    do not (Models 1 and 4: the weak half is weaker only past the onset) nothing but the
-    seed breaks the symmetry, and it goes the seed's way. (Whether a seed is there at all
-    can decide a marginal model: the ensemble's probability answers that.)"""
-    from railcrash.vehicle import Imperfection
+def test_over_imperfect_trains_the_higher_coupler_limit_buckles_m2_further():
+    """Paired draw by draw (the same imperfect trains under each coupler law): the coupler
+    that carries more before it gives way drives the buckling harder, so over the draws M2
+    buckles further under the three-stage law (Model 2, no buckling stage) than at 4994 kN
+    (Model 3), and further at 4994 kN than at 4000 kN (Model 4), in the median and in most
+    pairs, and derails at least as often. (One train can buck the order: the outcome is a
+    race between the mode and the bodies meeting. With M2 alone seeded and every other car
+    perfect the seed's sign can decide a model: ``evaluate_seeded``'s sensitivity case.)"""
+    from railcrash.study import imperfect_trains
 
-    seed = 1e-3
-    s = railcrash.presets.get(f"reference-model-{n}")
-    summaries = [
-        railcrash.run(s.replace(imperfections=[Imperfection(car="M2", lateral=sd)])).summary() for sd in (seed, -seed)
-    ]
-    # The same cars derail either way; how far a car buckles once its wheels are off the
-    # rails is the wheels' motion on the sleepers, not the mode's, and is not compared.
-    derailed = [{w.split("-")[0] for w in sm["derailed_wheelsets"]} for sm in summaries]
-    assert derailed[0] == derailed[1], derailed
-    for cars in zip(*(sm["cars"][:5] for sm in summaries)):
-        mags = [c["lateral_buckling"] for c in cars]
-        if cars[0]["name"] not in derailed[0]:
-            assert max(mags) - min(mags) <= 2 * seed + 0.2 * max(mags), (cars[0]["name"], mags)
-        if min(mags) > 5 * seed:
-            signs = [c["lateral_buckling_sign"] for c in cars]
-            assert (signs[0] == signs[1]) == (n in (2, 3)), (cars[0]["name"], mags, signs)
+    runs = {}
+    for n in (2, 3, 4):
+        trains = imperfect_trains(railcrash.presets.get(f"reference-model-{n}"), 6, seed=3)
+        runs[n] = [railcrash.run(t).summary() for t in trains]
+    m2 = {n: np.array([sm["cars"][1]["lateral_buckling"] for sm in runs[n]]) for n in runs}
+    derails = {n: sum(bool(sm["derailed_wheelsets"]) for sm in runs[n]) for n in runs}
+    for hi, lo in ((2, 3), (3, 4)):
+        assert np.median(m2[hi]) > np.median(m2[lo]), (hi, lo, m2)
+        assert np.sum(m2[hi] > m2[lo]) >= 5, (hi, lo, m2)
+        assert derails[hi] >= derails[lo], derails
 
 
 @pytest.mark.parametrize("n", MODELS)

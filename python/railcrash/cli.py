@@ -518,7 +518,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         ) from None
     from .study.calibration import calibrate
 
-    c = calibrate(maxiter=args.maxiter, popsize=args.popsize, progress=_progress("calibrate"))
+    c = calibrate(maxiter=args.maxiter, popsize=args.popsize, draws=args.draws, progress=_progress("calibrate"))
     print(c)
     if args.out:
         write_text_atomic(Path(args.out), json.dumps(c.as_dict(), indent=1, default=float))
@@ -655,10 +655,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         "repeatable",
     )
     st.set_defaults(func=cmd_study)
-    ca = sub.add_parser("calibrate", help="fit the joint spring and end gap to the study's Models 3 and 4 (scipy)")
+    ca = sub.add_parser(
+        "calibrate",
+        help="fit the joint spring, end gap and face friction to the study's Models 3 and 4 over imperfect trains (scipy)",
+    )
     ca.add_argument("--out", default=None, metavar="FILE", help="also write the calibration as JSON here")
     ca.add_argument("--maxiter", type=int, default=6, help="differential-evolution generations (default 6)")
-    ca.add_argument("--popsize", type=int, default=5, help="population per unknown (default 5)")
+    ca.add_argument("--popsize", type=int, default=4, help="population per unknown (default 4)")
+    ca.add_argument(
+        "--draws",
+        type=int,
+        default=16,
+        help="imperfect trains per model in each evaluation of the targets (default 16)",
+    )
     ca.set_defaults(func=cmd_calibrate)
     pr = sub.add_parser("presets", help="list the presets")
     pr.set_defaults(func=cmd_presets)

@@ -419,24 +419,28 @@ def buckling_coupler():
     return fit_buckling(4.994e6, STUDY_BUCKLING_POINTS, DRAWBAR_PLASTIC_MOMENT, DRAWBAR_SQUASH_LOAD)
 
 
-CALIBRATED = {"vehicle.yaw_hinge.spring[1][1]": 24360.0, "interfaces.end_gap": 0.7349}
-"""The two unknowns no component data gives, calibrated to the study's Models 3 and 4
-(train-level) by ``railcrash calibrate`` (``railcrash.calibrate.calibrate()``, differential
-evolution over the documented ranges, seeds of +1, −1 and 0 mm on M2): the coupler joints'
-yaw spring, 24.4 kN·m/rad (a nearly free joint; the fit's band 0–0.2 MN·m/rad), and the gap
-at which neighbouring car bodies meet, 0.735 m (band narrower than the 20 mm scan step).
-Residuals (mean log(obtained/target) over the seeds): Model 3 M2 lateral buckling −0.23
-(488–550 against 651 mm), M2 wheelset lateral −1.18 (98–125 against 362 mm); Model 4 M2
-lateral buckling +0.00 (7 mm unseeded, 131–142 mm seeded, against 51 mm), wheelset lateral
-−0.86 (0.3–9.5 against 10.4 mm); every yes/no target (Model 3 derails and buckles in a
-sawtooth, Model 4 does neither) holds for every seed. Models 1 and 2 were not used."""
+CALIBRATED = {"vehicle.yaw_hinge.spring[1][1]": 955600.0, "interfaces.end_gap": 0.7474, "vehicle.face_friction": 0.488}
+"""The three unknowns no component data gives, calibrated to the study's Models 3 and 4
+(train-level) by ``railcrash calibrate`` (``railcrash.calibrate.calibrate()``: differential
+evolution over the cited ranges, every target a statistic of 16 imperfect trains per model,
+docs/imperfections.md): the coupler joints' yaw spring, 0.956 MN·m/rad (an elastomer draft
+gear's conical stiffness is of order 0.1–1 MN·m/rad), the gap at which neighbouring car
+bodies meet, 0.747 m, and the friction of their faces, 0.488 (dry steel). Over the draws:
+Model 3 derails in all 16 and buckles in a sawtooth in all 16; Model 4 derails in none, but
+buckles in a sawtooth in 3 of 16 (the study: none; the verdict's 50 mm threshold sits on
+the study's own 50.74 mm for M2). M2's lateral buckling: Model 3 median 440 mm (5–95 %
+316–518 against the study's 651 mm), Model 4 67 mm (13–145 against 51 mm, inside);
+wheelsets: Model 3 88 mm (42–159 against 362 mm), Model 4 9.1 mm (6.6–10.4 against
+10.4 mm). The derailment targets hold for a joint spring of 0.956–1.09 MN·m/rad and an end
+gap of 0.747–0.761 m (the others at their values), and for any face friction in its range.
+Models 1 and 2 were not used."""
 
 
 def reference_model(n: int, calibrated: bool = True) -> Scenario:
     """The study's Model n in the multibody model: 1, a coupler that buckles by its own
     geometry (three-stage law capped by a calibrated drawbar hinge); 2, the three-stage
     law; 3, four-stage at 4994 kN; 4, four-stage at 4000 kN. ``calibrated``: with the
-    joint spring and end gap of ``CALIBRATED``; otherwise the estimates of
+    joint spring, end gap and face friction of ``CALIBRATED``; otherwise the estimates of
     ``railcrash.vehicle`` and ``END_GAP``."""
     from .sweep import with_values
 
@@ -473,19 +477,19 @@ PRESETS: dict[str, tuple[str, Callable[[], Scenario]]] = {
         b1,
     ),
     "reference-model-1": (
-        "study Model 1: a coupler whose buckling load falls as it turns (3D, calibrated joints and gap)",
+        "study Model 1: a coupler whose buckling load falls as it turns (3D, calibrated joints, gap and face friction)",
         lambda: reference_model(1),
     ),
     "reference-model-2": (
-        "study Model 2: three-stage coupler law (3D, calibrated joints and gap)",
+        "study Model 2: three-stage coupler law (3D, calibrated joints, gap and face friction)",
         lambda: reference_model(2),
     ),
     "reference-model-3": (
-        "study Model 3: four-stage law at the design buckling load 4994 kN (3D, calibrated joints and gap)",
+        "study Model 3: four-stage law at the design buckling load 4994 kN (3D, calibrated joints, gap and face friction)",
         lambda: reference_model(3),
     ),
     "reference-model-4": (
-        "study Model 4: four-stage law at the car body's plastic onset, 4000 kN (3D, calibrated joints and gap)",
+        "study Model 4: four-stage law at the car body's plastic onset, 4000 kN (3D, calibrated joints, gap and face friction)",
         lambda: reference_model(4),
     ),
     **{

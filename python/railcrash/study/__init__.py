@@ -2,10 +2,12 @@
 code that is about that study, apart from the library it runs on.
 
 - ``components``: its component tests and maps, run in the multibody model (the car-body
-  test, the joint map, the ensemble, the linearised stability).
+  test, the joint map, imperfect trains and their ensembles, the knife edges, the
+  linearised stability).
 - ``design``: its design rules as checks (a coupler's kink and buckling loads against the
   car-body ends it sits between).
-- ``calibration``: calibrate the unknowns on two of its models, predict the other two.
+- ``calibration``: calibrate the unknowns on two of its models over imperfect trains,
+  predict the other two.
 - ``report``: ``railcrash study reference``: everything run and reported.
 
 The components' names are importable from here (``railcrash.study.joint_map``).

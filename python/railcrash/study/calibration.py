@@ -3,17 +3,29 @@ tests: fit them to *some* published results, then predict the others without tou
 anything, and report both, labelled.
 
 The reference study publishes train-level results for Models 3 and 4 (``STUDY_TARGETS``,
-docs/REFERENCE_STUDY.md); its Models 1 and 2 are left to test the prediction. Two inputs
-decide the lateral outcome and are given nowhere (``UNKNOWNS``): the coupler joints' yaw
-spring and the free gap at which neighbouring car bodies meet. Everything component data
-fixes stays fixed: the weak rear end (the car-body test), the face half-width (geometry),
-the drawbar (the refined model's onset points).
+docs/REFERENCE_STUDY.md); its Models 1 and 2 are left to test the prediction. Three inputs
+decide the lateral outcome and are given nowhere (``UNKNOWNS``, each in a cited range): the
+coupler joints' yaw spring, the free gap at which neighbouring car bodies meet, and the
+friction between their faces once they do. Everything component data fixes stays fixed:
+the weak rear end (the car-body test), the face half-width (geometry), the drawbar (the
+refined model's onset points).
 
-The fit must hold whatever the seed: every target is evaluated for a +1 mm, a −1 mm and no
-lateral offset of the second car, and the objective averages over them. Targets that are
-lengths enter as squared log ratios (a factor e off costs 1); yes/no targets as the share of
-seeds that disagree, times ``MISMATCH_COST``. The optimiser is scipy's differential
-evolution with a fixed seed, so a fresh install reproduces the fit.
+A real train is imperfect everywhere, and the lateral outcome is a race between a growing
+mode and the moment the bodies meet, so every target is evaluated as a statistic of an
+ensemble of imperfect trains (``railcrash.study.imperfect_trains``: every car's wheelsets
+within their flangeway play, the weak side's strength), the same draws for every model and
+every trial of the unknowns. The objective, stated:
+
+- a yes/no target holds when its share of the draws is at least ``P_HOLDS`` (0.9: Model 3
+  derails) or at most ``1 − P_HOLDS`` (Model 4 does not); each share short of that costs
+  ``MISMATCH_COST`` per unit of probability (normalised so that all draws wrong costs it);
+- a length target costs the mean over the draws of its squared log ratio (each draw's own
+  residual: logs of opposite sign never cancel), plus ``BAND_COST`` × the squared log
+  distance of the published value from the ensemble's 5–95 % band (0 inside it).
+
+The optimiser is scipy's differential evolution with a fixed seed, so a fresh install
+reproduces the fit. The single-car seed the calibration once used (M2 alone offset by 0 or
+±1 mm, ``SEEDS``) stays as a sensitivity case (``evaluate_seeded``).
 
     railcrash calibrate [--out calibration.json]      # or railcrash.calibrate() in Python
 """
@@ -45,8 +57,11 @@ __all__ = [
     "STUDY_TARGETS",
     "PREDICTION_METRICS",
     "SEEDS",
+    "DRAWS",
+    "P_HOLDS",
     "calibrate",
     "evaluate",
+    "evaluate_seeded",
     "summary_metric",
 ]
 
@@ -93,6 +108,14 @@ UNKNOWNS = (
         "free gap before neighbouring car bodies meet: at least the coupler's stroke to its buckling load "
         "(0.475 + 0.084 m), at most a wide gangway's 1 m between end walls",
     ),
+    Unknown(
+        "vehicle.face_friction",
+        0.1,
+        0.6,
+        "-",
+        "Coulomb friction of the car bodies' steel end frames on each other once they meet: from greased or wet "
+        "steel on steel (about 0.1) to dry, clean steel (about 0.6) (docs/imperfections.md)",
+    ),
 )
 
 STUDY_TARGETS = (
@@ -130,14 +153,26 @@ PREDICTION_METRICS = tuple(
 """What the report predicts for Models 1 and 2 (the ``value`` only says the metric's kind:
 nothing is fitted to them, and their residuals mean nothing)."""
 
-SEEDS = (0.0, 1e-3, -1e-3)
-"""Lateral offsets of the second car at the start, m."""
+DRAWS = 16
+"""Imperfect trains per model in each evaluation of the targets."""
+
+DRAW_SEED = 0
+"""Seed of the imperfect trains: every evaluation uses the same draws."""
+
+P_HOLDS = 0.9
+"""A yes/no target holds when at least this share of the draws agree with it."""
 
 MISMATCH_COST = 4.0
-"""Cost of a yes/no target that every seed gets wrong (a factor e² ≈ 7 off on a length)."""
+"""Cost of a yes/no target that every draw gets wrong (a factor e² ≈ 7 off on a length)."""
+
+BAND_COST = 4.0
+"""Cost per squared log of a published length outside the ensemble's 5–95 % band."""
 
 FLOOR = 1e-3
 """Lengths below this (m) count as this in a log ratio: a millimetre is as good as nothing."""
+
+SEEDS = (0.0, 1e-3, -1e-3)
+"""The sensitivity case: lateral offsets of the second car alone at the start, m."""
 
 
 def summary_metric(summary: dict[str, Any], metric: str) -> Any:
@@ -161,67 +196,128 @@ def summary_metric(summary: dict[str, Any], metric: str) -> Any:
     return node
 
 
-def _variant(preset: str, values: dict[str, float], seed: float, end_time: float | None) -> Scenario:
+Key = tuple[tuple[str, float], ...]
+
+
+def _base(preset: str, values: Key, end_time: float | None) -> Scenario:
     from .. import presets
 
-    s = with_values(presets.get(preset), values)
-    s = s.replace(imperfections=[] if seed == 0 else [Imperfection(car=s.train.cars[1].name, lateral=seed)])
+    s = with_values(presets.get(preset), dict(values))
     return s if end_time is None else s.replace(end_time=end_time)
 
 
-@lru_cache(maxsize=4096)
-def _summary(preset: str, values: tuple[tuple[str, float], ...], seed: float, end_time: float | None) -> dict[str, Any]:
+def _summary_of(s: Scenario) -> dict[str, Any]:
     try:
-        return run(_variant(preset, dict(values), seed, end_time)).summary()
+        return run(s).summary()
     except RailcrashError as e:  # a refused or diverged run is a result too
         return {"error": f"{type(e).__name__}: {e}"}
+
+
+@lru_cache(maxsize=16384)
+def _drawn(preset: str, values: Key, draw: int, draws: int, end_time: float | None) -> dict[str, Any]:
+    from .components import imperfect_trains
+
+    return _summary_of(imperfect_trains(_base(preset, values, end_time), draws, DRAW_SEED)[draw])
+
+
+@lru_cache(maxsize=4096)
+def _seeded(preset: str, values: Key, seed: float, end_time: float | None) -> dict[str, Any]:
+    s = _base(preset, values, end_time)
+    return _summary_of(
+        s.replace(imperfections=[] if seed == 0 else [Imperfection(car=s.train.cars[1].name, lateral=seed)])
+    )
+
+
+def _key(values: dict[str, float]) -> Key:
+    return tuple(sorted((k, float(v)) for k, v in values.items()))
+
+
+def _in_parallel(jobs: list[Any], fn: Callable[[Any], dict[str, Any]]) -> dict[Any, dict[str, Any]]:
+    # Each run releases the GIL: one thread per core runs them side by side.
+    with ThreadPoolExecutor(max_workers=max(1, min(len(jobs), os.cpu_count() or 1))) as pool:
+        return dict(zip(jobs, pool.map(fn, jobs)))
+
+
+def _obtained(done: dict[Any, dict[str, Any]], jobs: list[Any], metric: str) -> list[Any]:
+    return [None if "error" in done[j] else summary_metric(done[j], metric) for j in jobs]
+
+
+def _row(t: Target, got: list[Any]) -> tuple[dict[str, Any], float]:
+    """A target's row over ``got`` (one value per draw, None: failed) and its cost."""
+    ok = [g for g in got if g is not None]
+    failed = len(got) - len(ok)
+    row: dict[str, Any] = {"preset": t.preset, "metric": t.metric, "target": t.value, "obtained": got}
+    if isinstance(t.value, bool):
+        share = sum(bool(g) for g in ok) / len(ok) if ok else math.nan
+        # Failed runs count as disagreeing.
+        agree = (sum(bool(g) == t.value for g in ok)) / len(got)
+        residual = max(0.0, P_HOLDS - agree)
+        cost = MISMATCH_COST * residual / P_HOLDS
+        row |= {
+            "share": share,
+            "residual": residual,
+            "holds": residual == 0.0,
+            "kind": f"share of draws short of {P_HOLDS:g} agreeing",
+        }
+    else:
+        logs = np.array([math.log(max(float(g), FLOOR) / t.value) for g in ok])
+        if len(logs):
+            lo, med, hi = (float(np.quantile([float(g) for g in ok], q)) for q in (0.05, 0.5, 0.95))
+            outside = max(0.0, math.log(max(lo, FLOOR) / t.value), math.log(t.value / max(hi, FLOOR)))
+            residual = float(np.sqrt(np.mean(logs**2)))
+            cost = float(np.mean(logs**2)) + BAND_COST * outside**2 + failed * MISMATCH_COST / len(got)
+        else:
+            lo = med = hi = outside = residual = cost = math.inf
+        row |= {
+            "band": (lo, med, hi),
+            "in_band": outside == 0.0,
+            "median_log": float(np.median(logs)) if len(logs) else math.inf,
+            "residual": residual,
+            "kind": "root mean square over the draws of log(obtained/target)",
+        }
+    row["source"] = t.source
+    return row, cost
 
 
 def evaluate(
     values: dict[str, float],
     targets: Sequence[Target] = STUDY_TARGETS,
+    draws: int = DRAWS,
+    end_time: float | None = None,
+) -> dict[str, Any]:
+    """Every target over ``draws`` imperfect trains with the unknowns at ``values``: each
+    draw's value, the share (yes/no) or the 5 %, median and 95 % of the draws (lengths),
+    the residuals and the objective (see the module). Runs go one per core."""
+    key = _key(values)
+    presets_ = sorted({t.preset for t in targets})
+    jobs = [(p, i) for p in presets_ for i in range(draws)]
+    done = _in_parallel(jobs, lambda j: _drawn(j[0], key, j[1], draws, end_time))
+    rows, cost = [], 0.0
+    for t in targets:
+        row, c = _row(t, _obtained(done, [(t.preset, i) for i in range(draws)], t.metric))
+        rows.append(row)
+        cost += c
+    failed = sum("error" in d for d in done.values())
+    return {"values": dict(values), "draws": draws, "targets": rows, "objective": cost, "failed_runs": failed}
+
+
+def evaluate_seeded(
+    values: dict[str, float],
+    targets: Sequence[Target] = STUDY_TARGETS,
     seeds: Sequence[float] = SEEDS,
     end_time: float | None = None,
 ) -> dict[str, Any]:
-    """Every target's value for every seed with the unknowns at ``values``, the residuals
-    and the objective. Runs go one per core (each releases the GIL)."""
-    key = tuple(sorted((k, float(v)) for k, v in values.items()))
-    jobs = sorted({(t.preset, s) for t in targets for s in seeds})
-    with ThreadPoolExecutor(max_workers=max(1, min(len(jobs), os.cpu_count() or 1))) as pool:
-        done = dict(zip(jobs, pool.map(lambda j: _summary(j[0], key, j[1], end_time), jobs)))
-    rows, cost, failed = [], 0.0, 0
+    """The sensitivity case: every target with only the second car offset, by each of
+    ``seeds`` (m), every other car perfect; rows as ``evaluate``'s (a seed for a draw)."""
+    key = _key(values)
+    jobs = [(t.preset, s) for t in targets for s in seeds]
+    done = _in_parallel(sorted(set(jobs)), lambda j: _seeded(j[0], key, j[1], end_time))
+    rows, cost = [], 0.0
     for t in targets:
-        got: list[Any] = []
-        for s in seeds:
-            sm = done[(t.preset, s)]
-            if "error" in sm:
-                failed += 1
-                got.append(None)
-            else:
-                got.append(summary_metric(sm, t.metric))
-        ok = [g for g in got if g is not None]
-        if isinstance(t.value, bool):
-            wrong = sum(bool(g) != t.value for g in ok) + (len(got) - len(ok))
-            residual = wrong / len(got)
-            cost += MISMATCH_COST * residual
-        else:
-            logs = [math.log(max(float(g), FLOOR) / t.value) for g in ok]
-            residual = float(np.mean(logs)) if logs else math.inf
-            cost += (
-                float(np.mean(np.square(logs))) + (len(got) - len(ok)) * MISMATCH_COST / len(got) if logs else math.inf
-            )
-        rows.append(
-            {
-                "preset": t.preset,
-                "metric": t.metric,
-                "target": t.value,
-                "obtained": got,
-                "residual": residual,
-                "kind": "share of seeds wrong" if isinstance(t.value, bool) else "mean log(obtained/target)",
-                "source": t.source,
-            }
-        )
-    return {"values": dict(values), "targets": rows, "objective": cost, "failed_runs": failed}
+        row, c = _row(t, _obtained(done, [(t.preset, s) for s in seeds], t.metric))
+        rows.append(row)
+        cost += c
+    return {"values": dict(values), "seeds": list(seeds), "targets": rows, "objective": cost}
 
 
 @dataclass
@@ -232,31 +328,48 @@ class Calibration:
     """The calibrated unknowns (SI)."""
     objective: float
     targets: list[dict[str, Any]]
-    """Per target: its value, what each seed obtained, the residual."""
+    """Per target: its value, what each draw obtained, its share or band, the residual."""
+    draws: int
+    """Imperfect trains per model in each evaluation."""
     sensitivity: list[list[float]]
-    """d(log metric)/d(unknown as a share of its range), per length target × unknown."""
+    """d(median log(metric/target))/d(unknown as a share of its range), per length target
+    × unknown."""
     singular_values: list[float]
     rank: int
     """Rank of the sensitivity matrix: how many unknowns the length targets identify."""
     bands: dict[str, tuple[float, float]]
-    """Per unknown, the range over which (the other held at its value) every yes/no target
-    still holds and the objective stays within 1 of the optimum."""
+    """Per unknown, the range over which (the others held at their values) every yes/no
+    target that holds at the fit still holds and the objective stays within 1 of the
+    optimum."""
     derailment_bands: dict[str, tuple[float, float]]
-    """… and the range over which the derailment targets alone hold for every seed (the
-    sawtooth verdict's 50 mm threshold sits on Model 4's 51 mm: it flips first)."""
+    """… and the range over which the derailment targets alone hold."""
     robust: dict[str, Any]
-    """The yes/no targets run on to 0.8 s: whether each still holds."""
+    """The yes/no targets run on to 0.8 s: which change their verdict."""
     evaluations: int
+    runs: int
+    """Runs the fit and its checks took (each evaluation is ``draws`` runs per model)."""
     wall_time: float
     unknowns: list[dict[str, Any]] = field(default_factory=list)
 
+    @property
+    def fits(self) -> bool:
+        """Every yes/no target holds at the fit."""
+        return not self.failing
+
+    @property
+    def failing(self) -> list[str]:
+        """The yes/no targets that do not hold at the fit."""
+        return [
+            f"{t['preset']} {t['metric']}" for t in self.targets if isinstance(t["target"], bool) and not t["holds"]
+        ]
+
     def as_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        return asdict(self) | {"fits": self.fits, "failing": self.failing}
 
     def __str__(self) -> str:
         lines = [
-            f"calibrated on the study's Models 3 and 4 ({self.evaluations} evaluations, {self.wall_time:.0f} s); "
-            f"objective {self.objective:.3f}"
+            f"calibrated on the study's Models 3 and 4 over {self.draws} imperfect trains each "
+            f"({self.evaluations} evaluations, {self.runs} runs, {self.wall_time:.0f} s); objective {self.objective:.3f}"
         ]
         for u in self.unknowns:
             lo, hi = self.bands[u["path"]]
@@ -271,36 +384,57 @@ class Calibration:
             + ", ".join(f"{s:.3g}" for s in self.singular_values)
             + ")"
         )
-        for t in self.targets:
-            got = ", ".join(
-                "failed" if g is None else (str(g) if isinstance(g, bool) else f"{g * 1e3:.1f} mm")
-                for g in t["obtained"]
-            )
-            want = str(t["target"]) if isinstance(t["target"], bool) else f"{t['target'] * 1e3:.2f} mm"
+        lines.extend("  " + describe(t) for t in self.targets)
+        if not self.fits:
             lines.append(
-                f"  {t['preset']} {t['metric']}: target {want}, obtained {got} (seeds {', '.join(f'{s * 1e3:+g}' for s in SEEDS)} mm); "
-                f"residual {t['residual']:+.3f} ({t['kind']})"
+                "  not every yes/no target holds at the best the fit found within the ranges: "
+                + "; ".join(self.failing)
+                + " (docs/imperfections.md says why)"
             )
         lines.append(
-            f"  on to 0.8 s: {'every yes/no target holds' if self.robust['holds'] else 'changes: ' + '; '.join(self.robust['changed'])}"
+            "  on to 0.8 s: "
+            + (
+                "every verdict as at the end time"
+                if self.robust["holds"]
+                else "changes: " + "; ".join(self.robust["changed"])
+            )
         )
         return "\n".join(lines)
+
+
+def describe(t: dict[str, Any]) -> str:
+    """One target's row in words: its share of the draws or its band, against the study."""
+    if isinstance(t["target"], bool):
+        want = f"at least {P_HOLDS:g}" if t["target"] else f"at most {1 - P_HOLDS:g}"
+        return (
+            f"{t['preset']} {t['metric']}: share true {t['share']:.2f} of {len(t['obtained'])} (the study: "
+            f"{'yes' if t['target'] else 'no'}, so {want}): {'holds' if t['holds'] else 'does not hold'}"
+        )
+    lo, med, hi = t["band"]
+    return (
+        f"{t['preset']} {t['metric']}: median {med * 1e3:.1f} mm, 5–95 % {lo * 1e3:.1f}–{hi * 1e3:.1f} mm against "
+        f"{t['target'] * 1e3:.2f} mm ({'inside' if t['in_band'] else 'outside'} the band; rms log residual "
+        f"{t['residual']:.2f})"
+    )
 
 
 def calibrate(
     unknowns: Sequence[Unknown] = UNKNOWNS,
     targets: Sequence[Target] = STUDY_TARGETS,
     maxiter: int = 6,
-    popsize: int = 5,
+    popsize: int = 4,
     seed: int = 0,
-    band_scan: tuple[int, int] = (11, 21),
+    band_scan: tuple[int, int] = (7, 7),
+    draws: int = DRAWS,
     progress: Callable[[str], None] | None = None,
 ) -> Calibration:
-    """Fit ``unknowns`` to ``targets`` by differential evolution (scipy) over the unknowns'
-    ranges, then measure how well the targets identify them (sensitivity and its rank, the
-    band of each: a scan of ``band_scan[0]`` points over the range and ``band_scan[1]``
-    within a tenth of it around the fit) and whether the outcome holds to 0.8 s.
-    ``progress`` is told of each generation and stage (the CLI prints them)."""
+    """Fit ``unknowns`` to ``targets`` over ``draws`` imperfect trains per model by
+    differential evolution (scipy) over the unknowns' ranges, then measure how well the
+    targets identify them (sensitivity and its rank, the band of each: a scan of
+    ``band_scan[0]`` points over its range and ``band_scan[1]`` within a tenth of it around
+    the fit) and whether the outcome holds to 0.8 s. ``progress`` is told of each
+    generation and stage (the CLI prints them). Every evaluation is ``draws`` runs per
+    model (about 0.1 s each on one core): the default fit is some 150 evaluations."""
     from scipy.optimize import differential_evolution
 
     t0 = time.perf_counter()
@@ -308,15 +442,16 @@ def calibrate(
     lows = np.array([u.low for u in unknowns])
     spans = np.array([u.high - u.low for u in unknowns])
     evaluations = 0
+    models = len({t.preset for t in targets})
 
     def values_at(x: np.ndarray) -> dict[str, float]:
         # Rounded so that the fit is the same on every machine and the cache hits.
         return {u.path: float(f"{lo + xi * sp:.4g}") for u, lo, xi, sp in zip(unknowns, lows, x, spans)}
 
-    def objective(x: np.ndarray) -> float:
+    def at(x: np.ndarray, **kw: Any) -> dict[str, Any]:
         nonlocal evaluations
         evaluations += 1
-        return evaluate(values_at(np.clip(x, 0.0, 1.0)), targets)["objective"]
+        return evaluate(values_at(np.clip(x, 0.0, 1.0)), targets, draws, **kw)
 
     generations = 0
 
@@ -325,11 +460,11 @@ def calibrate(
         generations += 1
         say(
             f"fit: generation {generations} of {maxiter}, best objective {intermediate_result.fun:.4g}, "
-            f"{evaluations} runs ({time.perf_counter() - t0:.0f} s)"
+            f"{evaluations} evaluations ({time.perf_counter() - t0:.0f} s)"
         )
 
     res = differential_evolution(
-        objective,
+        lambda x: at(x)["objective"],
         [(0.0, 1.0)] * len(unknowns),
         seed=seed,
         maxiter=maxiter,
@@ -341,9 +476,9 @@ def calibrate(
         callback=on_generation,
     )
     x = np.clip(res.x, 0.0, 1.0)
-    best = evaluate(values_at(x), targets)
+    best = at(x)
 
-    # Sensitivity of the length targets (mean log over the seeds) to each unknown.
+    # Sensitivity of the length targets (the draws' median log ratio) to each unknown.
     say(f"sensitivity of the targets to each unknown ({time.perf_counter() - t0:.0f} s)")
     lengths = [i for i, t in enumerate(targets) if not isinstance(t.value, bool)]
     h = 0.05
@@ -351,13 +486,13 @@ def calibrate(
     for j in range(len(unknowns)):
         up, dn = x.copy(), x.copy()
         up[j], dn[j] = min(x[j] + h, 1.0), max(x[j] - h, 0.0)
-        a, b = evaluate(values_at(up), targets), evaluate(values_at(dn), targets)
+        a, b = at(up), at(dn)
         for r, i in enumerate(lengths):
-            sens[r, j] = (a["targets"][i]["residual"] - b["targets"][i]["residual"]) / (up[j] - dn[j])
+            sens[r, j] = (a["targets"][i]["median_log"] - b["targets"][i]["median_log"]) / (up[j] - dn[j])
     sv = np.linalg.svd(sens, compute_uv=False)
     rank = int(np.sum(sv > 1e-2 * max(sv.max(), 1e-300)))
 
-    # The band of each unknown: a scan of its range with the other at its value.
+    # The band of each unknown: a scan of its range with the others at their values.
     bands, derailment_bands = {}, {}
     for j, u in enumerate(unknowns):
         say(f"band of {u.path}: a scan of its range ({time.perf_counter() - t0:.0f} s)")
@@ -368,11 +503,11 @@ def calibrate(
         ):
             xs = x.copy()
             xs[j] = xi
-            ev = evaluate(values_at(xs), targets)
-            pairs = [(t, tt) for t, tt in zip(ev["targets"], targets) if isinstance(tt.value, bool)]
-            if all(t["residual"] == 0 for t, tt in pairs) and ev["objective"] <= best["objective"] + 1.0:
+            ev = at(xs)
+            yes_no = [t for t, b in zip(ev["targets"], best["targets"]) if isinstance(t["target"], bool) and b["holds"]]
+            if all(t["holds"] for t in yes_no) and ev["objective"] <= best["objective"] + 1.0:
                 inside.append(lows[j] + xi * spans[j])
-            if all(t["residual"] == 0 for t, tt in pairs if tt.metric.endswith("derailed")):
+            if all(t["holds"] for t in yes_no if t["metric"].endswith("derailed")):
                 derails.append(lows[j] + xi * spans[j])
         v = best["values"][u.path]
         bands[u.path] = (min(inside + [v]), max(inside + [v]))
@@ -381,12 +516,19 @@ def calibrate(
     # Robust: the yes/no targets, run on to 0.8 s.
     say(f"the yes/no targets run on to 0.8 s ({time.perf_counter() - t0:.0f} s)")
     yes_no = [t for t in targets if isinstance(t.value, bool)]
-    late = evaluate(best["values"], yes_no, end_time=0.8)
-    changed = [f"{t['preset']} {t['metric']}" for t in late["targets"] if t["residual"] != 0]
+    late = evaluate(best["values"], yes_no, draws, end_time=0.8)
+    evaluations += 1
+    then = {(t["preset"], t["metric"]): t["holds"] for t in best["targets"] if isinstance(t["target"], bool)}
+    changed = [
+        f"{t['preset']} {t['metric']} ({'holds' if t['holds'] else 'no longer holds'})"
+        for t in late["targets"]
+        if t["holds"] != then[(t["preset"], t["metric"])]
+    ]
     return Calibration(
         values=best["values"],
         objective=best["objective"],
         targets=best["targets"],
+        draws=draws,
         sensitivity=sens.tolist(),
         singular_values=sv.tolist(),
         rank=rank,
@@ -394,6 +536,7 @@ def calibrate(
         derailment_bands=derailment_bands,
         robust={"holds": not changed, "changed": changed},
         evaluations=evaluations,
+        runs=evaluations * draws * models,
         wall_time=time.perf_counter() - t0,
         unknowns=[asdict(u) for u in unknowns],
     )

@@ -39,6 +39,10 @@ __all__ = [
     "MapPoint",
     "Uncertainty",
     "InterfaceMargin",
+    "imperfect_trains",
+    "EdgePoint",
+    "KnifeEdges",
+    "knife_edges",
     "Stability",
     "car_body_test",
     "ensemble",
@@ -357,27 +361,81 @@ def joint_map(
 
 @dataclass(frozen=True)
 class Uncertainty:
-    """The documented uncertainty an ensemble samples (SI)."""
+    """The imperfections every real train has, each from a tolerance (docs/imperfections.md;
+    SI), that an ensemble samples.
 
-    lateral_offset: float = 1e-3
-    """Standard deviation of each car's initial lateral offset, m (a 1 mm placement and
-    track-alignment imperfection)."""
-    yaw: float = 1e-4
-    """Standard deviation of each car's initial yaw, rad (0.1 mrad: 0.9 mm at a bogie)."""
+    Each car stands on straight track with each wheelset anywhere within its flangeway
+    play: the play between the wheelset's flanges and the rails' gauge faces (gauge minus
+    back-to-back minus two flange thicknesses, 10 mm in all for new S1002 wheels on
+    1435 mm track, more for worn flanges or a gauge at its tolerance) lets a wheelset sit
+    anywhere across it, and on straight track it does. The car's two outer wheelsets are
+    drawn uniformly over ± ``wheelset_play`` each, independently, so the car is offset by
+    their mean and yawed by their difference over their spacing (the inner wheelsets lie
+    between). The car-body test gives the weak rear half's strength to about 2 %.
+
+    Not sampled, for want of a tolerance to cite: the car body's set on its secondary
+    suspension, the couplers' mounting, and the track's own alignment (railcrash's rails
+    are straight; real straight track wanders by a few millimetres over 3–25 m, which would
+    add to the play)."""
+
+    wheelset_play: float | None = None
+    """Half the lateral play of each wheelset, m (None: the scenario's
+    ``vehicle.wheel_rail.flange_clearance``)."""
     weak_side: float = 0.02
     """Standard deviation of the weak rear half's strength factor, relative (the car-body
     test fixes it to about 2 %: its two ends' loads are given to four digits, their
     structure's scatter is not)."""
-    joint_stiffness: tuple[float, float] = (0.0, 2.2e5)
-    """Range of the yaw-joint spring, N·m/rad, sampled uniformly: the calibration's band."""
-    end_gap: tuple[float, float] = (0.70, 0.745)
-    """Range of the end gap, m, sampled uniformly: the calibration's band for the derailment
-    targets."""
+    joint_stiffness: tuple[float, float] | None = None
+    """Range of the yaw-joint spring, N·m/rad, sampled uniformly (None: the scenario's, as
+    calibrated)."""
+    end_gap: tuple[float, float] | None = None
+    """Range of the end gap, m, sampled uniformly (None: the scenario's, as calibrated)."""
 
 
-INPUTS = ("joint_stiffness", "end_gap", "weak_side", "m2_offset", "m2_yaw")
+def imperfect_trains(
+    scenario: Scenario, n: int, seed: int = 0, uncertainty: Uncertainty = Uncertainty()
+) -> list[Scenario]:
+    """``n`` draws of ``scenario`` with every car imperfect as ``uncertainty`` says (see
+    ``Uncertainty``); the same ``seed`` draws the same imperfections for any scenario with
+    as many cars, so that two models' ensembles are paired draw by draw."""
+    from ..vehicle import Imperfection
+
+    rng = np.random.default_rng(seed)
+    v = scenario.vehicle
+    play = v.wheel_rail.flange_clearance if uncertainty.wheelset_play is None else uncertainty.wheelset_play
+    out = []
+    for _ in range(n):
+        # Drawn in a fixed order whatever is sampled, so that a draw's imperfections do
+        # not depend on which ranges are given.
+        outer = rng.uniform(-play, play, (len(scenario.train.cars), 2))
+        strength = rng.normal(1.0, uncertainty.weak_side)
+        k = rng.uniform(*(uncertainty.joint_stiffness or (0.0, 1.0)))
+        gap = rng.uniform(*(uncertainty.end_gap or (0.0, 1.0)))
+        s = scenario
+        if uncertainty.joint_stiffness is not None:
+            s = with_joint_stiffness(s, k)
+        if uncertainty.end_gap is not None:
+            s = with_end_gap(s, gap)
+        imps = []
+        for car, (front, rear) in zip(s.train.cars, outer):
+            own = car.vehicle or {}  # the car's own vehicle data, merged over the scenario's
+            span = float(own.get("bogie_spacing", v.bogie_spacing)) + float(own.get("wheelbase", v.wheelbase))
+            imps.append(
+                Imperfection(car=car.name, lateral=float(0.5 * (front + rear)), yaw=float((front - rear) / span))
+            )
+        weakened = [
+            c.replace(rear_sides=c.rear_sides.replace(right=c.rear_sides.right * strength))
+            if c.rear_sides.right < c.rear_sides.left
+            else c
+            for c in s.train.cars
+        ]
+        out.append(s.replace(train=s.train.replace(cars=weakened), imperfections=imps))
+    return out
+
+
+INPUTS = ("m2_offset", "m2_yaw", "weak_side", "joint_stiffness", "end_gap")
 """The sampled inputs an ensemble reports the influence of (M2's own offset and yaw stand
-for the cars' imperfections)."""
+for the cars' imperfections; the joint spring and end gap when their ranges are sampled)."""
 
 
 @dataclass(frozen=True)
@@ -434,11 +492,12 @@ def ensemble(
     values: dict[str, float] | None = None,
 ) -> list[EnsembleResult]:
     """Each model (presets ``reference-model-m``, ``values`` set as in
-    ``railcrash.sweep.with_values``) over ``n`` samples of ``uncertainty``: every car's
-    initial offset and yaw, the weak side's strength, the joint spring and the end gap. The
-    outcome is a race between a growing mode and the moment the bodies meet, so one run is
-    no answer: this gives P(derailment) with its interval, M2's buckling band and which
-    input matters most. The same ``seed`` draws the same samples for every model."""
+    ``railcrash.sweep.with_values``) over ``n`` draws of imperfect trains
+    (``uncertainty``: every car's wheelsets within their flangeway play, the weak side's
+    strength; optionally the joint spring and end gap over ranges). The outcome is a race
+    between a growing mode and the moment the bodies meet, so one run is no answer: this
+    gives P(derailment) with its interval, M2's buckling band and which input matters most.
+    The same ``seed`` draws the same imperfections for every model."""
     from .. import presets
     from ..sweep import with_values
 
@@ -450,67 +509,48 @@ def ensemble_of(
     scenarios: dict[int, Scenario], n: int = 100, seed: int = 0, uncertainty: Uncertainty = Uncertainty()
 ) -> list[EnsembleResult]:
     """``ensemble`` for any multibody scenarios (keyed by a number that labels them), all
-    over the same ``n`` samples; the second car's lateral buckling is the one reported."""
-    from ..vehicle import Imperfection
-
-    rng = np.random.default_rng(seed)
-    names = [c.name for c in next(iter(scenarios.values())).train.cars]
-    samples: list[dict[str, Any]] = []
-    for _ in range(n):
-        samples.append(
-            {
-                "joint_stiffness": rng.uniform(*uncertainty.joint_stiffness),
-                "end_gap": rng.uniform(*uncertainty.end_gap),
-                "weak_side": rng.normal(1.0, uncertainty.weak_side),
-                "offsets": rng.normal(0.0, uncertainty.lateral_offset, len(names)),
-                "yaws": rng.normal(0.0, uncertainty.yaw, len(names)),
-            }
-        )
-    models = tuple(scenarios)
+    over the same ``n`` draws of imperfect trains (``imperfect_trains``); the second car's
+    lateral buckling is the one reported."""
+    draws = {m: imperfect_trains(s, n, seed, uncertainty) for m, s in scenarios.items()}
+    second = next(iter(scenarios.values())).train.cars[1].name
 
     def one(task: tuple[int, int]) -> dict[str, Any]:
         m, i = task
-        smp = samples[i]
-        s = scenarios[m]
-        s = with_end_gap(with_joint_stiffness(s, smp["joint_stiffness"]), smp["end_gap"])
-        cars = [
-            c.replace(rear_sides=c.rear_sides.replace(right=c.rear_sides.right * smp["weak_side"]))
-            if c.rear_sides.right < c.rear_sides.left
-            else c
-            for c in s.train.cars
-        ]
-        imps = [
-            Imperfection(car=nm, lateral=float(dy), yaw=float(dp))
-            for nm, dy, dp in zip(names, smp["offsets"], smp["yaws"])
-        ]
-        s = s.replace(train=s.train.replace(cars=cars), imperfections=imps)
+        s = draws[m][i]
         try:
             sm = run(s).summary()
         except RailcrashError as e:  # a refused or diverged run is counted, not lost
             return {"error": f"{type(e).__name__}: {e}"}
-        m2 = next(c for c in sm["cars"] if c["name"] == names[1])
+        m2 = next(c for c in sm["cars"] if c["name"] == second)
+        imp = next(x for x in s.imperfections if x.car == second)
+        weak = [c.rear_sides.right / c.rear_sides.left for c in s.train.cars if c.rear_sides.right < c.rear_sides.left]
         return {
             "derailed": bool(sm["derailed_wheelsets"]),
             "m2": m2["lateral_buckling"],
             "sawtooth": bool(sm["sawtooth"]["detected"]),
+            "inputs": {
+                "m2_offset": imp.lateral,
+                "m2_yaw": imp.yaw,
+                "weak_side": weak[0] if weak else 1.0,
+                "joint_stiffness": _joint_spring(s),
+                "end_gap": s.train.interfaces[0].end_gap if s.train.interfaces else math.nan,
+            },
         }
 
-    tasks = [(m, i) for m in models for i in range(n)]
+    tasks = [(m, i) for m in scenarios for i in range(n)]
     with ThreadPoolExecutor(max_workers=max(1, min(len(tasks), os.cpu_count() or 1))) as pool:
         out = dict(zip(tasks, pool.map(one, tasks)))
     results = []
-    for m in models:
-        rows = [(i, out[(m, i)]) for i in range(n)]
-        ok = [(i, r) for i, r in rows if "error" not in r]
-        k = sum(r["derailed"] for _, r in ok)
-        m2 = np.array([r["m2"] for _, r in ok]) if ok else np.zeros(0)
-        inputs = {
-            "joint_stiffness": [samples[i]["joint_stiffness"] for i, _ in ok],
-            "end_gap": [samples[i]["end_gap"] for i, _ in ok],
-            "weak_side": [samples[i]["weak_side"] for i, _ in ok],
-            "m2_offset": [samples[i]["offsets"][1] for i, _ in ok],
-            "m2_yaw": [samples[i]["yaws"][1] for i, _ in ok],
-        }
+    for m in scenarios:
+        rows = [out[(m, i)] for i in range(n)]
+        ok = [r for r in rows if "error" not in r]
+        k = sum(r["derailed"] for r in ok)
+        m2 = np.array([r["m2"] for r in ok]) if ok else np.zeros(0)
+        influence = {}
+        for name in INPUTS:
+            values = np.array([r["inputs"][name] for r in ok], dtype=float)
+            if len(ok) > 1 and np.ptp(values) > 0:
+                influence[name] = _spearman(values, m2)
         results.append(
             EnsembleResult(
                 model=m,
@@ -523,12 +563,18 @@ def ensemble_of(
                 m2_buckling_band=(float(np.quantile(m2, 0.05)), float(np.quantile(m2, 0.95)))
                 if ok
                 else (math.nan, math.nan),
-                p_sawtooth=sum(r["sawtooth"] for _, r in ok) / len(ok) if ok else math.nan,
-                influence={name: _spearman(np.array(v), m2) for name, v in inputs.items()} if ok else {},
-                errors=[r["error"] for _, r in rows if "error" in r],
+                p_sawtooth=sum(r["sawtooth"] for r in ok) / len(ok) if ok else math.nan,
+                influence=influence,
+                errors=[r["error"] for r in rows if "error" in r],
             )
         )
     return results
+
+
+def _joint_spring(s: Scenario) -> float:
+    """The yaw joints' linear spring, N·m/rad (the moment at 1 rad of the vehicle's joint)."""
+    last = s.vehicle.yaw_hinge.spring[-1]
+    return float(last[1] / last[0]) if last[0] else math.nan
 
 
 @dataclass(frozen=True)
@@ -605,4 +651,106 @@ def stability(scenario: Scenario, time: float) -> Stability:
         sawtooth_rate=float(rates[sideways].max()) if sideways.any() else 0.0,
         vertical_rate=float(rates[upright].max()) if upright.any() else 0.0,
         interfaces=out,
+    )
+
+
+@dataclass(frozen=True)
+class EdgePoint:
+    """One point of a knife edge: a model's P(derailment) over imperfect trains at one
+    value of the input scanned."""
+
+    model: int
+    value: float
+    """The scanned input's value (SI)."""
+    runs: int
+    failed: int
+    p_derailment: float
+    ci95: tuple[float, float]
+    """Wilson 95 % interval."""
+
+
+@dataclass(frozen=True)
+class KnifeEdges:
+    """Where the study's verdicts sit on edges: P(derailment) against the end gap (the
+    bodies meeting before or after the buckling mode has grown), and against Model 4's
+    fourth-stage force around the car body's plastic onset (the study's design rule keeps
+    the buckling load below the onset; Model 4 sits at it)."""
+
+    draws: int
+    end_gap: list[EdgePoint]
+    """Models 3 and 4 at each end gap, m."""
+    gap_window: tuple[float, float] | None
+    """The scanned end gaps over which Model 3 derails in at least 0.9 of the draws and
+    Model 4 in at most 0.1 (None: none), m."""
+    fourth_stage: list[EdgePoint]
+    """Model 4 at each fourth-stage (buckling) force, N."""
+    plastic_onset: float
+    """The weakest car-body end's plastic onset, N."""
+    safe_force: float | None
+    """The largest scanned fourth-stage force at and below which Model 4 derails in at most
+    0.1 of the draws at every scanned force, N (None: not even the lowest)."""
+
+    @property
+    def margin(self) -> float | None:
+        """How far below the plastic onset the fourth stage must sit, as a share of it."""
+        return None if self.safe_force is None else 1.0 - self.safe_force / self.plastic_onset
+
+    def as_dict(self) -> dict[str, Any]:
+        from dataclasses import asdict
+
+        return asdict(self) | {"margin": self.margin}
+
+
+END_GAP_SCAN = (0.70, 0.72, 0.73, 0.74, 0.75, 0.76, 0.77, 0.78, 0.80)
+"""End gaps of the knife-edge scan, m: around the calibrated 0.747 m."""
+FOURTH_STAGE_SCAN = (3.4e6, 3.6e6, 3.8e6, 3.9e6, 4.0e6, 4.1e6, 4.2e6)
+"""Fourth-stage forces of the scan, N: around the car body's 4 MN plastic onset."""
+
+
+def knife_edges(
+    draws: int = 24,
+    values: dict[str, float] | None = None,
+    end_gaps: tuple[float, ...] = END_GAP_SCAN,
+    forces: tuple[float, ...] = FOURTH_STAGE_SCAN,
+    seed: int = 0,
+    uncertainty: Uncertainty = Uncertainty(),
+) -> KnifeEdges:
+    """P(derailment) of Models 3 and 4 against the end gap and of Model 4 against its
+    fourth-stage force, each over the same ``draws`` imperfect trains (presets
+    ``reference-model-n`` with ``values`` set as in ``railcrash.sweep.with_values``)."""
+    from .. import presets
+    from ..sweep import with_values
+    from .design import check_coupler_matching
+
+    base = {m: with_values(presets.get(f"reference-model-{m}"), values or {}) for m in (3, 4)}
+    cases: dict[tuple[str, int, float], Scenario] = {}
+    for gap in end_gaps:
+        for m in (3, 4):
+            cases[("gap", m, gap)] = with_end_gap(base[m], gap)
+    for f in forces:
+        cases[("force", 4, f)] = with_values(base[4], {"interfaces.coupler.law.buckling_force": f})
+    results = ensemble_of(dict(enumerate(cases.values())), n=draws, seed=seed, uncertainty=uncertainty)
+    points = {
+        key: EdgePoint(m, value, e.runs, e.failed, e.p_derailment, e.ci95)
+        for (key, (_, m, value)), e in zip(enumerate(cases), results)
+    }
+    at = dict(zip(cases, points.values()))
+    gap_points = [at[("gap", m, g)] for g in end_gaps for m in (3, 4)]
+    window = [g for g in end_gaps if at[("gap", 3, g)].p_derailment >= 0.9 and at[("gap", 4, g)].p_derailment <= 0.1]
+    force_points = [at[("force", 4, f)] for f in forces]
+    safe = None
+    for p in sorted(force_points, key=lambda p: p.value):
+        if not p.p_derailment <= 0.1:
+            break
+        safe = p.value
+    onsets = [
+        e.plastic_onset for c in check_coupler_matching(base[4]).couplers for e in c.ends if e.plastic_onset is not None
+    ]
+    return KnifeEdges(
+        draws=draws,
+        end_gap=gap_points,
+        gap_window=(min(window), max(window)) if window else None,
+        fourth_stage=force_points,
+        plastic_onset=float(min(onsets)) if onsets else math.nan,
+        safe_force=safe,
     )

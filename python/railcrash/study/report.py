@@ -26,8 +26,8 @@ from .. import presets
 from .._io import make_dir, write_bytes_atomic, write_text_atomic
 from ..run import run
 from ..sweep import with_values
-from .calibration import PREDICTION_METRICS, SEEDS, evaluate
-from .components import MapPoint, car_body_test, ensemble, joint_map, stability
+from .calibration import P_HOLDS, PREDICTION_METRICS, evaluate
+from .components import KnifeEdges, MapPoint, car_body_test, ensemble, joint_map, knife_edges, stability
 from .design import check_coupler_matching
 
 __all__ = ["reference_study"]
@@ -284,12 +284,127 @@ FIGURE_CAPTIONS = {
     "energy.png": "Kinetic, stored and dissipated energy of the whole train against time, one panel per model.",
     "car_body_test.png": "The quasi-static car-body test of an intermediate car: load on the mounting base against "
     "the end's crush, each end, and which way it deflects.",
+    "knife_edges.png": "P(derailment) with its 95 % interval over imperfect trains: against the end gap (Models 3 "
+    "and 4; dotted, the calibrated gap) and against Model 4's fourth-stage force (dashed, the car body's plastic "
+    "onset). Shaded: the calibration's bounds, at most 0.1 and at least 0.9.",
 }
 """What each figure of the report shows (its caption)."""
+
+KNIFE_EDGE_DRAWS = 24
+"""Imperfect trains per point of the knife edges (fewer when the ensemble has fewer)."""
 
 STABILITY_TIME = 0.35
 """When the report linearises each model, s: the couplers have reached their buckling loads
 and M2's car bodies have not met (the interval the sawtooth grows in)."""
+
+
+def _knife_edge_png(edges: KnifeEdges) -> bytes:
+    """P(derailment) with its 95 % interval against the end gap (Models 3 and 4) and
+    against Model 4's fourth-stage force."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4))
+
+    def draw(ax: Any, points: list[Any], scale: float, label: str) -> None:
+        x = np.array([p.value * scale for p in points])
+        p = np.array([p.p_derailment for p in points])
+        lo = np.array([p.ci95[0] for p in points])
+        hi = np.array([p.ci95[1] for p in points])
+        ax.errorbar(x, p, yerr=[p - lo, hi - p], marker="o", capsize=3, label=label)
+
+    for m in (3, 4):
+        draw(a, [p for p in edges.end_gap if p.model == m], 1e3, f"Model {m}")
+    a.axvline(presets.CALIBRATED["interfaces.end_gap"] * 1e3, color="0.5", ls=":", label="calibrated")
+    a.set_xlabel("end gap, mm")
+    a.set_title("P(derailment) against the end gap")
+    draw(b, edges.fourth_stage, 1e-3, "Model 4")
+    b.axvline(edges.plastic_onset / 1e3, color="r", ls="--", label="car body's plastic onset")
+    b.set_xlabel("fourth-stage force, kN")
+    b.set_title("P(derailment) against the fourth-stage force")
+    for ax in (a, b):
+        ax.axhspan(0.0, 0.1, color="g", alpha=0.08)
+        ax.axhspan(0.9, 1.0, color="r", alpha=0.08)
+        ax.set_ylim(-0.03, 1.03)
+        ax.set_ylabel(f"P(derailment), {edges.draws} imperfect trains")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _figure_png(fig)
+
+
+def _knife_edge_findings(edges: KnifeEdges) -> list[str]:
+    gap = presets.CALIBRATED["interfaces.end_gap"]
+    m4 = sorted((p for p in edges.end_gap if p.model == 4), key=lambda p: p.value)
+    first = next((p for p in m4 if p.p_derailment > 0.1), None)
+    window = (
+        "no scanned end gap keeps Model 4 on the rails while Model 3 derails"
+        if edges.gap_window is None
+        else f"Model 3 derails (P ≥ 0.9) and Model 4 does not (P ≤ 0.1) for end gaps of "
+        f"{edges.gap_window[0] * 1e3:.0f}–{edges.gap_window[1] * 1e3:.0f} mm"
+    )
+    edge = (
+        ""
+        if first is None
+        else f"; at {first.value * 1e3:.0f} mm Model 4 derails in {first.p_derailment:.2f} of the draws, "
+        f"{(first.value - gap) * 1e3:+.0f} mm from the calibrated {gap * 1e3:.0f} mm"
+    )
+    out = [f"Knife edge, end gap ({edges.draws} imperfect trains per point): {window}{edge}."]
+    over = sorted(edges.fourth_stage, key=lambda p: p.value)
+    onset = edges.plastic_onset
+    at = min(over, key=lambda p: abs(p.value - onset))
+    above = next((p for p in over if p.value > onset), None)
+    if edges.safe_force is None:
+        rule = "Model 4 derails in more than 0.1 of the draws at every scanned fourth-stage force"
+        verdict = "below the scan's lowest force"
+    elif edges.safe_force >= onset:
+        rule = f"Model 4 stays on the rails (P ≤ 0.1) with its fourth stage up to the car body's plastic onset of {onset / 1e3:,.0f} kN"
+        verdict = "at most at the onset, not above it"
+    else:
+        below = 1.0 - edges.safe_force / onset
+        rule = (
+            f"Model 4 stays on the rails (P ≤ 0.1) with its fourth stage up to {edges.safe_force / 1e3:,.0f} kN, "
+            f"{below * 100:.1f} % below the car body's plastic onset of {onset / 1e3:,.0f} kN"
+        )
+        verdict = f"at least {below * 100:.1f} % below it"
+    out.append(
+        f"Knife edge, fourth-stage force: {rule}; at the onset P = {at.p_derailment:.2f}"
+        + (
+            ""
+            if above is None
+            else f", at {above.value / 1e3:,.0f} kN ({(above.value / onset - 1) * 100:+.1f} %) P = {above.p_derailment:.2f}"
+        )
+        + f". The study's rule keeps the buckling load below the onset; the model says {verdict}."
+    )
+    return out
+
+
+def _knife_edge_html(edges: KnifeEdges) -> list[str]:
+    rows = [
+        [
+            f"end gap {p.value * 1e3:.0f} mm",
+            f"Model {p.model}",
+            f"{p.p_derailment:.2f}",
+            f"{p.ci95[0]:.2f}–{p.ci95[1]:.2f}",
+        ]
+        for p in edges.end_gap
+    ] + [
+        [
+            f"fourth stage {p.value / 1e3:,.0f} kN",
+            "Model 4",
+            f"{p.p_derailment:.2f}",
+            f"{p.ci95[0]:.2f}–{p.ci95[1]:.2f}",
+        ]
+        for p in edges.fourth_stage
+    ]
+    return [
+        "<h2>Knife edges</h2>",
+        f"<p>P(derailment) over {edges.draws} imperfect trains per point (the same draws everywhere), against the "
+        "end gap around where the car bodies' closing meets the buckling mode, and against Model 4's fourth-stage "
+        f"force around the car body's plastic onset ({edges.plastic_onset / 1e3:,.0f} kN).</p>",
+        _table(["input", "model", "P(derailment)", "95 % interval"], rows),
+    ]
 
 
 def _value(v: Any) -> str:
@@ -300,47 +415,59 @@ def _value(v: Any) -> str:
     return f"{float(v) * 1e3:.1f} mm"
 
 
-def _seeds() -> str:
-    return ", ".join(f"{s * 1e3:+g} mm" for s in SEEDS)
+def _statistic(t: dict[str, Any]) -> str:
+    """A target's ensemble in a cell: the share of draws (yes/no) or the median and its
+    5–95 % band (lengths)."""
+    if isinstance(t["target"], bool):
+        return f"P = {t['share']:.2f}"
+    lo, med, hi = t["band"]
+    return f"{med * 1e3:.1f} mm ({lo * 1e3:.1f}–{hi * 1e3:.1f})"
+
+
+def _verdict(t: dict[str, Any]) -> str:
+    if isinstance(t["target"], bool):
+        return "holds" if t["holds"] else "does not hold"
+    return "inside the band" if t["in_band"] else "outside the band"
 
 
 def _calibration_findings(calibrated: dict[str, Any], predicted: dict[str, Any], ens: list[Any]) -> list[str]:
     out = []
     fitted = ", ".join(f"{k} = {v:g}" for k, v in presets.CALIBRATED.items())
-    holds = all(t["residual"] == 0 for t in calibrated["targets"] if isinstance(t["target"], bool))
+    yes_no = [t for t in calibrated["targets"] if isinstance(t["target"], bool)]
+    failing = [f"{t['preset'].split('-')[-1]}:{t['metric']}" for t in yes_no if not t["holds"]]
+    outside = [
+        f"{t['preset'].split('-')[-1]}:{t['metric']}"
+        for t in calibrated["targets"]
+        if not isinstance(t["target"], bool) and not t["in_band"]
+    ]
     out.append(
-        f"Calibrated on the study's Models 3 and 4 ({fitted}): every yes/no target "
-        + ("holds for every seed" if holds else "does not hold for every seed")
-        + "; the lengths' residuals are "
-        + ", ".join(
-            f"{t['preset'].split('-')[-1]}:{t['metric']} {t['residual']:+.2f}"
-            for t in calibrated["targets"]
-            if not isinstance(t["target"], bool)
+        f"Calibrated on the study's Models 3 and 4 over {calibrated['draws']} imperfect trains each ({fitted}): "
+        + (
+            f"every yes/no target holds (a share of at least {P_HOLDS:g} of the draws agreeing)"
+            if not failing
+            else "not every yes/no target holds: " + ", ".join(failing)
         )
-        + " (mean log(obtained/target))."
+        + "; "
+        + (
+            "every published length lies inside its ensemble's 5–95 % band"
+            if not outside
+            else "outside its 5–95 % band: " + ", ".join(outside)
+        )
+        + "."
     )
     words = []
     for t in predicted["targets"]:
         if t["metric"] == "cars[M2].derailed":
             n = t["preset"].split("-")[-1]
-            got = {bool(g) for g in t["obtained"] if g is not None}
-            words.append(
-                f"Model {n} "
-                + (
-                    "derails"
-                    if got == {True}
-                    else "stays on the rails"
-                    if got == {False}
-                    else "derails for some seeds only"
-                )
-            )
-    out.append("Predicted, nothing changed (seeds " + _seeds() + "): " + "; ".join(words) + ".")
+            words.append(f"Model {n} derails in a share {t['share']:.2f} of {len(t['obtained'])} draws")
+    out.append("Predicted, nothing changed: " + "; ".join(words) + ".")
     for e in ens:
+        most = max(e.influence, key=lambda k: abs(e.influence[k])) if e.influence else "none"
         out.append(
             f"Ensemble, Model {e.model}: P(derailment) {e.p_derailment:.2f} (95 % {e.ci95[0]:.2f}–{e.ci95[1]:.2f}, "
             f"{e.runs} runs, {e.failed} failed); M2 lateral buckling median {e.m2_buckling_median * 1e3:.0f} mm "
             f"(90 % {e.m2_buckling_band[0] * 1e3:.0f}–{e.m2_buckling_band[1] * 1e3:.0f} mm); P(sawtooth) "
-            f"{e.p_sawtooth:.2f}; most influential input {max(e.influence, key=lambda k: abs(e.influence[k]))}."
+            f"{e.p_sawtooth:.2f}; most influential input {most}."
         )
     return out
 
@@ -353,17 +480,22 @@ def _calibration_html(
         "<p><b>Calibrated</b>: fitted to the study's Models 3 and 4 by <code>railcrash calibrate</code>, the only "
         "inputs fitted being "
         + ", ".join(f"<code>{html.escape(k)}</code> = {v:g}" for k, v in presets.CALIBRATED.items())
-        + f" (SI). Every row is evaluated for seeds of {_seeds()} on M2.</p>",
+        + f" (SI). Every row is a statistic of {calibrated['draws']} imperfect trains (every car's wheelsets within "
+        "their flangeway play, the weak side's strength: docs/imperfections.md), the same draws for every model: a "
+        f"yes/no target holds when at least {P_HOLDS:g} of the draws agree with the study; a length's row gives "
+        "the draws' median and 5–95 % band, and its residual is the root mean square over the draws of "
+        "log(obtained/target).</p>",
     ]
     parts.append(
         _table(
-            ["calibrated", "target", "obtained (per seed)", "residual", "source"],
+            ["calibrated", "target", "ensemble", "verdict", "residual", "source"],
             [
                 [
                     f"{t['preset']} {t['metric']}",
                     _value(t["target"]),
-                    ", ".join(_value(g) for g in t["obtained"]),
-                    f"{t['residual']:+.3f}",
+                    _statistic(t),
+                    _verdict(t),
+                    f"{t['residual']:.3f}",
                     t["source"],
                 ]
                 for t in calibrated["targets"]
@@ -375,23 +507,21 @@ def _calibration_html(
         "in the study): railcrash's car bodies are rigid.</p>"
     )
     parts.append(
-        "<p><b>Predicted</b>: Models 1 and 2 with nothing changed; the study's words for them are the test.</p>"
+        "<p><b>Predicted</b>: Models 1 and 2 with nothing changed, over the same draws; the study's words for "
+        "them are the test.</p>"
     )
     parts.append(
         _table(
-            ["predicted", "obtained (per seed)"],
-            [
-                [f"{t['preset']} {t['metric']}", ", ".join(_value(g) for g in t["obtained"])]
-                for t in predicted["targets"]
-            ],
+            ["predicted", "ensemble"],
+            [[f"{t['preset']} {t['metric']}", _statistic(t)] for t in predicted["targets"]],
         )
     )
     if ens:
         parts.append(
-            "<p><b>Ensemble</b>: each model over the documented uncertainty (<code>railcrash.study.Uncertainty</code>: "
-            "every car's offset and yaw, the weak side's strength, the joint spring and the end gap over the "
-            "calibration's bands). The sawtooth verdict's 50 mm threshold (<code>criteria.buckled_offset</code>) sits "
-            "on Model 4's 51 mm target, so it is given as a probability.</p>"
+            "<p><b>Ensemble</b>: each model over imperfect trains (<code>railcrash.study.Uncertainty</code>: every "
+            "car's wheelsets within their flangeway play, the weak side's strength; docs/imperfections.md). The "
+            "sawtooth verdict's 50 mm threshold (<code>criteria.buckled_offset</code>) sits on Model 4's 51 mm "
+            "target, so it is given as a probability.</p>"
         )
         parts.append(
             _table(
@@ -651,6 +781,7 @@ def _html(
     wall: float,
     values: dict[str, float],
     calibration: tuple[dict[str, Any], dict[str, Any], list[Any], dict[int, Any]] | None = None,
+    edges: KnifeEdges | None = None,
 ) -> str:
     changed = (
         "the presets' documented estimates"
@@ -668,6 +799,8 @@ def _html(
     ]
     if calibration is not None:
         parts.extend(_calibration_html(*calibration, matching))
+        if edges is not None:
+            parts.extend(_knife_edge_html(edges))
         parts.extend(_study_beside(numbers, test))
     for n, m in numbers.items():
         parts.append(f"<h2>Model {n}: {MODELS[n]}</h2>")
@@ -768,8 +901,10 @@ def reference_study(
 ) -> dict[str, Any]:
     """Run the four models and the car-body test, with the field paths in ``values`` set
     in every model (``railcrash.sweep.with_values``: e.g. ``vehicle.car_end.lateral_pivot``,
-    ``interfaces.end_gap``), the calibration's targets and the predictions, and an ensemble
-    of ``ensemble_runs`` per model (0: none); write the report, figures and numbers into
+    ``interfaces.end_gap``), the calibration's targets and the predictions over imperfect
+    trains, an ensemble of ``ensemble_runs`` per model (0: none) and the knife edges
+    (``knife_edges``, over at most ``KNIFE_EDGE_DRAWS`` of the same draws per point); write
+    the report, figures and numbers into
     ``out_dir``. Returns the numbers (as in ``study.json``) with the wall time (s).
     ``progress`` is told of each stage as it starts (the CLI prints them)."""
     values = dict(values or {})
@@ -777,11 +912,11 @@ def reference_study(
     out = Path(out_dir)
     make_dir(out)
     t0 = time.perf_counter()
-    stages = iter(range(1, 8))
+    stages = iter(range(1, 9))
 
     def stage(what: str) -> None:
         if progress is not None:
-            progress(f"[{next(stages)}/7] {what} ({time.perf_counter() - t0:.0f} s)")
+            progress(f"[{next(stages)}/8] {what} ({time.perf_counter() - t0:.0f} s)")
 
     stage("the four models")
     results = {n: run(s) for n, s in models.items()}
@@ -797,12 +932,19 @@ def reference_study(
     margins = {n: stability(s, STABILITY_TIME) for n, s in models.items()}
     stage(f"the ensemble, {ensemble_runs} runs per model")
     ens = ensemble(tuple(MODELS), n=ensemble_runs, values=values) if ensemble_runs > 0 else []
+    edge_draws = min(ensemble_runs, KNIFE_EDGE_DRAWS)
+    stage(f"the knife edges, {edge_draws} runs per point")
+    edges = knife_edges(edge_draws, values) if edge_draws > 0 else None
     wall = time.perf_counter() - t0
     numbers = {n: _model_numbers(r) for n, r in results.items()}
     matching = check_coupler_matching(models[3])
     findings = _findings(numbers, matching, points, min(t.max_load for t in test.values()))
-    findings[:0] = _calibration_findings(calibrated, predicted, ens)
+    findings[:0] = _calibration_findings(calibrated, predicted, ens) + (
+        _knife_edge_findings(edges) if edges is not None else []
+    )
     figs = _plots(results, test)
+    if edges is not None:
+        figs["knife_edges.png"] = _knife_edge_png(edges)
     for name, png in figs.items():
         write_bytes_atomic(out / name, png)
     doc = {
@@ -822,6 +964,7 @@ def reference_study(
         "calibration": {"values": presets.CALIBRATED, "targets": calibrated["targets"]},
         "prediction": predicted["targets"],
         "ensemble": [e.as_dict() for e in ens],
+        "knife_edges": None if edges is None else edges.as_dict(),
         "stability": {str(n): m.as_dict() for n, m in margins.items()},
         "findings": findings,
         "wall_time": wall,
@@ -829,6 +972,8 @@ def reference_study(
     write_text_atomic(out / "study.json", json.dumps(doc, indent=1, default=float))
     write_text_atomic(
         out / "report.html",
-        _html(numbers, test, findings, figs, matching, points, wall, values, (calibrated, predicted, ens, margins)),
+        _html(
+            numbers, test, findings, figs, matching, points, wall, values, (calibrated, predicted, ens, margins), edges
+        ),
     )
     return doc
