@@ -441,3 +441,26 @@ def test_the_stable_step_names_the_body_its_degree_of_freedom_and_what_sets_it()
     assert railcrash.model_info(heavier)["dt_critical"] > 1.1 * info["dt_critical"]
     assert not railcrash.model_info(heavier)["dt_limited_by"].startswith("roll (about x) of M1.front_base")
     assert railcrash.model_info(massive)["dt_critical"] == pytest.approx(info["dt_critical"], rel=1e-9)
+
+
+def test_a_coupling_that_cannot_push_carries_no_compression_in_either_engine():
+    """A tension-only coupling (a screw coupling's draw gear, no buffers, no end contact)
+    between two cars into a wall: its law carries no compression, so neither engine's
+    coupler may (3D once made its folded bar bear on its solid length, 5.5 MN), and with
+    nothing between the car bodies both runs end as an outcome naming it: 1D once the crush
+    passes the law's length, 3D once the bar has folded far enough for the bases to meet."""
+    from railcrash.laws import PiecewiseLinear
+
+    s = reference()
+    chain = PiecewiseLinear(points=[(-0.2, -2e6), (0.0, 0.0), (1.0, 0.0)])
+    itf = s.train.interfaces[0]
+    itf = itf.replace(coupler=itf.coupler.replace(law=chain), end_contact=None)
+    pair = s.replace(
+        train=s.train.replace(cars=s.train.cars[:2], interfaces=[itf]), speed=5.0, end_time=1.0, imperfections=[]
+    )
+    for model in ("longitudinal", "multibody"):
+        with pytest.warns(railcrash.RailcrashWarning):
+            sm = railcrash.run(pair.replace(model=model)).summary()
+        assert sm["couplers"][0]["max_force"] == 0.0, model
+        assert sm["stop"]["kind"] == "crushed_through" and sm["stop"]["element"] == "M1-M2", (model, sm["stop"])
+    assert "carries no compression" in sm["stop"]["message"]

@@ -104,6 +104,9 @@ pub struct Reach {
     stop: f64,
     length: f64,
     allowance: f64,
+    /// A 3D coupling that cannot push folds like a link: past this shortening its car
+    /// bodies' bases would meet, m (infinite for anything else).
+    fold: f64,
 }
 
 impl Reach {
@@ -121,7 +124,14 @@ impl Reach {
             stop: length.map_or(f64::INFINITY, |l| l + allowance),
             length: length.unwrap_or(f64::INFINITY),
             allowance,
+            fold: f64::INFINITY,
         }
+    }
+
+    /// This reach for a coupling that carries no compression, folding at `fold` (m): no
+    /// element holds its car bodies apart there, so the run stops as crushed through.
+    pub fn folding_at(self, fold: f64) -> Reach {
+        Reach { fold, ..self }
     }
 
     /// Whether `deflection` lies far past the range a tabulated curve covers.
@@ -132,6 +142,13 @@ impl Reach {
     /// A crush past the length the element physically has (`None`: within it): why, in
     /// one rounded line.
     pub fn crushed_through(&self, deflection: f64) -> Option<String> {
+        if deflection > self.fold {
+            return Some(format!(
+                "shortened {deflection:.2} m, past where the bar folds ({:.2} m): a coupling that carries no \
+                 compression lets its car bodies close unhindered (give the interface buffers or an end contact)",
+                self.fold
+            ));
+        }
         (deflection > self.stop).then(|| {
             format!(
                 "crush {deflection:.2} m, past the element's length (its law describes {:.2} m, \

@@ -121,6 +121,29 @@ fn substepped_work(law: &AxialLaw, path: &[f64]) -> f64 {
 }
 
 #[test]
+fn a_tension_only_curve_does_not_push_and_a_coupler_or_crush_zone_does() {
+    let chain = AxialLaw::PiecewiseLinear(
+        PiecewiseLinear::new(PiecewiseLinearParams {
+            points: vec![[-0.2, -2e6], [0.0, 0.0], [1.0, 0.0]],
+            unloading: Unloading::Elastic,
+            damping: 0.0,
+        })
+        .unwrap(),
+    );
+    assert!(!chain.pushes());
+    let spring = AxialLaw::PiecewiseLinear(
+        PiecewiseLinear::new(PiecewiseLinearParams {
+            points: vec![[-0.2, -2e6], [0.0, 0.0], [1.0, 1e6]],
+            unloading: Unloading::Elastic,
+            damping: 0.0,
+        })
+        .unwrap(),
+    );
+    assert!(spring.pushes());
+    assert!(compression_law(0, 1e6, 0.3).pushes());
+}
+
+#[test]
 fn a_stop_compressed_solid_adds_the_structure_behind_it() {
     // 30 mm free, a rubber stop reaching 1e7 N/m over 5 mm, solid 20 mm into it.
     let stop = BumpStop::try_from(BumpStopParams {

@@ -30,6 +30,7 @@ fn coupler(
         pitch: joint.clone(),
         yaw: joint,
         buckling,
+        pushes: true,
     }
 }
 
@@ -821,6 +822,7 @@ mod linearised {
             pitch: Hinge::linear(k, 0.5, 0.0).unwrap(),
             yaw: Hinge::linear(k, 0.5, 0.0).unwrap(),
             buckling: None,
+            pushes: true,
         }
     }
 

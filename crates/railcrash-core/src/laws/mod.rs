@@ -150,6 +150,18 @@ impl AxialLaw {
             })
     }
 
+    /// Whether, from its virgin state, the law carries compression at any deflection > 0
+    /// (probed as `idle_when_open` probes tension): a tension-only coupling, a screw
+    /// coupling's draw gear, does not.
+    pub fn pushes(&self) -> bool {
+        [1e-9, 1e-6, 1e-3, 0.1, 1.0, 10.0, 1e3, 1e6]
+            .iter()
+            .any(|&d| {
+                let mut h = AxialHistory::default();
+                self.update(&mut h, d, 0.0) > 0.0
+            })
+    }
+
     /// The law of a car-end structure bolted to its mounting base: in compression the
     /// law itself, in tension (below its set) elastic on its unloading line up to
     /// `strength` (N), where it yields. Laws that already carry tension (elastic curves,

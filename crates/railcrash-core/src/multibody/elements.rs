@@ -389,6 +389,9 @@ pub struct Coupler {
     pub yaw: Hinge,
     /// A buckling load that falls as the bar turns (None: the law's own stages only).
     pub buckling: Option<BucklingModel>,
+    /// Whether the law carries compression (`AxialLaw::pushes`): a coupling that cannot
+    /// push folds like the link it is, so its head never bears on its solid length.
+    pub pushes: bool,
 }
 
 /// Angles of the bar to one base and the hinge histories there.
@@ -479,8 +482,9 @@ impl Coupler {
                 s.h.max_stage = s.h.max_stage.max(staged::stage::BUCKLING);
             }
         }
-        // A coupler folded past its solid length bears head to head, elastically.
-        let solid = (d - (1.0 - SOLID_FRACTION) * self.length).max(0.0);
+        // A coupler folded past its solid length bears head to head, elastically; a
+        // coupling that cannot push (a screw coupling) has no head to bear.
+        let solid = self.solid(d);
         f += self.law.max_stiffness() * solid;
         // Compression pushes the bases apart.
         let mut fb = f * n;
@@ -518,8 +522,18 @@ impl Coupler {
         s.f = f;
     }
 
+    /// How far the bar is folded past its solid length, m (0 for a coupling that cannot push).
+    #[inline]
+    fn solid(&self, d: f64) -> f64 {
+        if self.pushes {
+            (d - (1.0 - SOLID_FRACTION) * self.length).max(0.0)
+        } else {
+            0.0
+        }
+    }
+
     pub fn stored_energy(&self, s: &CouplerState) -> f64 {
-        let solid = (s.d - (1.0 - SOLID_FRACTION) * self.length).max(0.0);
+        let solid = self.solid(s.d);
         0.5 * self.law.max_stiffness() * solid * solid
             + self.law.stored_energy(&s.h)
             + s.ends

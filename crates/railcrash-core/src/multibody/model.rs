@@ -12,7 +12,9 @@ use crate::laws::{AxialLaw, SpringDamper};
 use crate::scenario::{self as spec, Obstacle, Scenario, Vehicle};
 use crate::timestep::{Clock, Reach};
 
-use super::elements::{Axial, AxialKind, Body, Brake, Bushing, Coupler, Motion, V3};
+use super::elements::{
+    Axial, AxialKind, Body, Brake, Bushing, Coupler, Motion, SOLID_FRACTION, V3,
+};
 use super::wheel::Wheel;
 
 pub use crate::timestep::GRAVITY;
@@ -893,6 +895,7 @@ impl<'a> Builder<'a> {
                 a: ca.bases[1],
                 b: cb.bases[0],
                 law: itf.coupler.law.clone(),
+                pushes: itf.coupler.law.pushes(),
                 length: lengths[i],
                 pitch: itf
                     .coupler
@@ -1284,10 +1287,19 @@ impl Model {
             w0: b.w0,
             bushings: b.bushings,
             body_pairs,
-            reach: (b.axials.iter().map(|a| &a.law))
-                .chain(b.couplers.iter().map(|c| &c.law))
-                .map(|law| Reach::of(law, clock.crush_allowance))
-                .collect(),
+            reach: (b
+                .axials
+                .iter()
+                .map(|a| Reach::of(&a.law, clock.crush_allowance)))
+            .chain(b.couplers.iter().map(|c| {
+                let reach = Reach::of(&c.law, clock.crush_allowance);
+                if c.pushes {
+                    reach
+                } else {
+                    reach.folding_at((1.0 - SOLID_FRACTION) * c.length)
+                }
+            }))
+            .collect(),
             axials: b.axials,
             couplers: b.couplers,
             wheels: b.wheels,
