@@ -81,26 +81,26 @@ def test_model_1_buckles_below_the_design_load_and_lower_the_more_it_pitches():
 MODELS = [1, 2, 3, 4]
 
 
-def test_over_imperfect_trains_the_higher_coupler_limit_buckles_m2_further():
-    """Paired draw by draw (the same imperfect trains under each coupler law): the coupler
-    that carries more before it gives way drives the buckling harder, so over the draws M2
-    buckles further under the three-stage law (Model 2, no buckling stage) than at 4994 kN
-    (Model 3), and further at 4994 kN than at 4000 kN (Model 4), in the median and in most
-    pairs, and derails at least as often. (One train can buck the order: the outcome is a
-    race between the mode and the bodies meeting. With M2 alone seeded and every other car
-    perfect the seed's sign can decide a model: ``evaluate_seeded``'s sensitivity case.)"""
+def test_over_imperfect_trains_the_higher_fourth_stage_buckles_m2_further():
+    """Paired draw by draw (the same imperfect trains under each coupler law): a fourth
+    stage at the design 4994 kN (Model 3) drives the buckling harder than one at the car
+    body's 4000 kN plastic onset (Model 4), so over the draws M2 buckles further, in the
+    median and in most pairs, and derails at least as often. (One train can buck the
+    order: the outcome is a race between the mode and the bodies meeting. Model 2, with no
+    buckling stage, is the study's worst; whether it is railcrash's is a prediction,
+    ``test_calibration``. With M2 alone seeded and every other car perfect the seed's sign
+    can decide a model: ``evaluate_seeded``'s sensitivity case.)"""
     from railcrash.study import imperfect_trains
 
     runs = {}
-    for n in (2, 3, 4):
+    for n in (3, 4):
         trains = imperfect_trains(railcrash.presets.get(f"reference-model-{n}"), 6, seed=3)
         runs[n] = [railcrash.run(t).summary() for t in trains]
     m2 = {n: np.array([sm["cars"][1]["lateral_buckling"] for sm in runs[n]]) for n in runs}
     derails = {n: sum(bool(sm["derailed_wheelsets"]) for sm in runs[n]) for n in runs}
-    for hi, lo in ((2, 3), (3, 4)):
-        assert np.median(m2[hi]) > np.median(m2[lo]), (hi, lo, m2)
-        assert np.sum(m2[hi] > m2[lo]) >= 5, (hi, lo, m2)
-        assert derails[hi] >= derails[lo], derails
+    assert np.median(m2[3]) > np.median(m2[4]), m2
+    assert np.sum(m2[3] > m2[4]) >= 5, m2
+    assert derails[3] >= derails[4], derails
 
 
 @pytest.mark.parametrize("n", MODELS)

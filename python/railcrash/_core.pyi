@@ -24,7 +24,6 @@ __all__ = [
     "linearize_multibody",
     "run_batch",
     "check_batch",
-    "_panic_for_test",
     "CompiledScenario",
     "Summary",
     "COUPLER_STAGES",

@@ -665,8 +665,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ca.add_argument(
         "--draws",
         type=int,
-        default=16,
-        help="imperfect trains per model in each evaluation of the targets (default 16)",
+        default=32,
+        help="imperfect trains per model in each evaluation of the targets (default 32)",
     )
     ca.set_defaults(func=cmd_calibrate)
     pr = sub.add_parser("presets", help="list the presets")

@@ -419,28 +419,38 @@ def buckling_coupler():
     return fit_buckling(4.994e6, STUDY_BUCKLING_POINTS, DRAWBAR_PLASTIC_MOMENT, DRAWBAR_SQUASH_LOAD)
 
 
-CALIBRATED = {"vehicle.yaw_hinge.spring[1][1]": 955600.0, "interfaces.end_gap": 0.7474, "vehicle.face_friction": 0.488}
-"""The three unknowns no component data gives, calibrated to the study's Models 3 and 4
-(train-level) by ``railcrash calibrate`` (``railcrash.calibrate.calibrate()``: differential
-evolution over the cited ranges, every target a statistic of 16 imperfect trains per model,
-docs/imperfections.md): the coupler joints' yaw spring, 0.956 MN·m/rad (an elastomer draft
-gear's conical stiffness is of order 0.1–1 MN·m/rad), the gap at which neighbouring car
-bodies meet, 0.747 m, and the friction of their faces, 0.488 (dry steel). Over the draws:
-Model 3 derails in all 16 and buckles in a sawtooth in all 16; Model 4 derails in none, but
-buckles in a sawtooth in 3 of 16 (the study: none; the verdict's 50 mm threshold sits on
-the study's own 50.74 mm for M2). M2's lateral buckling: Model 3 median 440 mm (5–95 %
-316–518 against the study's 651 mm), Model 4 67 mm (13–145 against 51 mm, inside);
-wheelsets: Model 3 88 mm (42–159 against 362 mm), Model 4 9.1 mm (6.6–10.4 against
-10.4 mm). The derailment targets hold for a joint spring of 0.956–1.09 MN·m/rad and an end
-gap of 0.747–0.761 m (the others at their values), and for any face friction in its range.
-Models 1 and 2 were not used."""
+CALIBRATED = {
+    "vehicle.pitch_hinge.spring[1][1]": 1718000.0,
+    "vehicle.yaw_hinge.spring[1][1]": 926300.0,
+    "interfaces.end_gap": 0.7496,
+    "vehicle.face_friction": 0.4653,
+}
+"""The unknowns no component data gives, calibrated by ``railcrash calibrate --draws 32``
+(``railcrash.calibrate.calibrate(draws=32)``: 162 evaluations, 10,368 runs, 22 min on a
+busy 2-core machine). First the pitch joints' spring, 1.72 MN·m/rad, on Model 1's coupler
+pitch at buckling onset (the study's refined coupler: its onsets at M1–M2, M2–M3, M3–M4
+come at 1.31, 1.86, 1.07° and 3.99, 3.67, 4.15 MN against the study's 1.71, 0.79, 1.80°
+and 3.80, 3.95, 3.79 MN; M4–M5 reaches no onset, against 1.84° at 3.37 MN). Then, with it
+held, the three lateral unknowns on the study's Models 3 and 4 (train-level), by
+differential evolution over their cited ranges, every target a statistic of 32 imperfect
+trains per model (docs/imperfections.md): the coupler joints' yaw spring, 0.926 MN·m/rad
+(an elastomer draft gear's conical stiffness is of order 0.1–1 MN·m/rad), the gap at which
+neighbouring car bodies meet, 0.750 m, and the friction of their faces, 0.465 (dry steel).
+Over the draws Model 3 derails in 32 and buckles in a sawtooth in 31; Model 4 derails in
+none, but buckles in a sawtooth in 8 of 32 (the study: none; the verdict's 50 mm threshold
+sits on the study's own 50.74 mm for M2). M2's lateral buckling: Model 3 median 471 mm
+(5–95 % 314–490 against the study's 651 mm), Model 4 78 mm (14–190 against 51 mm, inside);
+its wheelsets: Model 3 95 mm (47–114 against 362 mm), Model 4 9.1 mm (6.9–9.7 against
+10.4 mm). The derailment targets hold for a yaw spring of 0.79–1.06 MN·m/rad, an end gap of
+0.723–0.763 m and any face friction in its range (the others at their values). Models 1
+(its lateral results) and 2 were not used."""
 
 
 def reference_model(n: int, calibrated: bool = True) -> Scenario:
     """The study's Model n in the multibody model: 1, a coupler that buckles by its own
     geometry (three-stage law capped by a calibrated drawbar hinge); 2, the three-stage
     law; 3, four-stage at 4994 kN; 4, four-stage at 4000 kN. ``calibrated``: with the
-    joint spring, end gap and face friction of ``CALIBRATED``; otherwise the estimates of
+    joint springs, end gap and face friction of ``CALIBRATED``; otherwise the estimates of
     ``railcrash.vehicle`` and ``END_GAP``."""
     from .sweep import with_values
 

@@ -59,7 +59,10 @@ __all__ = [
     "SEEDS",
     "DRAWS",
     "P_HOLDS",
+    "PITCH_SPRING",
+    "PitchFit",
     "calibrate",
+    "fit_pitch",
     "evaluate",
     "evaluate_seeded",
     "summary_metric",
@@ -153,7 +156,7 @@ PREDICTION_METRICS = tuple(
 """What the report predicts for Models 1 and 2 (the ``value`` only says the metric's kind:
 nothing is fitted to them, and their residuals mean nothing)."""
 
-DRAWS = 16
+DRAWS = 32
 """Imperfect trains per model in each evaluation of the targets."""
 
 DRAW_SEED = 0
@@ -196,6 +199,101 @@ def summary_metric(summary: dict[str, Any], metric: str) -> Any:
     return node
 
 
+PITCH_SPRING = Unknown(
+    "vehicle.pitch_hinge.spring[1][1]",
+    0.5e6,
+    4.0e6,
+    "N·m/rad",
+    "the pitch joints' linear spring (the moment at 1 rad): from half the vehicle's 1 MN·m/rad estimate up "
+    "to 4 MN·m/rad, where the onsets overshoot the study's loads (4.2–4.7 MN against 3.4–3.9 MN)",
+)
+"""Fitted first, on Model 1's onset angles alone (``fit_pitch``)."""
+
+
+@dataclass
+class PitchFit:
+    """The pitch joints' spring, calibrated on Model 1's onset angles."""
+
+    value: float
+    """N·m/rad"""
+    objective: float
+    """Sum over the interfaces of log(pitch at onset / the study's)²."""
+    interfaces: list[dict[str, Any]]
+    """Per interface the study gives: its onset load and pitch, the study's and the model's
+    (None: it did not reach its onset)."""
+    evaluations: int
+
+    def __str__(self) -> str:
+        rows = "; ".join(
+            f"{i['name']} {_deg(i['pitch'])} against {i['study_pitch']:.2f}° at {_mn(i['force'])} against "
+            f"{i['study_force'] / 1e6:.2f} MN"
+            for i in self.interfaces
+        )
+        return (
+            f"pitch joints calibrated on Model 1's onset angles: {PITCH_SPRING.path} = {self.value:.4g} N·m/rad "
+            f"(objective {self.objective:.3f}, {self.evaluations} runs): {rows}"
+        )
+
+
+def _deg(x: float | None) -> str:
+    return "no onset" if x is None else f"{x:.2f}°"
+
+
+def _mn(x: float | None) -> str:
+    return "-" if x is None else f"{x / 1e6:.2f} MN"
+
+
+def _onsets(values: dict[str, float]) -> list[dict[str, Any]]:
+    from .. import presets
+
+    sm = _summary_of(with_values(presets.get("reference-model-1"), values))
+    if "error" in sm:
+        raise RailcrashError(f"Model 1 at {values}: {sm['error']}")
+    got = {c["name"]: c["buckling_onset"] for c in sm["couplers"]}
+    return [
+        {
+            "name": name,
+            "study_force": force,
+            "study_pitch": pitch,
+            "force": None if not got.get(name) else got[name]["force"],
+            "pitch": None if not got.get(name) else abs(got[name]["pitch_deg"]),
+        }
+        for name, (force, pitch, _) in presets.STUDY_ONSETS.items()
+    ]
+
+
+def fit_pitch(values: dict[str, float] | None = None, spring: Unknown = PITCH_SPRING) -> PitchFit:
+    """The pitch joints' spring (``spring.path``) within its range that brings Model 1's
+    coupler pitch at buckling onset closest to the study's, interface by interface (least
+    squares of the log ratios; an interface the study gives that never reaches its onset
+    costs as much as a factor e²), with the other unknowns at ``values`` (default:
+    ``presets.CALIBRATED``). Model 1 is the study's refined coupler, the one whose onsets it
+    publishes (its buckling loads and angles, docs/REFERENCE_STUDY.md)."""
+    from scipy.optimize import minimize_scalar
+
+    from .. import presets
+
+    others = {k: v for k, v in (presets.CALIBRATED if values is None else values).items() if k != spring.path}
+    runs = 0
+
+    def cost(log_k: float) -> float:
+        nonlocal runs
+        runs += 1
+        rows = _onsets(others | {spring.path: float(f"{math.exp(log_k):.4g}")})
+        return sum(
+            MISMATCH_COST if r["pitch"] is None else math.log(max(r["pitch"], 1e-3) / r["study_pitch"]) ** 2
+            for r in rows
+        )
+
+    res = minimize_scalar(
+        cost, bounds=(math.log(spring.low), math.log(spring.high)), method="bounded", options={"xatol": 0.01}
+    )
+    k = float(f"{math.exp(res.x):.4g}")
+    return PitchFit(
+        value=k, objective=float(res.fun), interfaces=_onsets(others | {spring.path: k}), evaluations=runs + 1
+    )
+
+
 Key = tuple[tuple[str, float], ...]
 
 
@@ -214,10 +312,10 @@ def _summary_of(s: Scenario) -> dict[str, Any]:
 
 
 @lru_cache(maxsize=16384)
-def _drawn(preset: str, values: Key, draw: int, draws: int, end_time: float | None) -> dict[str, Any]:
+def _drawn(preset: str, values: Key, draw: int, draws: int, end_time: float | None, seed: int) -> dict[str, Any]:
     from .components import imperfect_trains
 
-    return _summary_of(imperfect_trains(_base(preset, values, end_time), draws, DRAW_SEED)[draw])
+    return _summary_of(imperfect_trains(_base(preset, values, end_time), draws, seed)[draw])
 
 
 @lru_cache(maxsize=4096)
@@ -284,14 +382,16 @@ def evaluate(
     targets: Sequence[Target] = STUDY_TARGETS,
     draws: int = DRAWS,
     end_time: float | None = None,
+    seed: int = DRAW_SEED,
 ) -> dict[str, Any]:
-    """Every target over ``draws`` imperfect trains with the unknowns at ``values``: each
-    draw's value, the share (yes/no) or the 5 %, median and 95 % of the draws (lengths),
-    the residuals and the objective (see the module). Runs go one per core."""
+    """Every target over ``draws`` imperfect trains (drawn with ``seed``) with the unknowns
+    at ``values``: each draw's value, the share (yes/no) or the 5 %, median and 95 % of the
+    draws (lengths), the residuals and the objective (see the module). Runs go one per
+    core."""
     key = _key(values)
     presets_ = sorted({t.preset for t in targets})
     jobs = [(p, i) for p in presets_ for i in range(draws)]
-    done = _in_parallel(jobs, lambda j: _drawn(j[0], key, j[1], draws, end_time))
+    done = _in_parallel(jobs, lambda j: _drawn(j[0], key, j[1], draws, end_time, seed))
     rows, cost = [], 0.0
     for t in targets:
         row, c = _row(t, _obtained(done, [(t.preset, i) for i in range(draws)], t.metric))
@@ -350,6 +450,12 @@ class Calibration:
     """Runs the fit and its checks took (each evaluation is ``draws`` runs per model)."""
     wall_time: float
     unknowns: list[dict[str, Any]] = field(default_factory=list)
+    pitch: PitchFit | None = None
+    """The pitch joints' spring, fitted first on Model 1's onset angles and then held (its
+    value is in ``values``); None: not fitted."""
+    held_out: list[dict[str, Any]] = field(default_factory=list)
+    """The yes/no targets over as many fresh imperfect trains (another seed), none of them
+    seen by the fit: a fit tuned to its own draws shows here."""
 
     @property
     def fits(self) -> bool:
@@ -371,6 +477,8 @@ class Calibration:
             f"calibrated on the study's Models 3 and 4 over {self.draws} imperfect trains each "
             f"({self.evaluations} evaluations, {self.runs} runs, {self.wall_time:.0f} s); objective {self.objective:.3f}"
         ]
+        if self.pitch is not None:
+            lines.append(f"  {self.pitch}")
         for u in self.unknowns:
             lo, hi = self.bands[u["path"]]
             dlo, dhi = self.derailment_bands[u["path"]]
@@ -390,6 +498,14 @@ class Calibration:
                 "  not every yes/no target holds at the best the fit found within the ranges: "
                 + "; ".join(self.failing)
                 + " (docs/imperfections.md says why)"
+            )
+        if self.held_out:
+            lines.append(
+                "  on fresh draws: "
+                + "; ".join(
+                    f"{t['preset']} {t['metric']} share {t['share']:.2f} ({'holds' if t['holds'] else 'does not hold'})"
+                    for t in self.held_out
+                )
             )
         lines.append(
             "  on to 0.8 s: "
@@ -427,6 +543,7 @@ def calibrate(
     band_scan: tuple[int, int] = (7, 7),
     draws: int = DRAWS,
     progress: Callable[[str], None] | None = None,
+    pitch: Unknown | None = PITCH_SPRING,
 ) -> Calibration:
     """Fit ``unknowns`` to ``targets`` over ``draws`` imperfect trains per model by
     differential evolution (scipy) over the unknowns' ranges, then measure how well the
@@ -434,11 +551,23 @@ def calibrate(
     ``band_scan[0]`` points over its range and ``band_scan[1]`` within a tenth of it around
     the fit) and whether the outcome holds to 0.8 s. ``progress`` is told of each
     generation and stage (the CLI prints them). Every evaluation is ``draws`` runs per
-    model (about 0.1 s each on one core): the default fit is some 150 evaluations."""
+    model (about 0.1 s each on one core): the default fit is some 150 evaluations.
+
+    First ``pitch`` (None: not fitted) is fitted on Model 1's onset angles alone
+    (``fit_pitch``, with the other unknowns at ``presets.CALIBRATED``) and then held: the
+    couplers reach their onsets before the lateral mode has grown, so the two fits barely
+    interact; Model 1's lateral results stay predictions."""
     from scipy.optimize import differential_evolution
 
     t0 = time.perf_counter()
     say = progress or (lambda message: None)
+    pitched = None
+    held: dict[str, float] = {}
+    if pitch is not None:
+        say("the pitch joints on Model 1's onset angles")
+        pitched = fit_pitch(spring=pitch)
+        held = {pitch.path: pitched.value}
+        say(f"pitch joints: {pitched.value:.4g} N·m/rad ({time.perf_counter() - t0:.0f} s)")
     lows = np.array([u.low for u in unknowns])
     spans = np.array([u.high - u.low for u in unknowns])
     evaluations = 0
@@ -446,7 +575,7 @@ def calibrate(
 
     def values_at(x: np.ndarray) -> dict[str, float]:
         # Rounded so that the fit is the same on every machine and the cache hits.
-        return {u.path: float(f"{lo + xi * sp:.4g}") for u, lo, xi, sp in zip(unknowns, lows, x, spans)}
+        return held | {u.path: float(f"{lo + xi * sp:.4g}") for u, lo, xi, sp in zip(unknowns, lows, x, spans)}
 
     def at(x: np.ndarray, **kw: Any) -> dict[str, Any]:
         nonlocal evaluations
@@ -518,6 +647,9 @@ def calibrate(
     yes_no = [t for t in targets if isinstance(t.value, bool)]
     late = evaluate(best["values"], yes_no, draws, end_time=0.8)
     evaluations += 1
+    say(f"the yes/no targets on fresh draws ({time.perf_counter() - t0:.0f} s)")
+    fresh = evaluate(best["values"], yes_no, draws, seed=DRAW_SEED + 1)
+    evaluations += 1
     then = {(t["preset"], t["metric"]): t["holds"] for t in best["targets"] if isinstance(t["target"], bool)}
     changed = [
         f"{t['preset']} {t['metric']} ({'holds' if t['holds'] else 'no longer holds'})"
@@ -539,4 +671,6 @@ def calibrate(
         runs=evaluations * draws * models,
         wall_time=time.perf_counter() - t0,
         unknowns=[asdict(u) for u in unknowns],
+        pitch=pitched,
+        held_out=fresh["targets"],
     )

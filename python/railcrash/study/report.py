@@ -224,7 +224,8 @@ def _findings(numbers: dict[int, Any], matching: Any, points: list[MapPoint], en
     if onset_pitch:
         line = (
             f"Coupler pitch at buckling onset: {min(onset_pitch):.2f}–{max(onset_pitch):.2f}° over the models "
-            "(the study's refined coupler: 0.79–1.84°)."
+            "(the study's refined coupler: 0.79–1.84°; the pitch joints' spring is calibrated on Model 1's onset "
+            "angles)."
         )
         pk = [c for c in kinked if c.pitch_kink is not None]
         if pk:
@@ -623,7 +624,7 @@ def _study_beside(numbers: dict[int, Any], test: dict[str, Any]) -> list[str]:
         got = c and c["onset"]
         rows.append(
             [
-                f"Model 1 {name} buckling onset",
+                f"Model 1 {name} buckling onset (its pitch calibrated: the pitch joints' spring)",
                 f"{load / 1e3:,.0f} kN at {pitch:.2f}° pitch" + (f", {yaw:.1f}° yaw" if yaw else ""),
                 "no onset"
                 if not got
