@@ -47,8 +47,9 @@ FORCE_TOLERANCE = 0.01
 
 def _commit() -> str:
     try:
+        here = Path(__file__).resolve().parent
         return subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True
+            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True, cwd=here
         ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
