@@ -24,6 +24,7 @@ __all__ = [
     "linearize_multibody",
     "run_batch",
     "check_batch",
+    "_panic_for_test",
     "CompiledScenario",
     "Summary",
     "COUPLER_STAGES",
