@@ -426,7 +426,7 @@ CALIBRATED = {
     "vehicle.face_friction": 0.4653,
 }
 """The unknowns no component data gives, calibrated by ``railcrash calibrate --draws 32``
-(``railcrash.calibrate.calibrate(draws=32)``: 162 evaluations, 10,368 runs, 22 min on a
+(``railcrash.calibrate.calibrate(draws=32)``: 163 evaluations, 10,432 runs, 9 min on a
 busy 2-core machine). First the pitch joints' spring, 1.72 MN·m/rad, on Model 1's coupler
 pitch at buckling onset (the study's refined coupler: its onsets at M1–M2, M2–M3, M3–M4
 come at 1.31, 1.86, 1.07° and 3.99, 3.67, 4.15 MN against the study's 1.71, 0.79, 1.80°

@@ -311,11 +311,18 @@ def _summary_of(s: Scenario) -> dict[str, Any]:
         return {"error": f"{type(e).__name__}: {e}"}
 
 
-@lru_cache(maxsize=16384)
-def _drawn(preset: str, values: Key, draw: int, draws: int, end_time: float | None, seed: int) -> dict[str, Any]:
+@lru_cache(maxsize=64)
+def _trains(preset: str, values: Key, draws: int, end_time: float | None, seed: int) -> tuple[Scenario, ...]:
+    """The imperfect trains of a preset, built once per evaluation (building them holds the
+    GIL that the runs release)."""
     from .components import imperfect_trains
 
-    return _summary_of(imperfect_trains(_base(preset, values, end_time), draws, seed)[draw])
+    return tuple(imperfect_trains(_base(preset, values, end_time), draws, seed))
+
+
+@lru_cache(maxsize=16384)
+def _drawn(preset: str, values: Key, draw: int, draws: int, end_time: float | None, seed: int) -> dict[str, Any]:
+    return _summary_of(_trains(preset, values, draws, end_time, seed)[draw])
 
 
 @lru_cache(maxsize=4096)
