@@ -122,24 +122,19 @@ fn substepped_work(law: &AxialLaw, path: &[f64]) -> f64 {
 
 #[test]
 fn a_tension_only_curve_does_not_push_and_a_coupler_or_crush_zone_does() {
-    let chain = AxialLaw::PiecewiseLinear(
-        PiecewiseLinear::new(PiecewiseLinearParams {
-            points: vec![[-0.2, -2e6], [0.0, 0.0], [1.0, 0.0]],
-            unloading: Unloading::Elastic,
-            damping: 0.0,
-        })
-        .unwrap(),
-    );
-    assert!(!chain.pushes());
-    let spring = AxialLaw::PiecewiseLinear(
-        PiecewiseLinear::new(PiecewiseLinearParams {
-            points: vec![[-0.2, -2e6], [0.0, 0.0], [1.0, 1e6]],
-            unloading: Unloading::Elastic,
-            damping: 0.0,
-        })
-        .unwrap(),
-    );
-    assert!(spring.pushes());
+    // Elastic curves that pull alike and, past zero, carry nothing or 1 MN at 1 m.
+    let curve = |push: f64| {
+        AxialLaw::PiecewiseLinear(
+            PiecewiseLinear::new(PiecewiseLinearParams {
+                points: vec![[-0.2, -2e6], [0.0, 0.0], [1.0, push]],
+                unloading: Unloading::Elastic,
+                damping: 0.0,
+            })
+            .unwrap(),
+        )
+    };
+    assert!(!curve(0.0).pushes());
+    assert!(curve(1e6).pushes());
     assert!(compression_law(0, 1e6, 0.3).pushes());
 }
 

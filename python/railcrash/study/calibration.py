@@ -384,6 +384,15 @@ def _row(t: Target, got: list[Any]) -> tuple[dict[str, Any], float]:
     return row, cost
 
 
+def _scored(
+    targets: Sequence[Target], done: dict[Any, dict[str, Any]], cases: Sequence[Any]
+) -> tuple[list[Any], float]:
+    """Each target's row over its preset's runs ``(preset, case)`` for every case (a draw or
+    a seed), and their summed cost."""
+    scored = [_row(t, _obtained(done, [(t.preset, c) for c in cases], t.metric)) for t in targets]
+    return [row for row, _ in scored], sum(cost for _, cost in scored)
+
+
 def evaluate(
     values: dict[str, float],
     targets: Sequence[Target] = STUDY_TARGETS,
@@ -399,11 +408,7 @@ def evaluate(
     presets_ = sorted({t.preset for t in targets})
     jobs = [(p, i) for p in presets_ for i in range(draws)]
     done = _in_parallel(jobs, lambda j: _drawn(j[0], key, j[1], draws, end_time, seed))
-    rows, cost = [], 0.0
-    for t in targets:
-        row, c = _row(t, _obtained(done, [(t.preset, i) for i in range(draws)], t.metric))
-        rows.append(row)
-        cost += c
+    rows, cost = _scored(targets, done, range(draws))
     failed = sum("error" in d for d in done.values())
     return {"values": dict(values), "draws": draws, "targets": rows, "objective": cost, "failed_runs": failed}
 
@@ -419,11 +424,7 @@ def evaluate_seeded(
     key = _key(values)
     jobs = [(t.preset, s) for t in targets for s in seeds]
     done = _in_parallel(sorted(set(jobs)), lambda j: _seeded(j[0], key, j[1], end_time))
-    rows, cost = [], 0.0
-    for t in targets:
-        row, c = _row(t, _obtained(done, [(t.preset, s) for s in seeds], t.metric))
-        rows.append(row)
-        cost += c
+    rows, cost = _scored(targets, done, seeds)
     return {"values": dict(values), "seeds": list(seeds), "targets": rows, "objective": cost}
 
 

@@ -46,7 +46,8 @@ def _figure_png(fig: Any) -> bytes:
     return buf.getvalue()
 
 
-def _plots(results: dict[int, Any], test: dict[str, Any]) -> dict[str, bytes]:
+def _pyplot() -> Any:
+    """matplotlib's pyplot on the file-only backend, or an error saying how to install it."""
     try:
         import matplotlib
 
@@ -54,6 +55,11 @@ def _plots(results: dict[int, Any], test: dict[str, Any]) -> dict[str, bytes]:
         import matplotlib.pyplot as plt
     except ImportError as e:  # pragma: no cover - matplotlib comes with the plot extra
         raise ImportError("the study report needs matplotlib: pip install 'railcrash[plot]'") from e
+    return plt
+
+
+def _plots(results: dict[int, Any], test: dict[str, Any]) -> dict[str, bytes]:
+    plt = _pyplot()
     figs: dict[str, bytes] = {}
 
     def per_model(name: str, title: str, ylabel: str, draw: Any) -> None:
@@ -302,12 +308,7 @@ and M2's car bodies have not met (the interval the sawtooth grows in)."""
 def _knife_edge_png(edges: KnifeEdges) -> bytes:
     """P(derailment) with its 95 % interval against the end gap (Models 3 and 4) and
     against Model 4's fourth-stage force."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4))
+    fig, (a, b) = _pyplot().subplots(1, 2, figsize=(12, 4))
 
     def draw(ax: Any, points: list[Any], scale: float, label: str) -> None:
         x = np.array([p.value * scale for p in points])
