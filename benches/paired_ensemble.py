@@ -7,7 +7,7 @@ paired ensemble of a build against a named baseline's.
 
 After the buckling onset a train is a race that no single run can stand for, so a 3D
 change is not judged by bit-identical summaries but by the same imperfect trains
-(``railcrash.study.imperfect_trains``, seed 0, every model the same draws) run on both
+(``railcrash.study.imperfection_draws``, seed 0, every model the same draws) run on both
 builds. A change passes when, for every study model:
 
 - the derail verdicts, compared pair by pair, do not differ significantly (McNemar's exact
@@ -30,15 +30,14 @@ import math
 import subprocess
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 import railcrash
-from railcrash.study import imperfect_trains
-from railcrash.sweep import with_values
+from railcrash.study import imperfection_draws
+from railcrash.sweep import run_variants, with_values
 
 MODELS = (1, 2, 3, 4)
 ALPHA = 0.05
@@ -85,24 +84,24 @@ def record(path: Path, runs: int, perturb_dt: float, values: dict[str, Any]) -> 
     jobs = []
     for m in MODELS:
         base = prepare(railcrash.presets.get(f"reference-model-{m}"))
-        jobs += [(m, i, s) for i, s in enumerate(imperfect_trains(base, runs, seed=0))]
+        jobs += [(m, i, base, d.variant) for i, d in enumerate(imperfection_draws(base, runs, seed=0))]
 
-    def one(job: tuple[int, int, railcrash.Scenario]) -> dict[str, Any]:
-        m, i, s = job
-        try:
-            sm = railcrash.run(s).summary()
-        except railcrash.RailcrashError as e:
-            return {"model": m, "draw": i, "error": f"{type(e).__name__}: {e}"}
-        return {
-            "model": m,
-            "draw": i,
-            "derailed": bool(sm["derailed_wheelsets"]),
-            "m2_buckling": sm["cars"][1]["lateral_buckling"],
-            "peak_forces": {c["name"]: c["max_force"] for c in sm["couplers"]},
-        }
-
-    with ThreadPoolExecutor() as pool:
-        draws = list(pool.map(one, jobs))
+    # One Rust batch: every run on its own core, the GIL released.
+    draws = []
+    for (m, i, _, _), r in zip(jobs, run_variants([(b, v) for _, _, b, v in jobs]), strict=True):
+        sm: Any = r.summary
+        if sm is None:
+            draws.append({"model": m, "draw": i, "error": r.error})
+            continue
+        draws.append(
+            {
+                "model": m,
+                "draw": i,
+                "derailed": bool(sm["derailed_wheelsets"]),
+                "m2_buckling": sm["cars"][1]["lateral_buckling"],
+                "peak_forces": {c["name"]: c["max_force"] for c in sm["couplers"]},
+            }
+        )
     presets = {}
     for name in railcrash.presets.names():
         try:

@@ -53,7 +53,7 @@ def summary_value(sm: dict[str, Any], metric: str) -> float:
         }[section]()
     if section == "en15227" or rest.startswith("by_unit."):
         return float(by_path(sm, metric))
-    if section in ("front", "energy"):
+    if section in ("front", "energy", "sawtooth"):
         return float(sm[section][rest])
     ident, _, key = rest.rpartition(".")
     row = _row(sm[section], ident)

@@ -24,6 +24,7 @@ __all__ = [
     "linearize_multibody",
     "run_batch",
     "check_batch",
+    "run_variants",
     "_panic_for_test",
     "CompiledScenario",
     "Summary",
@@ -67,6 +68,9 @@ def run_batch(
     every: int = 1,
     columns: list[str] = ...,
 ) -> dict[str, Any]: ...
+def run_variants(
+    bases: list[dict[str, Any]], variants: list[tuple[int, dict[str, Any]]], threads: int = 0
+) -> list[tuple[str, str, Summary | None]]: ...
 def check_batch(base: dict[str, Any], paths: list[str], values: _Array, threads: int = 0) -> list[str | None]: ...
 def buckling_load(params: dict[str, Any], angle: _Array) -> _Array: ...
 

@@ -23,6 +23,7 @@ import json
 import os
 import re
 from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -32,8 +33,19 @@ from . import _core
 from ._io import access, make_dir, read_text, write_text_atomic
 from .errors import ScenarioError, StoreMismatch
 from .scenario import Scenario
+from .summary_types import Summary as SummaryDict
 
-__all__ = ["sweep", "resolve_path", "with_values", "design", "run_table"]
+__all__ = [
+    "sweep",
+    "resolve_path",
+    "with_values",
+    "with_variant",
+    "run_variants",
+    "Variant",
+    "VariantRun",
+    "design",
+    "run_table",
+]
 
 _PART = re.compile(r"^part-(\d{6})\.parquet$")
 _GLOB = re.compile(r"[*?]")
@@ -119,6 +131,80 @@ def with_values(scenario: Scenario, values: Mapping[str, float], field: str = "s
         for p in resolve_path(spec, path, field):
             _set(spec, p, float(value))
     return Scenario.parse(spec)
+
+
+Variant = Mapping[str, Any]
+"""A structured variant: field paths of the scenario (concrete ones, as ``resolve_path``
+gives them) set to any value: a number (SI), a table or a list (plain data, or railcrash
+objects such as ``Imperfection`` or laws), or None (an optional field unset)."""
+
+
+def _plain(value: Any) -> Any:
+    """``value`` as the plain data a scenario's spec holds."""
+    if hasattr(value, "model_dump"):
+        return value.model_dump(mode="python")
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    return value
+
+
+def _variant_spec(spec: dict[str, Any], variant: Variant, field: str) -> dict[str, Any]:
+    for path, value in variant.items():
+        try:
+            _get(spec, path)
+        except KeyError:
+            raise ScenarioError(f"{field}[{path!r}]: expected a field path of the scenario") from None
+        _set(spec, path, _plain(value))
+    return spec
+
+
+def with_variant(scenario: Scenario, variant: Variant, field: str = "variant") -> Scenario:
+    """``scenario`` with each field path of ``variant`` set to its value (see ``Variant``),
+    validated again as a whole: the scenario ``run_variants`` runs for it."""
+    if not variant:
+        return scenario
+    return Scenario.parse(_variant_spec(scenario.to_spec(), variant, field))
+
+
+@dataclass(frozen=True)
+class VariantRun:
+    """How one structured variant ran (``run_variants``)."""
+
+    status: str
+    """"ok"; the outcome that ended it early with its result ("crushed_through",
+    "bodies_overlap", …); or "invalid", "diverged", "cancelled", "failed" (a bug)."""
+    message: str
+    """Why it stopped or failed, naming the field or element and the time ("" if ok)."""
+    summary: SummaryDict | None
+    """Its summary (``Result.summary()``'s), None when it did not complete."""
+
+    @property
+    def error(self) -> str | None:
+        """``"status: message"`` when the run did not complete, else None."""
+        return None if self.summary is not None else f"{self.status}: {self.message}"
+
+
+def run_variants(variants: Sequence[tuple[Scenario, Variant]], threads: int = 0) -> list[VariantRun]:
+    """Run each ``(base scenario, variant)`` in one Rust batch on ``threads`` workers (0: one
+    per core), without the GIL; Ctrl-C stops it between runs. Each variant is set, read and
+    validated in Rust (as ``with_variant`` would in Python) and its summary computed there;
+    one that is refused, diverges or fails records why and the others complete. The results
+    are bit-identical to ``run(with_variant(base, variant)).summary()`` for any thread
+    count, and come back in order."""
+    bases: list[Scenario] = []
+    index: dict[int, int] = {}  # a base's id: its place in ``bases`` (each sent once)
+    jobs = []
+    for base, variant in variants:
+        if not isinstance(base, Scenario):
+            raise ScenarioError(f"variants: base = {type(base).__name__}: expected a railcrash.Scenario")
+        i = index.setdefault(id(base), len(bases))
+        if i == len(bases):
+            bases.append(base)
+        jobs.append((i, {path: _plain(value) for path, value in variant.items()}))
+    done = _core.run_variants([b.to_spec() for b in bases], jobs, threads)
+    return [VariantRun(status, message, None if sm is None else sm.to_dict()) for status, message, sm in done]
 
 
 # --- designs -----------------------------------------------------------------------------

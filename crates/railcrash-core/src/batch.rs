@@ -38,6 +38,15 @@ pub enum Status {
 }
 
 impl Status {
+    /// How a run that failed with `e` ended.
+    fn of(e: &Error) -> Self {
+        match e {
+            Error::Diverged { .. } => Status::Diverged,
+            Error::Cancelled => Status::Cancelled,
+            _ => Status::Invalid,
+        }
+    }
+
     pub fn as_str(&self) -> &'static str {
         match self {
             Status::Ok => "ok",
@@ -79,13 +88,40 @@ fn downsample(x: &[f64], every: usize) -> Vec<f64> {
     out
 }
 
-/// Set `path` (dots and `[i]` indices) in `tree` to `value`.
+/// Set `path` (dots and `[i]` indices) in `tree` to the number `value`.
 pub fn set_path(tree: &mut Value, path: &str, value: f64) -> Result<()> {
-    let bad = |why: &str| Error::invalid(path, value, why.to_string());
     if !value.is_finite() {
         // JSON has no NaN: it would arrive as null, "invalid type: null".
-        return Err(bad("a finite number (SI)"));
+        return Err(Error::invalid(path, value, "a finite number (SI)"));
     }
+    let node = node_at(tree, path, value)?;
+    if node.is_object() || node.is_array() {
+        return Err(Error::invalid(
+            path,
+            value,
+            "a path to a number, not to a table",
+        ));
+    }
+    *node = Value::from(value);
+    Ok(())
+}
+
+/// Set `path` in `tree` to `value`, whatever it is: a number, a table, a list or null (a
+/// structured variant's field; the variant is read and validated as a whole afterwards).
+pub fn set_value(tree: &mut Value, path: &str, value: Value) -> Result<()> {
+    let node = node_at(tree, path, &value)?;
+    *node = value;
+    Ok(())
+}
+
+/// The node at `path` (dots and `[i]` indices), which must exist; `value` is what the
+/// caller sets there, for the error.
+fn node_at<'t>(
+    tree: &'t mut Value,
+    path: &str,
+    value: impl std::fmt::Display,
+) -> Result<&'t mut Value> {
+    let bad = |why: &str| Error::invalid(path, &value, why.to_string());
     let mut node = tree;
     for part in path.split('.') {
         let (key, indices) = match part.find('[') {
@@ -107,11 +143,7 @@ pub fn set_path(tree: &mut Value, path: &str, value: f64) -> Result<()> {
                 .ok_or_else(|| bad(&format!("a field path of the scenario (no item [{i}])")))?;
         }
     }
-    if node.is_object() || node.is_array() {
-        return Err(bad("a path to a number, not to a table"));
-    }
-    *node = Value::from(value);
-    Ok(())
+    Ok(node)
 }
 
 /// The columns of a batch's table, each read from a run's summary (`summary::Metric`).
@@ -239,13 +271,8 @@ fn outcome<S: serde::Serialize>(
 }
 
 fn failed(e: Error, width: usize) -> Outcome {
-    let status = match e {
-        Error::Diverged { .. } => Status::Diverged,
-        Error::Cancelled => Status::Cancelled,
-        _ => Status::Invalid,
-    };
     Outcome {
-        status,
+        status: Status::of(&e),
         message: e.to_string(),
         metrics: vec![f64::NAN; width],
         channels: vec![],
@@ -337,6 +364,96 @@ pub fn run_batch(
             .collect()
     });
     Ok((table, outcomes))
+}
+
+/// A structured variant: one of a batch's bases (`base`, its index) with field paths set
+/// to any values (`set_value`: numbers, tables, lists, null), such as an imperfect train's
+/// imperfections and weakened car ends, or interfaces whose car bodies never meet.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Variant {
+    pub base: usize,
+    pub set: Vec<(String, Value)>,
+}
+
+/// How a structured variant ran: its status and message (as a table row's) and, when it
+/// completed (or an outcome stopped it with its result), its whole summary.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Finished {
+    pub status: Status,
+    pub message: String,
+    pub summary: Option<Summary>,
+}
+
+/// Run every variant on `threads` workers (0: one per core); each comes back in its place,
+/// bit-identical for any thread count. A variant that is invalid, diverges or panics
+/// records why; the others complete. Only a base index out of range refuses the batch.
+pub fn run_variants(
+    bases: &[Value],
+    variants: &[Variant],
+    threads: usize,
+    cancel: &AtomicBool,
+) -> Result<Vec<Finished>> {
+    if let Some((i, v)) = variants
+        .iter()
+        .enumerate()
+        .find(|(_, v)| v.base >= bases.len())
+    {
+        return Err(Error::invalid(
+            format!("variants[{i}].base"),
+            v.base,
+            format!("the index of one of the {} bases", bases.len()),
+        ));
+    }
+    Ok(pool(threads)?.install(|| {
+        variants
+            .par_iter()
+            .map(|v| {
+                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    run_variant(&bases[v.base], v, cancel)
+                }))
+                .unwrap_or_else(|payload| Finished {
+                    status: Status::Failed,
+                    message: panic_message(payload.as_ref()),
+                    summary: None,
+                })
+            })
+            .collect()
+    }))
+}
+
+fn run_variant(base: &Value, v: &Variant, cancel: &AtomicBool) -> Finished {
+    let done = (|| {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(Error::Cancelled);
+        }
+        // A deep copy of the base per variant: its paths differ from the last one's.
+        let mut tree = base.clone();
+        for (path, value) in &v.set {
+            set_value(&mut tree, path, value.clone())?;
+        }
+        let mut m = Built::build(&parse(&tree)?)?;
+        m.clock_mut().stored_every_sample = false;
+        let ran = m.run(cancel)?;
+        let stop = ran
+            .stop()
+            .map(|s| (Status::Stopped(s.kind), s.message.clone()));
+        Ok((stop, m.summary(&ran)))
+    })();
+    match done {
+        Ok((stop, summary)) => {
+            let (status, message) = stop.unwrap_or((Status::Ok, String::new()));
+            Finished {
+                status,
+                message,
+                summary: Some(summary),
+            }
+        }
+        Err(e) => Finished {
+            status: Status::of(&e),
+            message: e.to_string(),
+            summary: None,
+        },
+    }
 }
 
 /// Read and build every row of `values` (as `run_batch` would, without running it) on
@@ -454,6 +571,105 @@ mod tests {
             assert!(path_col > engine_col);
             assert_eq!(row[engine_col].to_bits(), row[path_col].to_bits(), "{p}");
         }
+    }
+
+    /// A structured variant that sets a number runs as the table row that sets it, and one
+    /// that sets a table (a list of imperfections) runs as the scenario written with it:
+    /// the batch adds nothing of its own to either.
+    #[test]
+    fn structured_variants_run_as_the_scenarios_they_describe() {
+        let cancel = AtomicBool::new(false);
+        let b1 = base("b1");
+        let (table, rows) = run_batch(
+            &b1,
+            &["speed".into()],
+            &[5.0],
+            1,
+            &Keep::default(),
+            1,
+            &cancel,
+        )
+        .unwrap();
+        let mut m3 = base("reference-3d");
+        m3["end_time"] = Value::from(0.05);
+        let imperfections = serde_json::json!([{"car": "M2", "lateral": 0.002, "yaw": 0.0}]);
+        let mut written = m3.clone();
+        written["imperfections"] = imperfections.clone();
+        let variants = [
+            Variant {
+                base: 0,
+                set: vec![("speed".into(), Value::from(5.0))],
+            },
+            Variant {
+                base: 1,
+                set: vec![("imperfections".into(), imperfections)],
+            },
+            Variant {
+                base: 1,
+                set: vec![],
+            },
+        ];
+        let out = run_variants(&[b1, m3.clone()], &variants, 2, &cancel).unwrap();
+        let Some(Summary::Longitudinal(s)) = &out[0].summary else {
+            panic!("{:?}", out[0].status)
+        };
+        let Table::Longitudinal(columns) = &table else {
+            panic!()
+        };
+        for (m, want) in columns.iter().zip(&rows[0].metrics) {
+            assert_eq!(m.of(s, None).to_bits(), want.to_bits(), "{}", m.name);
+        }
+        let run = |tree: &Value| {
+            let m = Built::build(&parse(tree).unwrap()).unwrap();
+            m.summary(&m.run(&cancel).unwrap())
+        };
+        assert_eq!(out[1].summary.as_ref(), Some(&run(&written)));
+        assert_eq!(out[2].summary.as_ref(), Some(&run(&m3)));
+        assert_ne!(
+            out[1].summary, out[2].summary,
+            "the imperfection was not set"
+        );
+    }
+
+    /// A variant that names no field, or sets one to what the scenario refuses, records
+    /// why (naming the field) beside the others; only a base that does not exist refuses
+    /// the batch.
+    #[test]
+    fn a_bad_variant_fails_alone_naming_its_field() {
+        let cancel = AtomicBool::new(false);
+        let set = |p: &str, v: Value| Variant {
+            base: 0,
+            set: vec![(p.into(), v)],
+        };
+        let variants = [
+            set("train.cars[9].mass", Value::from(1.0)),
+            set("speed", Value::from("fast")),
+            set("speed", Value::from(4.0)),
+        ];
+        let out = run_variants(&[base("b1")], &variants, 1, &cancel).unwrap();
+        assert_eq!(out[0].status, Status::Invalid);
+        assert!(
+            out[0].message.contains("train.cars[9].mass"),
+            "{}",
+            out[0].message
+        );
+        assert!(out[0].message.contains("no item [9]"), "{}", out[0].message);
+        assert_eq!(out[1].status, Status::Invalid);
+        assert!(out[1].message.contains("speed"), "{}", out[1].message);
+        assert_eq!(out[2].status, Status::Ok);
+        assert!(out[2].summary.is_some() && out[0].summary.is_none());
+        let e = run_variants(
+            &[base("b1")],
+            &[Variant {
+                base: 1,
+                set: vec![],
+            }],
+            1,
+            &cancel,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("variants[0].base = 1"), "{e}");
     }
 
     #[test]

@@ -6,6 +6,7 @@ use pyo3::types::PyDict;
 use railcrash_core::batch;
 use serde_json::Value;
 
+use crate::summary::Summary;
 use crate::{errors, from_py, guarded, interrupt};
 
 /// Run every row of `values` (n_runs × len(paths), float64) as a variant of `base` on
@@ -74,6 +75,42 @@ pub fn run_batch<'py>(
         d.set_item("message", message)?;
         d.set_item("channels", kept)?;
         Ok(d)
+    })
+}
+
+/// Run every structured variant, `(base index, {field path: value})` with any values
+/// (numbers, tables, lists, None), on `threads` rayon workers (0: one per core), without
+/// the GIL; Ctrl-C stops between runs. One `(status, message, summary or None)` each, in
+/// order.
+#[pyfunction]
+#[pyo3(signature = (bases, variants, threads = 0))]
+pub fn run_variants<'py>(
+    py: Python<'py>,
+    bases: Vec<Bound<'py, PyAny>>,
+    variants: Vec<(usize, Bound<'py, PyDict>)>,
+    threads: usize,
+) -> PyResult<Vec<(&'static str, String, Option<Summary>)>> {
+    guarded(py, || {
+        let bases = (bases.iter().enumerate())
+            .map(|(i, b)| from_py::<Value>(b, &format!("bases[{i}]")))
+            .collect::<PyResult<Vec<_>>>()?;
+        let mut sets = Vec::with_capacity(variants.len());
+        for (base, d) in &variants {
+            let mut set = Vec::with_capacity(d.len());
+            for (k, v) in d.iter() {
+                let path: String = k.extract()?;
+                let value: Value = from_py(&v, &path)?;
+                set.push((path, value));
+            }
+            sets.push(batch::Variant { base: *base, set });
+        }
+        let done = interrupt::run_detached(py, |cancel| {
+            batch::run_variants(&bases, &sets, threads, cancel)
+        })?;
+        Ok(done
+            .into_iter()
+            .map(|f| (f.status.as_str(), f.message, f.summary.map(Summary::from)))
+            .collect())
     })
 }
 

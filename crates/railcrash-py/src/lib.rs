@@ -432,6 +432,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch::check_batch, m)?)?;
     m.add_function(wrap_pyfunction!(multibody::linearize_multibody, m)?)?;
     m.add_function(wrap_pyfunction!(batch::run_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::run_variants, m)?)?;
     m.add_class::<compiled::CompiledScenario>()?;
     m.add_class::<summary::Summary>()?;
     m.add(

@@ -9,6 +9,12 @@ use railcrash_core::{longitudinal, multibody};
 #[derive(Debug)]
 pub struct Summary(engine::Summary);
 
+impl From<engine::Summary> for Summary {
+    fn from(s: engine::Summary) -> Self {
+        Summary(s)
+    }
+}
+
 impl From<longitudinal::Summary> for Summary {
     fn from(s: longitudinal::Summary) -> Self {
         Summary(engine::Summary::Longitudinal(Box::new(s)))

@@ -33,10 +33,8 @@ reproduces the fit. The single-car seed the calibration once used (M2 alone offs
 from __future__ import annotations
 
 import math
-import os
 import time
-from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Callable, Hashable, Sequence
 from dataclasses import asdict, dataclass, field
 from functools import lru_cache
 from typing import Any
@@ -299,6 +297,7 @@ def fit_pitch(values: dict[str, float] | None = None, spring: Unknown = PITCH_SP
 Key = tuple[tuple[str, float], ...]
 
 
+@lru_cache(maxsize=64)
 def _base(preset: str, values: Key, end_time: float | None) -> Scenario:
     from .. import presets
 
@@ -314,35 +313,35 @@ def _summary_of(s: Scenario) -> dict[str, Any]:
 
 
 @lru_cache(maxsize=64)
-def _trains(preset: str, values: Key, draws: int, end_time: float | None, seed: int) -> tuple[Scenario, ...]:
-    """The imperfect trains of a preset, built once per evaluation (building them holds the
-    GIL that the runs release)."""
-    from .components import imperfect_trains
+def _draws(preset: str, values: Key, draws: int, end_time: float | None, seed: int) -> tuple[Scenario, list[Any]]:
+    """A preset's base and its imperfect trains' variants, made once per evaluation."""
+    from .components import imperfection_draws
 
-    return tuple(imperfect_trains(_base(preset, values, end_time), draws, seed))
-
-
-@lru_cache(maxsize=16384)
-def _drawn(preset: str, values: Key, draw: int, draws: int, end_time: float | None, seed: int) -> dict[str, Any]:
-    return _summary_of(_trains(preset, values, draws, end_time, seed)[draw])
+    base = _base(preset, values, end_time)
+    return base, [d.variant for d in imperfection_draws(base, draws, seed)]
 
 
-@lru_cache(maxsize=4096)
-def _seeded(preset: str, values: Key, seed: float, end_time: float | None) -> dict[str, Any]:
-    s = _base(preset, values, end_time)
-    return _summary_of(
-        s.replace(imperfections=[] if seed == 0 else [Imperfection(car=s.train.cars[1].name, lateral=seed)])
-    )
+_RUNS: dict[Hashable, dict[str, Any]] = {}
+"""The summaries already run, by case: a calibration's optimiser evaluates a point again."""
+_MAX_RUNS = 16384
+
+
+def _run_cases(cases: Sequence[Hashable], variant: Callable[[Any], tuple[Scenario, Any]]) -> list[dict[str, Any]]:
+    """Each case's summary (``{"error": …}`` for a run that did not complete), the ones not
+    run before in one batch (``railcrash.sweep.run_variants``) of ``variant(case)``."""
+    from ..sweep import run_variants
+
+    todo = [c for c in dict.fromkeys(cases) if c not in _RUNS]
+    if len(_RUNS) + len(todo) > _MAX_RUNS:
+        _RUNS.clear()
+        todo = list(dict.fromkeys(cases))
+    for c, r in zip(todo, run_variants([variant(c) for c in todo]), strict=True):
+        _RUNS[c] = {"error": r.error} if r.summary is None else dict(r.summary)
+    return [_RUNS[c] for c in cases]
 
 
 def _key(values: dict[str, float]) -> Key:
     return tuple(sorted((k, float(v)) for k, v in values.items()))
-
-
-def _in_parallel(jobs: list[Any], fn: Callable[[Any], dict[str, Any]]) -> dict[Any, dict[str, Any]]:
-    # Each run releases the GIL: one thread per core runs them side by side.
-    with ThreadPoolExecutor(max_workers=max(1, min(len(jobs), os.cpu_count() or 1))) as pool:
-        return dict(zip(jobs, pool.map(fn, jobs)))
 
 
 def _obtained(done: dict[Any, dict[str, Any]], jobs: list[Any], metric: str) -> list[Any]:
@@ -409,7 +408,13 @@ def evaluate(
     key = _key(values)
     presets_ = sorted({t.preset for t in targets})
     jobs = [(p, i) for p in presets_ for i in range(draws)]
-    done = _in_parallel(jobs, lambda j: _drawn(j[0], key, j[1], draws, end_time, seed))
+
+    def drawn(c: Any) -> tuple[Scenario, Any]:
+        base, variants = _draws(c[1], key, draws, end_time, seed)
+        return base, variants[c[2]]
+
+    ran = _run_cases([("drawn", p, i, key, draws, end_time, seed) for p, i in jobs], drawn)
+    done = dict(zip(jobs, ran, strict=True))
     rows, cost = _scored(targets, done, range(draws))
     failed = sum("error" in d for d in done.values())
     return {"values": dict(values), "draws": draws, "targets": rows, "objective": cost, "failed_runs": failed}
@@ -424,8 +429,14 @@ def evaluate_seeded(
     """The sensitivity case: every target with only the second car offset, by each of
     ``seeds`` (m), every other car perfect; rows as ``evaluate``'s (a seed for a draw)."""
     key = _key(values)
-    jobs = [(t.preset, s) for t in targets for s in seeds]
-    done = _in_parallel(sorted(set(jobs)), lambda j: _seeded(j[0], key, j[1], end_time))
+    jobs = sorted({(t.preset, s) for t in targets for s in seeds})
+
+    def seeded(c: Any) -> tuple[Scenario, Any]:
+        base = _base(c[1], key, end_time)
+        return base, {"imperfections": [] if c[2] == 0 else [Imperfection(car=base.train.cars[1].name, lateral=c[2])]}
+
+    ran = _run_cases([("seeded", p, s, key, end_time) for p, s in jobs], seeded)
+    done = dict(zip(jobs, ran, strict=True))
     rows, cost = _scored(targets, done, seeds)
     return {"values": dict(values), "seeds": list(seeds), "targets": rows, "objective": cost}
 

@@ -17,19 +17,17 @@ ends' suspensions hold; the car bodies' contact then holds neighbouring ends tog
 from __future__ import annotations
 
 import math
-import os
-import warnings
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from itertools import product
 from typing import Any
 
 import numpy as np
 
-from ..errors import RailcrashError, RailcrashWarning, ScenarioError
+from ..errors import RailcrashError, ScenarioError
 from ..laws import PiecewiseLinear
 from ..run import run
 from ..scenario import Device, RigidWall, Scenario, Train
+from ..sweep import with_variant
 from ..vehicle import Push
 from .design import end_max_load
 
@@ -40,6 +38,10 @@ __all__ = [
     "Uncertainty",
     "InterfaceMargin",
     "imperfect_trains",
+    "imperfection_draws",
+    "Draw",
+    "end_gap_variant",
+    "joint_stiffness_variant",
     "EdgePoint",
     "KnifeEdges",
     "knife_edges",
@@ -271,24 +273,36 @@ SEEDS = (1e-3, -1e-3)
 """Lateral offsets of the second car at the start, m."""
 
 
-def with_joint_stiffness(s: Scenario, k: float) -> Scenario:
-    """``s`` with the couplers' yaw joints (the vehicle's and any coupler's own) on a linear
-    spring of ``k`` N·m/rad, everything else about them kept."""
+def joint_stiffness_variant(s: Scenario, k: float) -> dict[str, Any]:
+    """The variant of ``s`` (``railcrash.sweep.Variant``) with the couplers' yaw joints (the
+    vehicle's and any coupler's own) on a linear spring of ``k`` N·m/rad, everything else
+    about them kept."""
     spring = [(0.0, 0.0), (1.0, float(k))]
-    v = s.vehicle.replace(yaw_hinge=s.vehicle.yaw_hinge.replace(spring=spring))
-    itfs = [
-        i
-        if i.coupler.yaw_hinge is None
-        else i.replace(coupler=i.coupler.replace(yaw_hinge=i.coupler.yaw_hinge.replace(spring=spring)))
-        for i in s.train.interfaces
-    ]
-    return s.replace(vehicle=v, train=s.train.replace(interfaces=itfs))
+    out: dict[str, Any] = {"vehicle.yaw_hinge.spring": spring}
+    for i, itf in enumerate(s.train.interfaces):
+        if itf.coupler.yaw_hinge is not None:
+            out[f"train.interfaces[{i}].coupler.yaw_hinge.spring"] = spring
+    return out
+
+
+def end_gap_variant(s: Scenario, gap: float | None) -> dict[str, Any]:
+    """The variant of ``s`` with every interface's car bodies meeting at ``gap`` (m), or
+    never (None)."""
+    return {
+        f"train.interfaces[{i}].end_contact" if gap is None else f"train.interfaces[{i}].end_gap": gap
+        for i in range(len(s.train.interfaces))
+    }
+
+
+def with_joint_stiffness(s: Scenario, k: float) -> Scenario:
+    """``s`` with its couplers' yaw joints on a linear spring of ``k`` N·m/rad
+    (``joint_stiffness_variant``)."""
+    return with_variant(s, joint_stiffness_variant(s, k))
 
 
 def with_end_gap(s: Scenario, gap: float | None) -> Scenario:
-    """``s`` with every interface's car bodies meeting at ``gap`` (m), or never (None)."""
-    itfs = [i.replace(end_contact=None) if gap is None else i.replace(end_gap=gap) for i in s.train.interfaces]
-    return s.replace(train=s.train.replace(interfaces=itfs))
+    """``s`` with its car bodies meeting at ``gap`` (m), or never (``end_gap_variant``)."""
+    return with_variant(s, end_gap_variant(s, gap))
 
 
 def joint_map(
@@ -303,60 +317,65 @@ def joint_map(
     spring, end gap and seed: how far the train buckles, whether in a sawtooth, and whether
     it derails."""
     from .. import presets
-    from ..sweep import with_values
+    from ..sweep import run_variants, with_values
     from ..vehicle import Imperfection
     from .design import check_coupler_matching
 
-    def point(task: tuple[int, float, float | None, float]) -> MapPoint:
-        n, k, gap, seed = task
-        base = with_values(presets.get(f"reference-model-{n}"), values or {})
-        variant = with_end_gap(with_joint_stiffness(base, k), gap)
-        variant = variant.replace(imperfections=[Imperfection(car=variant.train.cars[1].name, lateral=seed)])
-        kinks = [(c.kink, c) for c in check_coupler_matching(variant).couplers if c.kink is not None]
-        kink, worst = min(kinks, key=lambda kc: kc[0].critical_load)
-        check_force = math.nan if worst.check_force is None else float(worst.check_force)
-        try:
-            # An outcome is recorded in the point; its warning would only repeat it.
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RailcrashWarning)
-                sm = run(variant).summary()
-        except RailcrashError as e:  # one failed run never loses the others
-            nan = math.nan
-            return MapPoint(
-                model=n,
-                joint_stiffness=k,
-                end_gap=gap,
-                seed=seed,
-                lateral_buckling=nan,
-                sawtooth=False,
-                derailed=0,
-                derailed_wheelsets=[],
-                max_y_over_q=nan,
-                max_wheel_lift=nan,
-                kink_load=kink.critical_load,
-                check_force=check_force,
-                error=f"{type(e).__name__}: {e}",
-            )
-        return MapPoint(
-            model=n,
-            joint_stiffness=k,
-            end_gap=gap,
-            seed=seed,
-            lateral_buckling=max(c["lateral_buckling"] for c in sm["cars"]),
-            sawtooth=bool(sm["sawtooth"]["detected"]),
-            derailed=len(sm["derailed_wheelsets"]),
-            derailed_wheelsets=list(sm["derailed_wheelsets"]),
-            max_y_over_q=max(w["max_y_over_q"] for w in sm["wheelsets"]),
-            max_wheel_lift=max(max(w["max_lift"]) for w in sm["wheelsets"]),
-            outcome=None if sm["stop"] is None else sm["stop"]["message"],
-            kink_load=kink.critical_load,
-            check_force=check_force,
-        )
-
-    # Each run releases the GIL: one thread per core runs them side by side.
+    bases = {n: with_values(presets.get(f"reference-model-{n}"), values or {}) for n in models}
+    # The coupler check needs the scenario itself, once per joint and gap (not per seed).
+    checked: dict[tuple[int, float, float | None], tuple[Any, float]] = {}
     tasks = list(product(models, joint_stiffnesses, end_gaps, seeds))
-    with ThreadPoolExecutor(max_workers=max(1, min(len(tasks), os.cpu_count() or 1))) as pool:
-        return list(pool.map(point, tasks))
+    variants = []
+    for n, k, gap, seed in tasks:
+        base = bases[n]
+        joints = joint_stiffness_variant(base, k) | end_gap_variant(base, gap)
+        if (n, k, gap) not in checked:
+            couplers = check_coupler_matching(with_variant(base, joints)).couplers
+            kink, worst = min(((c.kink, c) for c in couplers if c.kink is not None), key=lambda kc: kc[0].critical_load)
+            checked[(n, k, gap)] = (kink, math.nan if worst.check_force is None else float(worst.check_force))
+        imperfection = Imperfection(car=base.train.cars[1].name, lateral=seed)
+        variants.append((base, joints | {"imperfections": [imperfection]}))
+
+    points = []
+    for (n, k, gap, seed), ran in zip(tasks, run_variants(variants), strict=True):
+        kink, check_force = checked[(n, k, gap)]
+        common = {
+            "model": n,
+            "joint_stiffness": k,
+            "end_gap": gap,
+            "seed": seed,
+            "kink_load": kink.critical_load,
+            "check_force": check_force,
+        }
+        sm: Any = ran.summary
+        if sm is None:  # one failed run never loses the others
+            nan = math.nan
+            points.append(
+                MapPoint(
+                    **common,
+                    lateral_buckling=nan,
+                    sawtooth=False,
+                    derailed=0,
+                    derailed_wheelsets=[],
+                    max_y_over_q=nan,
+                    max_wheel_lift=nan,
+                    error=ran.error,
+                )
+            )
+            continue
+        points.append(
+            MapPoint(
+                **common,
+                lateral_buckling=max(c["lateral_buckling"] for c in sm["cars"]),
+                sawtooth=bool(sm["sawtooth"]["detected"]),
+                derailed=len(sm["derailed_wheelsets"]),
+                derailed_wheelsets=list(sm["derailed_wheelsets"]),
+                max_y_over_q=max(w["max_y_over_q"] for w in sm["wheelsets"]),
+                max_wheel_lift=max(max(w["max_lift"]) for w in sm["wheelsets"]),
+                outcome=None if sm["stop"] is None else sm["stop"]["message"],
+            )
+        )
+    return points
 
 
 @dataclass(frozen=True)
@@ -392,32 +411,49 @@ class Uncertainty:
     """Range of the end gap, m, sampled uniformly (None: the scenario's, as calibrated)."""
 
 
-def imperfect_trains(
+@dataclass(frozen=True)
+class Draw:
+    """One imperfect train of an ensemble (``imperfection_draws``)."""
+
+    variant: dict[str, Any]
+    """What makes the scenario this train (a ``railcrash.sweep.Variant``): every car's
+    imperfection, the weak rear half's strength, and the joint spring and end gap when
+    their ranges are sampled."""
+    inputs: dict[str, float]
+    """The drawn inputs by ``INPUTS``'s names (SI; ``weak_side`` the weak half's strength
+    over the strong one's, 1 where no half is weaker)."""
+
+
+def imperfection_draws(
     scenario: Scenario, n: int, seed: int = 0, uncertainty: Uncertainty = Uncertainty()
-) -> list[Scenario]:
+) -> list[Draw]:
     """``n`` draws of ``scenario`` with every car imperfect as ``uncertainty`` says (see
-    ``Uncertainty``); the same ``seed`` draws the same imperfections for any scenario with
-    as many cars, so that two models' ensembles are paired draw by draw."""
+    ``Uncertainty``), each as the variant that makes it; the same ``seed`` draws the same
+    imperfections for any scenario with as many cars, so that two models' ensembles are
+    paired draw by draw."""
     from ..vehicle import Imperfection
 
     rng = np.random.default_rng(seed)
     v = scenario.vehicle
     play = v.wheel_rail.flange_clearance if uncertainty.wheelset_play is None else uncertainty.wheelset_play
+    cars = scenario.train.cars
+    second = cars[1].name if len(cars) > 1 else cars[0].name
+    weak = [j for j, c in enumerate(cars) if c.rear_sides.right < c.rear_sides.left]
     out = []
     for _ in range(n):
         # Drawn in a fixed order whatever is sampled, so that a draw's imperfections do
         # not depend on which ranges are given.
-        outer = rng.uniform(-play, play, (len(scenario.train.cars), 2))
-        strength = rng.normal(1.0, uncertainty.weak_side)
-        k = rng.uniform(*(uncertainty.joint_stiffness or (0.0, 1.0)))
-        gap = rng.uniform(*(uncertainty.end_gap or (0.0, 1.0)))
-        s = scenario
+        outer = rng.uniform(-play, play, (len(cars), 2))
+        strength = float(rng.normal(1.0, uncertainty.weak_side))
+        k = float(rng.uniform(*(uncertainty.joint_stiffness or (0.0, 1.0))))
+        gap = float(rng.uniform(*(uncertainty.end_gap or (0.0, 1.0))))
+        variant: dict[str, Any] = {}
         if uncertainty.joint_stiffness is not None:
-            s = with_joint_stiffness(s, k)
+            variant |= joint_stiffness_variant(scenario, k)
         if uncertainty.end_gap is not None:
-            s = with_end_gap(s, gap)
+            variant |= end_gap_variant(scenario, gap)
         imps = []
-        for car, (front, rear) in zip(s.train.cars, outer):
+        for car, (front, rear) in zip(cars, outer, strict=True):
             own = car.vehicle or {}  # the car's own vehicle data, merged over the scenario's
             # Between its outer wheelsets: a two-axle car's are bogie_spacing apart.
             bogies = int(own.get("bogies", v.bogies))
@@ -426,14 +462,33 @@ def imperfect_trains(
             imps.append(
                 Imperfection(car=car.name, lateral=float(0.5 * (front + rear)), yaw=float((front - rear) / span))
             )
-        weakened = [
-            c.replace(rear_sides=c.rear_sides.replace(right=c.rear_sides.right * strength))
-            if c.rear_sides.right < c.rear_sides.left
-            else c
-            for c in s.train.cars
-        ]
-        out.append(s.replace(train=s.train.replace(cars=weakened), imperfections=imps))
+        variant["imperfections"] = imps
+        for j in weak:
+            variant[f"train.cars[{j}].rear_sides.right"] = cars[j].rear_sides.right * strength
+        m2 = next(i for i in imps if i.car == second)
+        itfs = scenario.train.interfaces
+        out.append(
+            Draw(
+                variant=variant,
+                inputs={
+                    "m2_offset": m2.lateral,
+                    "m2_yaw": m2.yaw,
+                    "weak_side": cars[weak[0]].rear_sides.right * strength / cars[weak[0]].rear_sides.left
+                    if weak
+                    else 1.0,
+                    "joint_stiffness": k if uncertainty.joint_stiffness is not None else _joint_spring(scenario),
+                    "end_gap": (gap if uncertainty.end_gap is not None else itfs[0].end_gap) if itfs else math.nan,
+                },
+            )
+        )
     return out
+
+
+def imperfect_trains(
+    scenario: Scenario, n: int, seed: int = 0, uncertainty: Uncertainty = Uncertainty()
+) -> list[Scenario]:
+    """The scenarios of ``imperfection_draws(scenario, n, seed, uncertainty)``."""
+    return [with_variant(scenario, d.variant) for d in imperfection_draws(scenario, n, seed, uncertainty)]
 
 
 INPUTS = ("m2_offset", "m2_yaw", "weak_side", "joint_stiffness", "end_gap")
@@ -514,35 +569,24 @@ def ensemble_of(
     """``ensemble`` for any multibody scenarios (keyed by a number that labels them), all
     over the same ``n`` draws of imperfect trains (``imperfect_trains``); the second car's
     lateral buckling is the one reported."""
-    draws = {m: imperfect_trains(s, n, seed, uncertainty) for m, s in scenarios.items()}
+    from ..sweep import run_variants
+
+    draws = {m: imperfection_draws(s, n, seed, uncertainty) for m, s in scenarios.items()}
     second = next(iter(scenarios.values())).train.cars[1].name
-
-    def one(task: tuple[int, int]) -> dict[str, Any]:
-        m, i = task
-        s = draws[m][i]
-        try:
-            sm = run(s).summary()
-        except RailcrashError as e:  # a refused or diverged run is counted, not lost
-            return {"error": f"{type(e).__name__}: {e}"}
-        m2 = next(c for c in sm["cars"] if c["name"] == second)
-        imp = next(x for x in s.imperfections if x.car == second)
-        weak = [c.rear_sides.right / c.rear_sides.left for c in s.train.cars if c.rear_sides.right < c.rear_sides.left]
-        return {
-            "derailed": bool(sm["derailed_wheelsets"]),
-            "m2": m2["lateral_buckling"],
-            "sawtooth": bool(sm["sawtooth"]["detected"]),
-            "inputs": {
-                "m2_offset": imp.lateral,
-                "m2_yaw": imp.yaw,
-                "weak_side": weak[0] if weak else 1.0,
-                "joint_stiffness": _joint_spring(s),
-                "end_gap": s.train.interfaces[0].end_gap if s.train.interfaces else math.nan,
-            },
-        }
-
     tasks = [(m, i) for m in scenarios for i in range(n)]
-    with ThreadPoolExecutor(max_workers=max(1, min(len(tasks), os.cpu_count() or 1))) as pool:
-        out = dict(zip(tasks, pool.map(one, tasks)))
+    ran = run_variants([(scenarios[m], draws[m][i].variant) for m, i in tasks])
+    out: dict[tuple[int, int], dict[str, Any]] = {}
+    for (m, i), r in zip(tasks, ran, strict=True):
+        sm: Any = r.summary
+        if sm is None:  # a refused or diverged run is counted, not lost
+            out[(m, i)] = {"error": r.error}
+            continue
+        out[(m, i)] = {
+            "derailed": bool(sm["derailed_wheelsets"]),
+            "m2": next(c for c in sm["cars"] if c["name"] == second)["lateral_buckling"],
+            "sawtooth": bool(sm["sawtooth"]["detected"]),
+            "inputs": draws[m][i].inputs,
+        }
     results = []
     for m in scenarios:
         rows = [out[(m, i)] for i in range(n)]

@@ -695,6 +695,9 @@ pub fn metrics(m: &Model, probe: &Summary) -> Vec<Metric<Summary>> {
                 .map(|c| c.lateral_buckling)
                 .fold(0.0, f64::max)
         }),
+        M::new("sawtooth.detected".into(), VERDICT_UNIT, 0, |s, _| {
+            f64::from(u8::from(s.sawtooth.detected))
+        }),
     ]);
     t.extend(acceptance_columns(probe));
     t.extend(energy_columns(probe, "- (fraction of the energy put in)"));
