@@ -539,3 +539,25 @@ def test_a_coupling_that_cannot_push_carries_no_compression_in_either_engine():
         assert sm["couplers"][0]["max_force"] == 0.0, model
         assert sm["stop"]["kind"] == "crushed_through" and sm["stop"]["element"] == "M1-M2", (model, sm["stop"])
     assert "carries no compression" in sm["stop"]["message"]
+
+
+def test_the_interface_load_is_the_coupler_and_the_car_bodies_contact_together():
+    """Between two cars the load goes through the coupler and, once the car bodies meet,
+    through their end contact too: the summary's interface load is the largest sum of the
+    recorded forces, and without an end contact it is the coupler's own largest."""
+    s = presets.get("reference-model-4")  # its car bodies meet; Model 3's buckle past each other
+    r = railcrash.run(s)
+    met = False
+    for c in r.summary()["couplers"]:
+        n = c["name"]
+        total = np.asarray(r.channels[f"force:{n}"], dtype=float)
+        for side in ("L", "R"):
+            total = total + r.channels[f"force:{n}.ends.{side}"]
+        assert c["max_interface_load"] == float(total.max())
+        met |= c["max_interface_load"] > float(np.max(r.channels[f"force:{n}"]))
+    assert met, "no car bodies met: the end contacts were not counted"
+    apart = railcrash.run(
+        s.replace(train=s.train.replace(interfaces=[i.replace(end_contact=None) for i in s.train.interfaces]))
+    )
+    for c in apart.summary()["couplers"]:
+        assert c["max_interface_load"] == float(np.max(apart.channels[f"force:{c['name']}"]))

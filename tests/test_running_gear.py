@@ -85,6 +85,9 @@ def test_a_train_of_different_running_gear_stands_at_rest_with_its_weight_on_the
     assert sum(n.startswith("L1-") for n in names) == 6
     assert [n for n in names if n.startswith("W1-")] == ["W1-W1", "W1-W2"]
     assert sum(n.startswith("W2-") for n in names) == 4
+    frames = {w["name"]: w["frame"] for w in sm["wheelsets"]}
+    assert frames["W1-W1"] == frames["W1-W2"] == "W1"  # a two-axle car's hang from its body
+    assert sorted(f for n, f in frames.items() if n.startswith("L1-")) == ["L1-B1"] * 3 + ["L1-B2"] * 3
     total = sum(w["final_load"] for w in r._raw["wheel_stats"])
     assert total == pytest.approx(sum(c.mass for c in s.train.cars) * G, rel=2e-3)
     for car in ("L1", "W1", "W2", "W3"):

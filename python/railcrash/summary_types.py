@@ -212,13 +212,15 @@ class Onset(TypedDict):
 
 
 class MultibodyCoupler(Coupler):
-    """With its buckling onset, its largest pitch and yaw to either car (rad) and its
-    drawbar's hinge angle (degrees)."""
+    """With its buckling onset, its largest pitch and yaw to either car (rad), its
+    drawbar's hinge angle (degrees) and the largest compressive load between its two cars
+    (N: the coupler's and the car bodies' end contact's together, from the samples)."""
 
     buckling_onset: Onset | None
     pitch_max: float
     yaw_max: float
     drawbar_kink_deg: float
+    max_interface_load: float
 
 
 class MultibodyFront(TypedDict):
@@ -254,10 +256,12 @@ class MultibodyCar(CarMotion):
 
 
 class Wheelset(TypedDict):
-    """A wheelset's largest lift of each wheel and lateral motion (m), Y/Q, the time over
+    """A wheelset's frame (the body its axle boxes hang from: its bogie, or a two-axle
+    car's body), largest lift of each wheel and lateral motion (m), Y/Q, the time over
     Nadal's limit (s), the climb (m), and when it derailed (s)."""
 
     name: str
+    frame: str
     max_lift: list[float]
     max_lateral: float
     max_y_over_q: float

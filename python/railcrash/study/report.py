@@ -136,28 +136,17 @@ def _plots(results: dict[int, Any], test: dict[str, Any]) -> dict[str, bytes]:
     return figs
 
 
-def _interface_load(r: Any, name: str) -> float:
-    """Largest compressive load between two cars, N: the coupler's plus, once the car
-    bodies meet, their contact's."""
-    f = np.asarray(r.channels[f"force:{name}"], dtype=float)
-    for ends in (f"{name}.ends", f"{name}.ends.L", f"{name}.ends.R"):
-        if f"force:{ends}" in r.channels:
-            f = f + np.asarray(r.channels[f"force:{ends}"], dtype=float)
-    return float(np.max(f))
-
-
 def _model_numbers(r: Any) -> dict[str, Any]:
     sm = r.summary()
     bogies: dict[str, float] = {}
     for w in sm["wheelsets"]:
-        b = w["name"].rsplit("-", 1)[0]
-        bogies[b] = max(bogies.get(b, -1.0), max(w["max_lift"]))
+        bogies[w["frame"]] = max(bogies.get(w["frame"], -1.0), max(w["max_lift"]))
     return {
         "couplers": [
             {
                 "name": c["name"],
                 "max_force": c["max_force"],
-                "max_interface_load": _interface_load(r, c["name"]),
+                "max_interface_load": c["max_interface_load"],
                 "onset": c["buckling_onset"],
                 "pitch_max_deg": math.degrees(c["pitch_max"]),
                 "yaw_max_deg": math.degrees(c["yaw_max"]),

@@ -114,6 +114,9 @@ pub struct Coupler {
     pub yaw_max: f64,
     /// The drawbar's plastic hinge angle, degrees.
     pub drawbar_kink_deg: f64,
+    /// Largest compressive load between its two cars (samples), N: the coupler's and, once
+    /// the car bodies meet, their end contact's (`interfaces[].end_contact`) together.
+    pub max_interface_load: f64,
 }
 
 /// When and how a compressed coupler began to buckle: s, N and degrees.
@@ -167,6 +170,8 @@ pub struct UnderframeCrush {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Wheelset {
     pub name: String,
+    /// The body its axle boxes hang from: its bogie (`M2-B1`) or a two-axle car's body.
+    pub frame: String,
     /// Largest lift of the left and right wheel above the rail top, m.
     pub max_lift: Vec<f64>,
     /// Largest lateral displacement on the track, m.
@@ -229,7 +234,7 @@ impl Summary {
     pub fn of(m: &Model, out: &Output) -> Self {
         let (s, rec, ch) = (&out.state, &out.recording, m.channels());
         let time = rec.row(ch.time);
-        let couplers = couplers(m, s);
+        let couplers = couplers(m, s, rec, ch);
         let of_kind = |k: AxialKind| {
             (0..m.axials.len())
                 .filter(move |&i| m.axials[i].kind == k)
@@ -382,12 +387,14 @@ impl Summary {
     }
 }
 
-fn couplers(m: &Model, s: &State) -> Vec<Coupler> {
+fn couplers(m: &Model, s: &State, rec: &Recording, ch: &Channels) -> Vec<Coupler> {
     m.couplers
         .iter()
+        .enumerate()
         .zip(&s.coupler_stats)
         .zip(&s.couplers)
-        .map(|((c, st), cs)| Coupler {
+        .map(|(((i, c), st), cs)| Coupler {
+            max_interface_load: interface_load(m, rec, ch, i),
             peaks: CouplerPeaks {
                 name: c.name.clone(),
                 max_force: st.max_force,
@@ -412,6 +419,21 @@ fn couplers(m: &Model, s: &State) -> Vec<Coupler> {
         .collect()
 }
 
+/// Largest sum over the samples of coupler `i`'s force and its car bodies' end contacts'
+/// (the contacts named `<coupler>.ends.<side>`), N.
+fn interface_load(m: &Model, rec: &Recording, ch: &Channels, i: usize) -> f64 {
+    let prefix = format!("{}.ends", m.couplers[i].name);
+    let contacts: Vec<&[f64]> = (0..m.axials.len())
+        .filter(|&j| m.axials[j].kind == AxialKind::EndContact)
+        .filter(|&j| m.axials[j].name.starts_with(&prefix))
+        .filter_map(|j| ch.faces[j].map(|f| rec.row(ch.face.at(f, 0))))
+        .collect();
+    let coupler = rec.row(ch.coupler.at(i, 0));
+    (0..coupler.len())
+        .map(|k| contacts.iter().fold(coupler[k], |f, c| f + c[k]))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
 fn wheelsets(m: &Model, s: &State) -> Vec<Wheelset> {
     m.wheelsets
         .iter()
@@ -427,6 +449,7 @@ fn wheelsets(m: &Model, s: &State) -> Vec<Wheelset> {
                 .reduce(f64::min);
             Wheelset {
                 name: w.name.clone(),
+                frame: m.bodies[w.frame].name.clone(),
                 max_lift: vec![l.max_lift, r.max_lift],
                 max_lateral,
                 max_y_over_q: l.max_y_over_q.max(r.max_y_over_q),
