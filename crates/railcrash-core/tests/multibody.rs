@@ -560,12 +560,13 @@ mod wheel_rail {
         let mut s = WheelState::default();
         contact(&w, &mut s, 0.0, 0.027, 0.3);
         assert!(!s.derailed);
-        // Derailed: no flange restraint any more, and the lift no longer counts.
+        // Derailed: no flange restraint any more, and the lift no longer counts; the lift
+        // on the rail is counted up to where the wheel left it, the flange height.
         let mut s = WheelState::default();
         contact(&w, &mut s, 0.0, 0.029, 0.3);
         let f = contact(&w, &mut s, 0.013, 0.001, 0.31);
         assert!(
-            f.norm() == 0.0 && (s.max_lift - 0.029).abs() < 1e-12,
+            f.norm() == 0.0 && s.max_lift == w.flange_height,
             "{f:?} {}",
             s.max_lift
         );

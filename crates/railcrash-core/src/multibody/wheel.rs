@@ -24,8 +24,9 @@
 //! holds on the flange and one above it climbs; nothing but the contact decides it.
 //!
 //! Wheel lift is EN 15227's: the rise of the flange contact point above its seated
-//! position while the wheel is still on its rail. A wheel whose flange rises past the
-//! flange height has climbed the rail: it is derailed (with its time), loses its flange
+//! position while the wheel is still on its rail, so at most the flange height (a step
+//! that carries it past is counted at that height, not by its overshoot, which grows with
+//! the step). A wheel whose flange rises past the flange height has climbed the rail: it is derailed (with its time), loses its flange
 //! restraint and runs on whatever its tread finds: the rail head while it is over it, else
 //! the flank and sleepers. Y/Q above Nadal's limit is reported, not acted on: its longest
 //! spell (s) and the distance the wheel rolled in it (m), against `nadal_time` (the JNR
@@ -299,7 +300,9 @@ impl Wheel {
         s.work += work;
         s.lift = lift;
         if !s.derailed {
-            s.max_lift = s.max_lift.max(lift);
+            // Lift on the rail ends at the flange height: the step that carries the flange
+            // past it (by up to one step's rise) counts it where it left the rail.
+            s.max_lift = s.max_lift.max(lift.min(self.flange_height));
             // Y/Q of a flanging wheel: its spells above Nadal's limit are reported.
             let yq = if flange > 0.0 && total.z > 0.0 {
                 s.y_force / total.z
