@@ -17,7 +17,7 @@ from _timing import bench, median_time
 
 import railcrash
 from railcrash import presets
-from railcrash.vehicle import MassScaling, Subcycling
+from railcrash.vehicle import Subcycling
 
 
 def main() -> None:
@@ -43,17 +43,15 @@ def main() -> None:
 
 
 def two_rate(repeats: int) -> None:
-    """reference-model-3 with two-rate stepping (docs/performance.md), timed interleaved
-    with one step for all: the ratio is what a shared machine can report."""
+    """reference-model-3 as the preset steps it (two-rate, its inner bases' mass scaled:
+    docs/performance.md), timed interleaved with one step for all and with two-rate
+    stepping alone: the ratio is what a shared machine can report."""
     m3 = presets.get("reference-model-3")
-    inner = ["M1.rear_base", *(f"M{i}.*_base" for i in range(2, 9))]
+    one = m3.replace(subcycling=None, mass_scaling=None)
     variants = {
-        "one step for all": m3,
-        "Subcycling(7e-4)": m3.replace(subcycling=Subcycling(target_dt=7e-4)),
-        "... + inner bases' mass": m3.replace(
-            subcycling=Subcycling(target_dt=7e-4),
-            mass_scaling=MassScaling(target_dt=7e-4 / m3.dt_safety, rotation_only=False, bodies=inner),
-        ),
+        "one step for all": one,
+        "Subcycling(7e-4)": one.replace(subcycling=Subcycling(target_dt=presets.STUDY_STEP)),
+        "the preset (+ inner bases)": m3,
     }
     times: dict[str, list[float]] = {k: [] for k in variants}
     for _ in range(repeats):

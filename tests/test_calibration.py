@@ -121,8 +121,8 @@ def test_predicted_model_2_derails_and_model_1_stays_on_the_rails(predicted):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="a prediction the model misses: over 32 imperfect trains Model 2's M2 median is 458 mm against "
-    "Model 3's 471 mm, where the study has Model 2 the worst (docs/imperfections.md); strict, so that a model "
+    reason="a prediction the model misses: over 32 imperfect trains Model 2's M2 median is 461 mm against "
+    "Model 3's 474 mm, where the study has Model 2 the worst (docs/imperfections.md); strict, so that a model "
     "that comes to agree says so",
 )
 def test_predicted_model_2_buckles_m2_further_than_model_3(calibrated, predicted):

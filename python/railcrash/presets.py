@@ -14,7 +14,7 @@ from typing import Any
 from .errors import ScenarioError
 from .laws import AxialLaw, Crush, PiecewiseLinear, ScrewCoupling, SideBuffer, StagedCoupler, StiffnessUnloading
 from .scenario import Car, Coupler, Device, Face, FreeMass, Interface, RigidWall, Scenario, Train, TrainObstacle
-from .vehicle import CollisionEnd, Sides, Vehicle
+from .vehicle import CollisionEnd, MassScaling, Sides, Subcycling, Vehicle
 
 KMH = 1 / 3.6
 """One km/h in m/s."""
@@ -553,21 +553,23 @@ CALIBRATED = {
 (``railcrash.calibrate.calibrate(draws=32)``: 163 evaluations, 10,432 runs, 9 min on a
 busy 2-core machine). First the pitch joints' spring, 1.72 MN·m/rad, on Model 1's coupler
 pitch at buckling onset (the study's refined coupler: its onsets at M1–M2, M2–M3, M3–M4
-come at 1.31, 1.86, 1.07° and 3.99, 3.67, 4.15 MN against the study's 1.71, 0.79, 1.80°
+come at 1.30, 1.86, 1.07° and 4.00, 3.67, 4.16 MN against the study's 1.71, 0.79, 1.80°
 and 3.80, 3.95, 3.79 MN; M4–M5 reaches no onset, against 1.84° at 3.37 MN). Then, with it
 held, the three lateral unknowns on the study's Models 3 and 4 (train-level), by
 differential evolution over their cited ranges, every target a statistic of 32 imperfect
 trains per model (docs/imperfections.md): the coupler joints' yaw spring, 0.926 MN·m/rad
 (an elastomer draft gear's conical stiffness is of order 0.1–1 MN·m/rad), the gap at which
 neighbouring car bodies meet, 0.750 m, and the friction of their faces, 0.465 (dry steel).
-Over the draws Model 3 derails in 32 and buckles in a sawtooth in 31; Model 4 derails in
+Over the draws Model 3 derails in 32 and buckles in a sawtooth in 32; Model 4 derails in
 none, but buckles in a sawtooth in 8 of 32 (the study: none; the verdict's 50 mm threshold
-sits on the study's own 50.74 mm for M2). M2's lateral buckling: Model 3 median 471 mm
-(5–95 % 314–490 against the study's 651 mm), Model 4 78 mm (14–190 against 51 mm, inside);
-its wheelsets: Model 3 95 mm (47–114 against 362 mm), Model 4 9.1 mm (6.9–9.7 against
+sits on the study's own 50.74 mm for M2). M2's lateral buckling: Model 3 median 474 mm
+(5–95 % 310–491 against the study's 651 mm), Model 4 78 mm (15–190 against 51 mm, inside);
+its wheelsets: Model 3 95 mm (48–114 against 362 mm), Model 4 9.1 mm (8.0–9.8 against
 10.4 mm). The derailment targets hold for a yaw spring of 0.79–1.06 MN·m/rad, an end gap of
 0.723–0.763 m and any face friction in its range (the others at their values). Models 1
-(its lateral results) and 2 were not used."""
+(its lateral results) and 2 were not used. The fit ran with one step for all; the numbers
+above are re-measured at the two-rate step the study models now take (``STUDY_STEP``),
+whose paired ensemble agrees with one step for all (docs/performance.md)."""
 
 
 def reference_model(n: int, calibrated: bool = True) -> Scenario:
@@ -584,8 +586,32 @@ def reference_model(n: int, calibrated: bool = True) -> Scenario:
     return with_values(s, CALIBRATED)
 
 
+STUDY_STEP = 7e-4
+"""The study models' step, s: two-rate stepping (``Subcycling``), the leading car's front
+base and the interface plate taking substeps inside it, with the other mounting bases'
+mass and inertia scaled up to it (0.033 % of the train's mass). It costs 0.44× the
+instructions of one step for all; the study's paired ensemble agrees with one step for all
+in all four models (docs/performance.md). Past 7e-4 s the wheelsets' own step joins in and
+the agreement fails."""
+
+
+def study_stepping(s: Scenario) -> Scenario:
+    """``s`` stepped as the study models are (``STUDY_STEP``): its leading car's front base
+    and anything as light take substeps; every other car's bases are mass-scaled up to the
+    step (over ``dt_safety``, so that they clear it with the estimate's margin)."""
+    cars = [c.name for c in s.train.cars]
+    return s.replace(
+        subcycling=Subcycling(target_dt=STUDY_STEP),
+        mass_scaling=MassScaling(
+            target_dt=float(f"{STUDY_STEP / s.dt_safety:.2g}"),
+            rotation_only=False,
+            bodies=[f"{cars[0]}.rear_base", *(f"{c}.*_base" for c in cars[1:])],
+        ),
+    )
+
+
 def _reference_model(n: int) -> Scenario:
-    base = reference_3d()
+    base = study_stepping(reference_3d())
     fmax = {1: None, 2: None, 3: 4.994e6, 4: 4.0e6}[n]
     itfs = []
     for itf in base.train.interfaces:

@@ -258,15 +258,18 @@ def _findings(numbers: dict[int, Any], matching: Any, points: list[MapPoint], en
 
 def wheel_lifts_on_rail(r: Any) -> dict[str, np.ndarray]:
     """Each wheel's lift (m) while it is on its rail, as the summary and the tables count
-    it: a derailed wheelset's lift up to its derailment (NaN after), not on the sleepers."""
+    it: a derailed wheelset's lift up to its derailment (NaN after), not on the sleepers,
+    and at most the flange height it leaves the rail at (a sample between the last step on
+    the rail and the one past it is interpolated beyond)."""
     sm = r.summary()
     derailed = {w["name"]: w["derail_time"] for w in sm["wheelsets"] if w["derailed"]}
+    flange = r.scenario.vehicle.wheel_rail.flange_height
     out = {}
     for k, a in r.channels.items():
         if k.startswith("lift:"):
             wheel = k.removeprefix("lift:")
             until = derailed.get(wheel.rsplit(".", 1)[0], math.inf)
-            out[wheel] = np.where(r.time <= until, a, np.nan)
+            out[wheel] = np.where(r.time <= until, np.minimum(a, flange), np.nan)
     return out
 
 
