@@ -8,7 +8,7 @@ use std::hint::black_box;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use railcrash_core::longitudinal::run::ElementStats;
+use railcrash_core::longitudinal::state::ElementStats;
 use railcrash_core::scenario::Scenario;
 use railcrash_core::{longitudinal, multibody};
 

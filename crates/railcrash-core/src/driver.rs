@@ -15,9 +15,12 @@ use crate::recording::{ChannelList, Recording};
 pub(crate) trait Engine {
     type State;
     type Reference;
+    /// The recording's channel layout (each engine's `channels::Channels`), made once per
+    /// run and handed to `record`.
+    type Channels;
     fn clock(&self) -> &Clock;
-    /// The recording's channels, declared once (each engine's `channels::Channels`).
-    fn channel_list(&self) -> &ChannelList;
+    /// The names and units of the channels.
+    fn channel_list(ch: &Self::Channels) -> &ChannelList;
     /// The state at t = 0, its first forces evaluated, and the balance's reference.
     fn start(&self, events: &mut Events) -> (Self::State, Self::Reference);
     /// Velocity Verlet, in the order `step` takes it: `open` kicks the velocities by half
@@ -38,6 +41,7 @@ pub(crate) trait Engine {
     /// of the initial energy) the divergence guard watches.
     fn record(
         &self,
+        ch: &Self::Channels,
         s: &Self::State,
         r: &Self::Reference,
         buf: &mut [f64],
@@ -300,14 +304,23 @@ impl StopKind {
 
 /// Run `engine` to its clock's end time. `cancel` is polled every step (one relaxed load),
 /// so that a long sample interval does not make Ctrl-C wait for it.
-pub(crate) fn run<E: Engine>(engine: &E, cancel: &AtomicBool) -> Result<Run<E>> {
+pub(crate) fn run<E: Engine>(engine: &E, ch: &E::Channels, cancel: &AtomicBool) -> Result<Run<E>> {
     let clock = engine.clock();
     let n = clock.n_samples();
-    let mut recording = Recording::new(engine.channel_list(), clock)?;
+    let list = E::channel_list(ch);
+    let mut recording = Recording::new(list, clock)?;
     let mut events = Events::new();
     let (mut s, reference) = engine.start(&mut events);
     let stored_at = |k: usize, n: usize| clock.stored_every_sample || k + 1 == n;
-    engine.record(&s, &reference, &mut recording.data, n, 0, stored_at(0, n));
+    engine.record(
+        ch,
+        &s,
+        &reference,
+        &mut recording.data,
+        n,
+        0,
+        stored_at(0, n),
+    );
     let every = clock.stream_every;
     let mut stepper = Stepper {
         stream: Stream {
@@ -322,9 +335,9 @@ pub(crate) fn run<E: Engine>(engine: &E, cancel: &AtomicBool) -> Result<Run<E>> 
     let mut watch = Watch::new(clock.collision_end, engine.settling(&s));
     // Interpolated samples: the state before the step past a sample's time (`before`)
     // and after it, and the channels that are counts (a stage), taken from the nearer.
-    let width = engine.channel_list().names.len();
+    let width = list.names.len();
     let (mut before, mut after) = (vec![0.0; width], vec![0.0; width]);
-    let counts: Vec<bool> = (engine.channel_list().units.iter())
+    let counts: Vec<bool> = (list.units.iter())
         .map(|u| u.starts_with("stage number"))
         .collect();
     for k in 1..n {
@@ -340,7 +353,7 @@ pub(crate) fn run<E: Engine>(engine: &E, cancel: &AtomicBool) -> Result<Run<E>> 
             }
             let t0 = E::time_and_step(&s).0;
             if t0 < t - slack {
-                engine.record(&s, &reference, &mut before, 1, 0, stored_at(k, n));
+                engine.record(ch, &s, &reference, &mut before, 1, 0, stored_at(k, n));
                 stepper.step(engine, &mut s, &mut events, cancel)?;
                 weight = Some((t - t0) / clock.dt);
             }
@@ -364,9 +377,17 @@ pub(crate) fn run<E: Engine>(engine: &E, cancel: &AtomicBool) -> Result<Run<E>> 
         // state before the step has no stored energy to interpolate from.
         let weight = if ends { None } else { weight };
         let err = match weight {
-            None => engine.record(&s, &reference, &mut recording.data, n, k, stored_at(k, n)),
+            None => engine.record(
+                ch,
+                &s,
+                &reference,
+                &mut recording.data,
+                n,
+                k,
+                stored_at(k, n),
+            ),
             Some(w) => {
-                let err = engine.record(&s, &reference, &mut after, 1, 0, stored_at(k, n));
+                let err = engine.record(ch, &s, &reference, &mut after, 1, 0, stored_at(k, n));
                 for (c, ((a, b), count)) in before.iter().zip(&after).zip(&counts).enumerate() {
                     recording.data[c * n + k] = match (count, w < 0.5) {
                         (true, true) => *a,

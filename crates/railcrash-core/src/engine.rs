@@ -70,11 +70,18 @@ pub enum Summary {
 
 impl Built {
     pub fn build(s: &Scenario) -> Result<Built> {
+        // A recording too large to keep is refused now, before a run is announced.
         Ok(match s.model {
             ModelKind::Longitudinal => {
-                Built::Longitudinal(Box::new(longitudinal::Model::build(s)?))
+                let m = longitudinal::Model::build(s)?;
+                longitudinal::channels::Channels::check_size(&m)?;
+                Built::Longitudinal(Box::new(m))
             }
-            ModelKind::Multibody => Built::Multibody(Box::new(multibody::Model::build(s)?)),
+            ModelKind::Multibody => {
+                let m = multibody::Model::build(s)?;
+                multibody::channels::Channels::check_size(&m)?;
+                Built::Multibody(Box::new(m))
+            }
         })
     }
 

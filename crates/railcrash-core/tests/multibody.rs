@@ -812,7 +812,6 @@ mod linearised {
                 collision_end: Default::default(),
             },
             element_steps: 0.0,
-            channels: Default::default(),
         }
     }
 

@@ -4,7 +4,7 @@
 use crate::recording::{position_in, ranks, Block, ChannelList, Quantity};
 
 use super::model::Model;
-use super::run::State;
+use super::state::{Start, State};
 
 /// The energy terms of the recording, in order (`energy:<term>`).
 pub const ENERGY_TERMS: [Quantity; 6] = [
@@ -61,29 +61,28 @@ impl Channels {
         }
     }
 
+    /// A recording of `m`'s channels too large to keep is refused (naming
+    /// `output_interval`), before a run is announced.
+    pub fn check_size(m: &Model) -> crate::error::Result<()> {
+        crate::recording::Recording::check_size(Channels::of(m).list.names.len(), &m.clock)
+    }
+
     /// The channel of energy term `name` (one of `ENERGY_TERMS`).
     pub fn energy(&self, name: &str) -> usize {
         self.energy.at(position_in(&ENERGY_TERMS, name), 0)
     }
 }
 
-impl Model {
-    /// The recording's channels (made once, on first use).
-    pub fn channels(&self) -> &Channels {
-        self.channels.get_or_init(|| Channels::of(self))
-    }
-}
-
 pub(super) fn record(
     model: &Model,
+    ch: &Channels,
     s: &State,
-    r0: &super::run::Start,
+    r0: &Start,
     buf: &mut [f64],
     n_samples: usize,
     k: usize,
     with_stored: bool,
 ) -> f64 {
-    let ch = model.channels();
     let mut put = |channel: usize, v: f64| buf[channel * n_samples + k] = v;
     put(ch.time, s.time);
     for (i, (f, h)) in s.element_force.iter().zip(&s.history).enumerate() {

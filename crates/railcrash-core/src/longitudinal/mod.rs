@@ -4,10 +4,12 @@
 pub mod channels;
 pub mod model;
 pub mod run;
+pub mod state;
 pub mod summary;
 pub use crate::scenario as spec;
 
 pub use model::{ElementKind, Model};
-pub use run::{run, Output, State};
+pub use run::{run, Output};
 pub use spec::Scenario;
+pub use state::State;
 pub use summary::Summary;

@@ -123,8 +123,6 @@ pub struct Model {
     pub clock: Clock,
     /// The run's size, steps × (nodes + elements): what it costs.
     pub element_steps: f64,
-    /// The recording's channels, declared once (`channels::Channels`), made on first use.
-    pub channels: std::sync::OnceLock<super::channels::Channels>,
 }
 
 struct Builder<'a> {
@@ -701,10 +699,7 @@ impl Model {
             acceptance: s.acceptance.clone(),
             clock,
             element_steps,
-            channels: Default::default(),
         };
-        // A recording too large to keep is refused now, before a run is announced.
-        crate::recording::Recording::check_size(model.channels().list.names.len(), &model.clock)?;
         Ok(model)
     }
 }

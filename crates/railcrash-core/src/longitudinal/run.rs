@@ -1,4 +1,4 @@
-//! State, step and run of the longitudinal engine.
+//! Step and run of the longitudinal engine.
 //!
 //! Velocity Verlet (explicit central difference): half-kick, drift, forces at the new
 //! positions and half-step velocities, half-kick: this engine's parts of the driver's one
@@ -10,132 +10,11 @@ use std::sync::atomic::AtomicBool;
 use crate::driver::Stop;
 use crate::error::Result;
 pub use crate::events::{Event, EventKind, Events, Site};
-use crate::laws::AxialHistory;
 use crate::recording::{ChannelList, Recording};
 
-use super::channels::record;
+use super::channels::{record, Channels};
 use super::model::{Model, Node};
-
-/// Everything that changes during a run.
-#[derive(Clone, Debug)]
-pub struct State {
-    pub time: f64,
-    pub step: u64,
-    /// Displacement from the initial position, m.
-    pub x: Vec<f64>,
-    /// Velocity, m/s.
-    pub v: Vec<f64>,
-    /// Net force on each node, N.
-    pub force: Vec<f64>,
-    pub history: Vec<AxialHistory>,
-    /// Element force, N (compression positive). (Its deflection, closing minus gap in
-    /// m, is its history's: every law's update keeps the deflection it was given.)
-    pub element_force: Vec<f64>,
-    /// Work done on each element, J.
-    pub element_work: Vec<f64>,
-    pub brake_force: Vec<f64>,
-    pub brake_work: Vec<f64>,
-    pub stats: Vec<ElementStats>,
-}
-
-/// What a run remembers of each element beyond the samples.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ElementStats {
-    pub max_force: f64,
-    pub min_force: f64,
-    pub max_deflection: f64,
-    /// Time of the largest force, s.
-    pub time_of_max_force: f64,
-}
-
-impl ElementStats {
-    /// Take in the element's force (N) and deflection (m) at `time` (s).
-    #[inline(always)]
-    pub fn observe(&mut self, f: f64, d: f64, time: f64) {
-        if f > self.max_force {
-            self.max_force = f;
-            self.time_of_max_force = time;
-        }
-        // Compared, not `f64::min`/`max`: the same values (a NaN force or deflection is
-        // skipped either way, and caught between samples) without their NaN handling,
-        // about ten instructions an element.
-        if f < self.min_force {
-            self.min_force = f;
-        }
-        if d > self.max_deflection {
-            self.max_deflection = d;
-        }
-    }
-}
-
-impl State {
-    pub fn new(model: &Model) -> Self {
-        let n = model.nodes.len();
-        let m = model.elements.len();
-        let mut s = State {
-            time: 0.0,
-            step: 0,
-            x: vec![0.0; n],
-            v: model.nodes.iter().map(|nd| nd.v0).collect(),
-            force: vec![0.0; n],
-            history: vec![AxialHistory::default(); m],
-            element_force: vec![0.0; m],
-            element_work: vec![0.0; m],
-            brake_force: vec![0.0; model.brakes.len()],
-            brake_work: vec![0.0; model.brakes.len()],
-            stats: vec![ElementStats::default(); m],
-        };
-        // An element that starts loaded (a pre-compressed buffer, a tightened screw
-        // coupling) starts with its law already there, so that its work counts from it.
-        for (i, e) in model.elements.iter().enumerate() {
-            let d0 = -e.gap;
-            if d0 > 0.0 || e.law.envelope(d0) != 0.0 {
-                s.element_force[i] = e.scale * e.law.update(&mut s.history[i], d0, 0.0);
-            }
-        }
-        s
-    }
-
-    pub fn kinetic_energy(&self, model: &Model) -> f64 {
-        model
-            .nodes
-            .iter()
-            .zip(&self.v)
-            .filter(|(n, _)| n.inv_mass > 0.0)
-            .map(|(n, v)| 0.5 * n.mass * v * v)
-            .sum()
-    }
-
-    /// The kinetic energy the central-difference scheme conserves with the elements'
-    /// exact energies, J: ½m·v₋·v₊ of the velocities half a step either side,
-    /// ½mv² − dt²F²/(8m). It is what the energy balance counts: a light node ringing near
-    /// the stable step swings its whole-step ½mv² by (ω·dt/2)² of its oscillation energy
-    /// about it, a swing that is no loss (a 200 kg striker plate rattling between two
-    /// stiff devices showed a 1.25 % "error" in a 250 J crash, gone at dt/4).
-    pub fn balance_kinetic_energy(&self, model: &Model) -> f64 {
-        let h2 = 0.125 * model.clock.dt * model.clock.dt;
-        model
-            .nodes
-            .iter()
-            .zip(self.v.iter().zip(&self.force))
-            .filter(|(n, _)| n.inv_mass > 0.0)
-            .map(|(n, (v, f))| 0.5 * n.mass * v * v - h2 * f * f * n.inv_mass)
-            .sum()
-    }
-
-    pub fn stored_energy(&self, model: &Model) -> f64 {
-        model
-            .elements
-            .iter()
-            .zip(&self.history)
-            .map(|(e, h)| e.scale * e.law.stored_energy(h))
-            .sum()
-    }
-
-    pub fn work(&self) -> f64 {
-        self.element_work.iter().sum::<f64>() + self.brake_work.iter().sum::<f64>()
-    }
-}
+use super::state::{Start, State};
 
 /// Compute element and brake forces at the current positions and (half-step) velocities,
 /// accumulate the node forces, element work and events.
@@ -206,6 +85,8 @@ fn forces(model: &Model, s: &mut State, events: &mut Events) {
 #[derive(Clone, Debug)]
 pub struct Output {
     pub recording: Recording,
+    /// Where each quantity is in the recording.
+    pub channels: Channels,
     /// Each car's speed and the front's force at a fine interval (`driver::Stream`).
     pub stream: crate::Stream,
     pub state: State,
@@ -232,25 +113,15 @@ impl Output {
     }
 }
 
-/// The energies a run starts with, J: what the balance is reckoned against.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Start {
-    /// As the balance counts it (`balance_kinetic_energy`).
-    pub kinetic: f64,
-    /// In elements that start loaded (pre-compressed buffers, a tightened coupling).
-    pub stored: f64,
-    /// ½mv² of the whole-step velocities (the summary's `energy.initial`).
-    pub whole_step: f64,
-}
-
 impl crate::driver::Engine for Model {
     type State = State;
     type Reference = Start;
+    type Channels = Channels;
     fn clock(&self) -> &crate::clock::Clock {
         &self.clock
     }
-    fn channel_list(&self) -> &ChannelList {
-        &self.channels().list
+    fn channel_list(ch: &Channels) -> &ChannelList {
+        &ch.list
     }
     fn start(&self, events: &mut Events) -> (State, Start) {
         let mut s = State::new(self);
@@ -319,6 +190,7 @@ impl crate::driver::Engine for Model {
     }
     fn record(
         &self,
+        ch: &Channels,
         s: &State,
         r0: &Start,
         buf: &mut [f64],
@@ -326,7 +198,7 @@ impl crate::driver::Engine for Model {
         k: usize,
         stored: bool,
     ) -> f64 {
-        record(self, s, r0, buf, n, k, stored)
+        record(self, ch, s, r0, buf, n, k, stored)
     }
     fn time_and_step(s: &State) -> (f64, u64) {
         (s.time, s.step)
@@ -356,9 +228,11 @@ impl crate::driver::Engine for Model {
 
 /// Run the model to its end time. `cancel` is polled every step.
 pub fn run(model: &Model, cancel: &AtomicBool) -> Result<Output> {
-    let r = crate::driver::run(model, cancel)?;
+    let channels = Channels::of(model);
+    let r = crate::driver::run(model, &channels, cancel)?;
     Ok(Output {
         recording: r.recording,
+        channels,
         stream: r.stream,
         state: r.state,
         events: r.events,

@@ -75,7 +75,7 @@ pub struct Energy {
 
 impl Summary {
     pub fn of(m: &Model, out: &Output) -> Self {
-        let (s, rec, ch) = (&out.state, &out.recording, m.channels());
+        let (s, rec, ch) = (&out.state, &out.recording, &out.channels);
         let time = rec.row(ch.time);
         let peaks = FilteredPeaks::of(&out.stream, m.cars.len());
         let part = |i: usize| Part {

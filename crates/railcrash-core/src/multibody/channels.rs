@@ -5,7 +5,7 @@ use crate::recording::{position_in, ranks, Block, ChannelList, Quantity};
 
 use super::elements::AxialKind;
 use super::model::Model;
-use super::run::{Reference, State};
+use super::state::{Reference, State};
 
 /// The energy terms of the recording, in order (`energy:<term>`).
 pub const ENERGY_TERMS: [Quantity; 8] = [
@@ -140,16 +140,15 @@ impl Channels {
         self.crush.at(4 * i + 2 * end + side, 0)
     }
 
+    /// A recording of `m`'s channels too large to keep is refused (naming
+    /// `output_interval`), before a run is announced.
+    pub fn check_size(m: &Model) -> crate::error::Result<()> {
+        crate::recording::Recording::check_size(Channels::of(m).list.names.len(), &m.clock)
+    }
+
     /// The channel of energy term `name` (one of `ENERGY_TERMS`).
     pub fn energy(&self, name: &str) -> usize {
         self.energy.at(position_in(&ENERGY_TERMS, name), 0)
-    }
-}
-
-impl Model {
-    /// The recording's channels (made once, on first use).
-    pub fn channels(&self) -> &Channels {
-        self.channels.get_or_init(|| Channels::of(self))
     }
 }
 
@@ -167,6 +166,7 @@ fn is_face(k: AxialKind) -> bool {
 
 pub(super) fn record(
     m: &Model,
+    ch: &Channels,
     s: &State,
     r0: &Reference,
     buf: &mut [f64],
@@ -174,7 +174,6 @@ pub(super) fn record(
     k: usize,
     with_stored: bool,
 ) -> f64 {
-    let ch = m.channels();
     let mut put = |channel: usize, v: f64| buf[channel * ns + k] = v;
     put(ch.time, s.time);
     for (i, st) in s.couplers.iter().enumerate() {

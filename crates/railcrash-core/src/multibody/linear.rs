@@ -11,7 +11,8 @@ use nalgebra::{DMatrix, DVector, SymmetricEigen, UnitQuaternion};
 
 use super::elements::{Motion, V3};
 use super::model::Model;
-use super::run::{forces_at, State};
+use super::run::forces_at;
+use super::state::State;
 
 /// The tangent of the forces about a state.
 #[derive(Debug)]

@@ -11,9 +11,11 @@ pub mod elements;
 pub mod linear;
 pub mod model;
 pub mod run;
+pub mod state;
 pub mod summary;
 pub mod wheel;
 
 pub use model::Model;
-pub use run::{run, Output, State};
+pub use run::{run, Output};
+pub use state::State;
 pub use summary::Summary;

@@ -147,8 +147,6 @@ pub struct Model {
     pub clock: Clock,
     /// The run's size, steps × (bodies + force elements): what it costs.
     pub element_steps: f64,
-    /// The recording's channels, declared once (`channels::Channels`), made on first use.
-    pub channels: std::sync::OnceLock<super::channels::Channels>,
 }
 
 /// Two neighbouring car bodies: `ahead` further along +x at the start than `behind`.
@@ -1749,10 +1747,7 @@ impl Model {
             acceptance: s.acceptance.clone(),
             clock,
             element_steps,
-            channels: Default::default(),
         };
-        // A recording too large to keep is refused now, before a run is announced.
-        crate::recording::Recording::check_size(model.channels().list.names.len(), &model.clock)?;
         Ok(model)
     }
 }

@@ -232,7 +232,7 @@ pub struct Energy {
 
 impl Summary {
     pub fn of(m: &Model, out: &Output) -> Self {
-        let (s, rec, ch) = (&out.state, &out.recording, m.channels());
+        let (s, rec, ch) = (&out.state, &out.recording, &out.channels);
         let time = rec.row(ch.time);
         let couplers = couplers(m, s, rec, ch);
         let of_kind = |k: AxialKind| {
