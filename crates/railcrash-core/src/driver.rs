@@ -23,12 +23,29 @@ pub(crate) trait Engine {
     fn channel_list(ch: &Self::Channels) -> &ChannelList;
     /// The state at t = 0, its first forces evaluated, and the balance's reference.
     fn start(&self, events: &mut Events) -> (Self::State, Self::Reference);
-    /// Velocity Verlet, in the order `step` takes it: `open` kicks the velocities by half
-    /// a step at the forces held and drifts the positions a whole step (and the clock);
-    /// `forces` evaluates every element at the new pose; `close` kicks the second half.
-    fn open(&self, s: &mut Self::State);
-    fn forces(&self, s: &mut Self::State, events: &mut Events);
-    fn close(&self, s: &mut Self::State);
+    /// Velocity Verlet's parts, which the driver takes in its order (`step`): `kick` the
+    /// velocities of `group` by `h` (s) at the forces held (in the `Half::Closing` kick a
+    /// slow body also takes what the fast group gave it over the step), `drift` their
+    /// positions by `h`, evaluate the `group`'s `forces` at the state's pose and time.
+    fn kick(&self, s: &mut Self::State, group: Group, half: Half, h: f64);
+    fn drift(&self, s: &mut Self::State, group: Group, h: f64);
+    fn forces(&self, s: &mut Self::State, group: Group, events: &mut Events);
+    /// An opening kick by `kick` (s) then a drift by `drift`, in one pass where an engine
+    /// can fuse them (the 1D one does: a tenth of its B1 step is these loops).
+    #[inline(always)]
+    fn kick_drift(&self, s: &mut Self::State, group: Group, kick: f64, drift: f64) {
+        self.kick(s, group, Half::Opening, kick);
+        self.drift(s, group, drift);
+    }
+    /// Two-rate stepping: the fast group's substeps in a step and their length (s); None
+    /// for one step for all.
+    fn substeps(&self) -> Option<(usize, f64)> {
+        None
+    }
+    /// Two-rate stepping's exchange between the groups at `at` (see `Exchange`).
+    fn exchange(&self, _s: &mut Self::State, _at: Exchange) {}
+    /// Set a state's clock: its time (s) and the steps it has taken.
+    fn set_clock(s: &mut Self::State, time: f64, step: u64);
     /// After a step: what its forces showed (events, running peaks), kept apart from the
     /// force pass so that evaluating forces changes nothing else. An engine that does its
     /// bookkeeping in the force pass (the 1D one, for its speed) has nothing here.
@@ -58,6 +75,35 @@ pub(crate) trait Engine {
     fn stream_width(&self) -> usize;
     /// What says whether the collision is over (`Watch`).
     fn settling(&self, s: &Self::State) -> Settling;
+}
+
+/// The bodies a kick, drift or force pass covers: every one (one step for all), or with
+/// two-rate stepping the slow group (and the slow elements) or the fast one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Group {
+    All,
+    Slow,
+    Fast,
+}
+
+/// Which of a step's (or substep's) two half kicks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Half {
+    Opening,
+    Closing,
+}
+
+/// Where a two-rate step is when the groups exchange: before the slow group moves (the
+/// fast elements' forces at the step's start are kept), after it has drifted (its
+/// positions at the step's end are kept), before substep `k`'s forces (the slow bodies the
+/// fast elements reach are placed where their drift puts them then), and after them (the
+/// fast elements' impulse on those bodies is gathered, trapezoid over the substeps).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Exchange {
+    Start,
+    SlowMoved,
+    Place { k: usize, n: usize },
+    Gather { k: usize, n: usize },
 }
 
 /// What says whether a collision is over, at one sample.
@@ -468,13 +514,45 @@ impl Stepper {
     }
 }
 
-/// One step of velocity Verlet (kick–drift–kick), the same for both engines; it
-/// allocates nothing.
+/// One step of velocity Verlet (kick–drift–kick), the same for both engines, then what
+/// its forces showed (`observe`); it allocates nothing. With two-rate stepping the slow
+/// group kicks and drifts the whole step, the fast group takes its substeps against the
+/// slow bodies' motion interpolated across it, and the slow group closes the step at its
+/// own forces and the fast group's impulse (docs/theory.md).
 #[inline(always)]
 fn step<E: Engine>(engine: &E, s: &mut E::State, events: &mut Events) {
-    engine.open(s);
-    engine.forces(s, events);
-    engine.close(s);
+    let dt = engine.clock().dt;
+    let (start, steps) = E::time_and_step(s);
+    match engine.substeps() {
+        None => {
+            engine.kick_drift(s, Group::All, 0.5 * dt, dt);
+            E::set_clock(s, start + dt, steps + 1);
+            engine.forces(s, Group::All, events);
+            engine.kick(s, Group::All, Half::Closing, 0.5 * dt);
+        }
+        Some((n, h)) => {
+            engine.exchange(s, Exchange::Start);
+            engine.kick_drift(s, Group::Slow, 0.5 * dt, dt);
+            engine.exchange(s, Exchange::SlowMoved);
+            for k in 1..=n {
+                engine.kick_drift(s, Group::Fast, 0.5 * h, h);
+                engine.exchange(s, Exchange::Place { k, n });
+                // The last substep ends where the step does, not where n·h rounds to.
+                let t = if k < n {
+                    start + k as f64 * h
+                } else {
+                    start + dt
+                };
+                E::set_clock(s, t, steps);
+                engine.forces(s, Group::Fast, events);
+                engine.kick(s, Group::Fast, Half::Closing, 0.5 * h);
+                engine.exchange(s, Exchange::Gather { k, n });
+            }
+            E::set_clock(s, start + dt, steps + 1);
+            engine.forces(s, Group::Slow, events);
+            engine.kick(s, Group::Slow, Half::Closing, 0.5 * dt);
+        }
+    }
     engine.observe(s, events);
 }
 

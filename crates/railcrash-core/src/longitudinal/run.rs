@@ -2,12 +2,12 @@
 //!
 //! Velocity Verlet (explicit central difference): half-kick, drift, forces at the new
 //! positions and half-step velocities, half-kick: this engine's parts of the driver's one
-//! step (`driver::Engine::open`, `forces`, `close`), which allocates nothing; the
+//! step (`driver::Engine`'s kicks, drift and forces, in the driver's order), which allocates nothing; the
 //! recorder's buffers are sized once from the model.
 
 use std::sync::atomic::AtomicBool;
 
-use crate::driver::Stop;
+use crate::driver::{Group, Half, Stop};
 use crate::error::Result;
 pub use crate::events::{Event, EventKind, Events, Site};
 use crate::recording::{ChannelList, Recording};
@@ -133,30 +133,51 @@ impl crate::driver::Engine for Model {
         };
         (s, start)
     }
+    // One group: the 1D model has no two-rate stepping. The kicks keep their forms: the
+    // opening one multiplies the force by the inverse mass first.
     #[inline(always)]
-    fn open(&self, s: &mut State) {
-        let dt = self.clock.dt;
-        let half = 0.5 * dt;
+    fn kick(&self, s: &mut State, _: Group, half: Half, h: f64) {
+        let im = &self.inv_mass[..];
+        let n = im.len();
+        let (v, f) = (&mut s.v[..n], &s.force[..n]);
+        match half {
+            Half::Opening => {
+                for i in 0..n {
+                    v[i] += h * (f[i] * im[i]);
+                }
+            }
+            Half::Closing => {
+                for i in 0..n {
+                    v[i] += h * f[i] * im[i];
+                }
+            }
+        }
+    }
+    #[inline(always)]
+    fn drift(&self, s: &mut State, _: Group, h: f64) {
+        let n = self.inv_mass.len();
+        let (x, v) = (&mut s.x[..n], &s.v[..n]);
+        for i in 0..n {
+            x[i] += h * v[i];
+        }
+    }
+    #[inline(always)]
+    fn kick_drift(&self, s: &mut State, _: Group, kick: f64, drift: f64) {
         let im = &self.inv_mass[..];
         let n = im.len();
         let (v, x, f) = (&mut s.v[..n], &mut s.x[..n], &s.force[..n]);
         for i in 0..n {
-            v[i] += half * (f[i] * im[i]);
-            x[i] += dt * v[i];
+            v[i] += kick * (f[i] * im[i]);
+            x[i] += drift * v[i];
         }
-        s.time += dt;
-        s.step += 1;
     }
     #[inline(always)]
-    fn forces(&self, s: &mut State, events: &mut Events) {
+    fn forces(&self, s: &mut State, _: Group, events: &mut Events) {
         forces(self, s, events);
     }
-    #[inline(always)]
-    fn close(&self, s: &mut State) {
-        let half = 0.5 * self.clock.dt;
-        for ((v, f), im) in s.v.iter_mut().zip(&s.force).zip(&self.inv_mass) {
-            *v += half * f * im;
-        }
+    fn set_clock(s: &mut State, time: f64, step: u64) {
+        s.time = time;
+        s.step = step;
     }
     fn check(&self, s: &State, events: &mut Events) -> Result<Option<Stop>> {
         let at = crate::driver::At {

@@ -2,14 +2,15 @@
 //!
 //! Velocity Verlet: half-kick (translation, and Euler's equations with their gyroscopic
 //! term for the body-frame angular velocity), drift (positions; orientations by the
-//! exponential map), forces at the new pose, half-kick: this engine's parts of the
-//! driver's one step (`driver::Engine::open`, `forces`, `close`), which allocates nothing.
+//! exponential map), forces at the new pose, half-kick: this engine's kicks, drifts, forces
+//! and, with two-rate stepping, the groups' exchange (`driver::Engine`), which the driver's
+//! one step takes in its order; it allocates nothing.
 
 use std::sync::atomic::AtomicBool;
 
 use nalgebra::UnitQuaternion;
 
-use crate::driver::Stop;
+use crate::driver::{Exchange, Group, Half, Stop};
 use crate::error::Result;
 pub use crate::events::{Event, EventKind, Events, Site};
 use crate::laws::staged;
@@ -180,87 +181,68 @@ fn apply_elements(m: &Model, s: &mut State, set: &ElementSet, dt: f64, substep: 
     }
 }
 
-/// A step of two-rate stepping (`scenario::Subcycling`), in `open`: the slow bodies kick
-/// half a step at their whole force and drift the whole step; the fast bodies then take
-/// `substeps` velocity-Verlet substeps at the fast elements' forces, against the boundary
-/// bodies' motion interpolated along their drift, and each boundary body gathers the
-/// fast elements' impulse on it (trapezoid over the substeps), which `close` gives it.
-/// Momentum is kept exactly: every impulse a fast element gives a fast body, its
-/// boundary body takes.
-fn open_subcycled(m: &Model, s: &mut State, sc: &Subcycled) {
-    let dt = m.clock.dt;
+/// Two-rate stepping's exchange between the groups (`driver::Exchange`; the driver takes
+/// the step): each boundary body keeps the fast elements' force at the step's start and its
+/// pose before and after its drift, is placed along that drift at each substep, and
+/// gathers the fast elements' impulse on it (trapezoid over the substeps), which its
+/// closing kick takes (`close_slow`). Momentum is kept exactly: every impulse a fast
+/// element gives a fast body, its boundary body takes.
+fn exchange(m: &Model, s: &mut State, sc: &Subcycled, at: Exchange) {
     let h = sc.dt;
-    for &i in &sc.boundary {
-        s.sub.f_start[i] = s.sub.f[i];
-        s.sub.t_start[i] = s.sub.t[i];
-        s.sub.impulse[i] = 0.5 * h * s.sub.f[i];
-        s.sub.angular[i] = 0.5 * h * s.sub.t[i];
-        s.sub.x0[i] = s.x[i];
-        s.sub.q0[i] = s.q[i];
-    }
-    for (i, b) in m.bodies.iter().enumerate() {
-        if !sc.is_fast[i] {
-            kick_body(b, s, i, 0.5 * dt);
-            drift_body(b, s, i, dt);
+    match at {
+        Exchange::Start => {
+            for &i in &sc.boundary {
+                s.sub.f_start[i] = s.sub.f[i];
+                s.sub.t_start[i] = s.sub.t[i];
+                s.sub.impulse[i] = 0.5 * h * s.sub.f[i];
+                s.sub.angular[i] = 0.5 * h * s.sub.t[i];
+                s.sub.x0[i] = s.x[i];
+                s.sub.q0[i] = s.q[i];
+            }
         }
-    }
-    for &i in &sc.boundary {
-        s.sub.x1[i] = s.x[i];
-        s.sub.q1[i] = s.q[i];
-    }
-    let start = s.time;
-    let n = sc.substeps;
-    for k in 1..=n {
-        for &i in &sc.fast {
-            kick_with_sub(&m.bodies[i], s, i, 0.5 * h);
-            drift_body(&m.bodies[i], s, i, h);
+        Exchange::SlowMoved => {
+            for &i in &sc.boundary {
+                s.sub.x1[i] = s.x[i];
+                s.sub.q1[i] = s.q[i];
+            }
         }
-        // The boundary bodies where their drift puts them at this substep (at its end,
+        // The boundary bodies where their drift puts them at substep k (at its end,
         // exactly where the step's drift did).
-        for &i in &sc.boundary {
-            let (x, q) = if k < n {
-                let tau = k as f64 * h;
-                let mut q = s.sub.q0[i] * UnitQuaternion::from_scaled_axis(tau * s.w[i]);
-                q.renormalize_fast();
-                (s.sub.x0[i] + tau * s.v[i], q)
-            } else {
-                (s.sub.x1[i], s.sub.q1[i])
-            };
-            if m.bodies[i].motion == Motion::AxialOnly {
-                s.x[i].x = x.x;
-            } else {
-                s.x[i] = x;
-                s.q[i] = q;
-                s.r[i] = q.to_rotation_matrix().into_inner();
-                s.w_world[i] = s.r[i] * s.w[i];
+        Exchange::Place { k, n } => {
+            for &i in &sc.boundary {
+                let (x, q) = if k < n {
+                    let tau = k as f64 * h;
+                    let mut q = s.sub.q0[i] * UnitQuaternion::from_scaled_axis(tau * s.w[i]);
+                    q.renormalize_fast();
+                    (s.sub.x0[i] + tau * s.v[i], q)
+                } else {
+                    (s.sub.x1[i], s.sub.q1[i])
+                };
+                if m.bodies[i].motion == Motion::AxialOnly {
+                    s.x[i].x = x.x;
+                } else {
+                    s.x[i] = x;
+                    s.q[i] = q;
+                    s.r[i] = q.to_rotation_matrix().into_inner();
+                    s.w_world[i] = s.r[i] * s.w[i];
+                }
             }
         }
-        s.time = if k < n {
-            start + k as f64 * h
-        } else {
-            start + dt
-        };
-        fast_forces(m, s, sc);
-        for &i in &sc.fast {
-            kick_with_sub(&m.bodies[i], s, i, 0.5 * h);
-            if m.bodies[i].motion == Motion::Free {
-                s.w_world[i] = s.r[i] * s.w[i];
+        Exchange::Gather { k, n } => {
+            let weight = if k < n { h } else { 0.5 * h };
+            for &i in &sc.boundary {
+                s.sub.impulse[i] += weight * s.sub.f[i];
+                s.sub.angular[i] += weight * s.sub.t[i];
             }
-        }
-        let weight = if k < n { h } else { 0.5 * h };
-        for &i in &sc.boundary {
-            s.sub.impulse[i] += weight * s.sub.f[i];
-            s.sub.angular[i] += weight * s.sub.t[i];
         }
     }
-    s.step += 1;
 }
 
-/// `close` with two-rate stepping: each slow body kicks the second half step at the slow
-/// elements' force, and a boundary body takes the rest of the fast elements' impulse over
-/// the step (its first half-kick gave it half a step of their force at the start).
-fn close_subcycled(m: &Model, s: &mut State, sc: &Subcycled) {
-    let half = 0.5 * m.clock.dt;
+/// The slow group's closing kick by `half` (s) with two-rate stepping: each slow body
+/// kicks at the slow elements' force, and a boundary body takes the rest of the fast
+/// elements' impulse over the step (its opening kick gave it `half` of their force at the
+/// start).
+fn close_slow(m: &Model, s: &mut State, sc: &Subcycled, half: f64) {
     for (i, b) in m.bodies.iter().enumerate() {
         if sc.is_fast[i] {
             continue;
@@ -479,34 +461,82 @@ impl crate::driver::Engine for Model {
         };
         (s, r0)
     }
-    fn open(&self, s: &mut State) {
-        if let Some(sc) = &self.subcycling {
-            return open_subcycled(self, s, sc);
+    fn kick(&self, s: &mut State, group: Group, half: Half, h: f64) {
+        // A closing kick leaves the world-frame spin the forces will read (an opening one
+        // is followed by a drift, which sets it).
+        let spin = |s: &mut State, i: usize| {
+            if half == Half::Closing && self.bodies[i].motion == Motion::Free {
+                s.w_world[i] = s.r[i] * s.w[i];
+            }
+        };
+        match (group, &self.subcycling) {
+            (Group::Slow, Some(sc)) if half == Half::Closing => close_slow(self, s, sc, h),
+            (Group::Slow, Some(sc)) => {
+                for (i, b) in self.bodies.iter().enumerate() {
+                    if !sc.is_fast[i] {
+                        kick_body(b, s, i, h);
+                    }
+                }
+            }
+            (Group::Fast, Some(sc)) => {
+                for &i in &sc.fast {
+                    kick_with_sub(&self.bodies[i], s, i, h);
+                    spin(s, i);
+                }
+            }
+            _ => {
+                kick(self, s, h);
+                if half == Half::Closing {
+                    for (i, b) in self.bodies.iter().enumerate() {
+                        if b.motion == Motion::Free {
+                            s.w_world[i] = s.r[i] * s.w[i];
+                        }
+                    }
+                }
+            }
         }
-        let dt = self.clock.dt;
-        kick(self, s, 0.5 * dt);
-        for (i, b) in self.bodies.iter().enumerate() {
-            drift_body(b, s, i, dt);
-        }
-        s.time += dt;
-        s.step += 1;
     }
-    fn forces(&self, s: &mut State, _: &mut Events) {
-        forces(self, s);
+    fn drift(&self, s: &mut State, group: Group, h: f64) {
+        match (group, &self.subcycling) {
+            (Group::Fast, Some(sc)) => {
+                for &i in &sc.fast {
+                    drift_body(&self.bodies[i], s, i, h);
+                }
+            }
+            (Group::Slow, Some(sc)) => {
+                for (i, b) in self.bodies.iter().enumerate() {
+                    if !sc.is_fast[i] {
+                        drift_body(b, s, i, h);
+                    }
+                }
+            }
+            _ => {
+                for (i, b) in self.bodies.iter().enumerate() {
+                    drift_body(b, s, i, h);
+                }
+            }
+        }
+    }
+    fn forces(&self, s: &mut State, group: Group, _: &mut Events) {
+        match (group, &self.subcycling) {
+            (Group::Fast, Some(sc)) => fast_forces(self, s, sc),
+            _ => forces(self, s),
+        }
     }
     fn observe(&self, s: &mut State, ev: &mut Events) {
         observe(self, s, ev);
     }
-    fn close(&self, s: &mut State) {
+    fn substeps(&self) -> Option<(usize, f64)> {
+        self.subcycling.as_ref().map(|sc| (sc.substeps, sc.dt))
+    }
+    fn exchange(&self, s: &mut State, at: Exchange) {
         if let Some(sc) = &self.subcycling {
-            return close_subcycled(self, s, sc);
+            exchange(self, s, sc, at);
         }
-        kick(self, s, 0.5 * self.clock.dt);
-        for (i, b) in self.bodies.iter().enumerate() {
-            if b.motion == Motion::Free {
-                s.w_world[i] = s.r[i] * s.w[i];
-            }
-        }
+    }
+    fn set_clock(s: &mut State, time: f64, step: u64) {
+        s.time = time;
+        s.step = step;
     }
     fn check(&self, s: &State, ev: &mut Events) -> Result<Option<Stop>> {
         let at = crate::driver::At {
