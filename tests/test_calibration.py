@@ -15,7 +15,7 @@ import railcrash
 from railcrash.study.calibration import (
     P_HOLDS,
     PREDICTION_METRICS,
-    SEEDS,
+    SENSITIVITY_SEEDS,
     STUDY_TARGETS,
     UNKNOWNS,
     evaluate,
@@ -82,7 +82,9 @@ def test_a_yes_no_target_holds_by_its_share_and_a_length_by_its_draws(calibrated
 def test_the_single_car_seed_is_kept_as_a_sensitivity_case():
     """M2 alone offset by 0 and ±1 mm: one row per seed, evaluated like a draw."""
     e = evaluate_seeded({}, STUDY_TARGETS[:3])
-    assert e["seeds"] == list(SEEDS) and all(len(t["obtained"]) == len(SEEDS) for t in e["targets"])
+    assert e["seeds"] == list(SENSITIVITY_SEEDS) and all(
+        len(t["obtained"]) == len(SENSITIVITY_SEEDS) for t in e["targets"]
+    )
 
 
 def test_the_pitch_fit_is_no_worse_than_its_range_ends_or_the_estimate():

@@ -15,6 +15,7 @@ from railcrash.cli import main
 @pytest.mark.slow
 def test_study_writes_the_report_figures_and_numbers(tmp_path, capsys):
     pytest.importorskip("matplotlib")
+    pytest.importorskip("jinja2")
     out = tmp_path / "report"
     assert main(["study", "reference", "--out", str(out), "--ensemble", "8"]) == 0
     # Each of its eight stages is told on stderr as it starts, in order.
@@ -76,6 +77,7 @@ def test_study_set_changes_every_model_and_is_recorded(tmp_path):
     pivot doubled, the check's joint offset doubles (it is pivot × turn of the same crush)
     and the car-body test's swing is 1 m × its turn."""
     pytest.importorskip("matplotlib")
+    pytest.importorskip("jinja2")
     import railcrash
     from railcrash.study.design import check_coupler_matching
 
@@ -98,7 +100,7 @@ def test_the_wheel_lift_figure_draws_what_the_tables_count():
     """Model 3 derails: its wheels off the rail lift by several flange heights, but the figure
     draws each wheel's lift on its rail, so its largest value is the summary's EN 15227
     wheel lift (the tables' and caption's 28 mm), not the sleepers' lift."""
-    from railcrash.study.report import wheel_lifts_on_rail
+    from railcrash.study.plots import wheel_lifts_on_rail
 
     r = railcrash.run(railcrash.presets.get("reference-model-3"))
     raw = max(np.max(a) for k, a in r.channels.items() if k.startswith("lift:"))

@@ -7,7 +7,13 @@ preset's summary against them (``tests/test_summary_types.py``), so a key the co
 drops or retypes fails it until it is declared here.
 """
 
-from typing import Literal, NotRequired, TypedDict
+import sys
+from typing import Literal, TypedDict
+
+if sys.version_info >= (3, 11):
+    from typing import NotRequired
+else:  # pragma: no cover - Python 3.10
+    from typing_extensions import NotRequired
 
 # --- shared by both engines --------------------------------------------------------------
 

@@ -8,7 +8,10 @@ code that is about that study, apart from the library it runs on.
   car-body ends it sits between).
 - ``calibration``: calibrate the unknowns on two of its models over imperfect trains,
   predict the other two.
-- ``report``: ``railcrash study reference``: everything run and reported.
+- ``report``: ``railcrash study reference``: everything run (the stages) and reported:
+  ``results`` types what they found (``study.json``), ``findings`` writes the sentences
+  from it, ``plots`` draws the figures and ``html`` renders the page (``templates/``);
+  the figures and the page need ``pip install 'railcrash[report]'``.
 
 The components' names are importable from here (``railcrash.study.joint_map``).
 """

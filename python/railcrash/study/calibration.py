@@ -25,7 +25,7 @@ every trial of the unknowns. The objective, stated:
 
 The optimiser is scipy's differential evolution with a fixed seed, so a fresh install
 reproduces the fit. The single-car seed the calibration once used (M2 alone offset by 0 or
-±1 mm, ``SEEDS``) stays as a sensitivity case (``evaluate_seeded``).
+±1 mm, ``SENSITIVITY_SEEDS``) stays as a sensitivity case (``evaluate_seeded``).
 
     railcrash calibrate [--out calibration.json]      # or railcrash.calibrate() in Python
 """
@@ -55,7 +55,7 @@ __all__ = [
     "UNKNOWNS",
     "STUDY_TARGETS",
     "PREDICTION_METRICS",
-    "SEEDS",
+    "SENSITIVITY_SEEDS",
     "DRAWS",
     "P_HOLDS",
     "PITCH_SPRING",
@@ -173,7 +173,7 @@ BAND_COST = 4.0
 FLOOR = 1e-3
 """Lengths below this (m) count as this in a log ratio: a millimetre is as good as nothing."""
 
-SEEDS = (0.0, *_JOINT_MAP_SEEDS)
+SENSITIVITY_SEEDS = (0.0, *_JOINT_MAP_SEEDS)
 """The sensitivity case: lateral offsets of the second car alone at the start, m: the
 centred train and the joint map's two seeds (``components.SEEDS``), one set of values."""
 
@@ -423,7 +423,7 @@ def evaluate(
 def evaluate_seeded(
     values: dict[str, float],
     targets: Sequence[Target] = STUDY_TARGETS,
-    seeds: Sequence[float] = SEEDS,
+    seeds: Sequence[float] = SENSITIVITY_SEEDS,
     end_time: float | None = None,
 ) -> dict[str, Any]:
     """The sensitivity case: every target with only the second car offset, by each of
