@@ -332,7 +332,7 @@ def test_a_law_s_own_check_crosses_the_seam_as_data_not_text():
     serde (which carries text only) and through pydantic, with the law's place prefixed:
     no message is parsed back. A value holding ': expected' cannot confuse it."""
     with pytest.raises(railcrash.ScenarioError) as e:
-        _core.axial_info(laws.StagedCoupler().model_dump() | {"buckling_force": 1e6})
+        _core.AxialLaw(laws.StagedCoupler().model_dump() | {"buckling_force": 1e6})
     assert e.value.errors == [
         {"field": "buckling_force", "value": "1000000", "expected": "at least tube_force = 1500000 N"}
     ]

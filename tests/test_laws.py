@@ -1151,3 +1151,32 @@ def test_a_staged_coupler_with_no_tension_stiffness_is_compression_only():
     r = law.response([0.0, -0.1, -0.3, 0.05, -0.2])
     assert list(r.force[[1, 2, 4]]) == [0.0, 0.0, 0.0] and r.force[3] > 0
     assert np.all(r.stored >= 0) and r.dissipated[-1] >= -1e-9
+
+
+@pytest.mark.parametrize(
+    "law",
+    [
+        laws.StagedCoupler(),
+        laws.Crush(plateau_force=1e6, stroke=0.3),
+        laws.Hinge.linear(1e6, 0.1, 1e7),
+        laws.Friction(coefficient=0.3),
+    ],
+    ids=lambda law: type(law).__name__,
+)
+def test_a_law_owns_its_core_law_and_pickles_as_its_parameters(law, monkeypatch):
+    """Built once, a law evaluates through the core law it owns: nothing is converted per
+    call (its parameters are never dumped again), and it pickles and copies as its
+    parameters, equal to itself."""
+    import copy
+
+    again = pickle.loads(pickle.dumps(law))
+    assert again == law and copy.deepcopy(law) == law
+    x = np.array([0.0, 0.05, 0.2])
+    before = law.force(x, 1e3) if isinstance(law, laws.Friction) else law.envelope(x)
+
+    def no_dump(*a, **k):
+        raise AssertionError("a law was converted again to be evaluated")
+
+    monkeypatch.setattr(type(law), "model_dump", no_dump)
+    after = law.force(x, 1e3) if isinstance(law, laws.Friction) else law.envelope(x)
+    assert np.array_equal(before, after)

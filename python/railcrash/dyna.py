@@ -21,7 +21,6 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
 from ._io import read_text
 from .errors import ScenarioError
 from .laws import (
@@ -83,12 +82,11 @@ def envelope_points(law: AxialLaw) -> list[tuple[float, float]]:
     if isinstance(law, PiecewiseLinear):
         return [(float(x), float(y)) for x, y in law.points]
     if isinstance(law, StagedCoupler):
-        info = _core.axial_info(law.model_dump())
-        xs = [-0.1, 0.0, law.buffer_stroke, info["tube_start"], info["max_stroke"]]
-        if info["buckling_start"] is not None:
-            xs += [info["buckling_start"], info["buckling_start"] + 1.0]
+        xs = [-0.1, 0.0, law.buffer_stroke, law.tube_start, law.max_stroke]
+        if law.buckling_start is not None:
+            xs += [law.buckling_start, law.buckling_start + 1.0]
         else:
-            xs += [info["max_stroke"] + 1.0]
+            xs += [law.max_stroke + 1.0]
     elif isinstance(law, Crush):
         peak = law.peak_force or law.plateau_force
         d_peak = peak / law.initial_stiffness
@@ -102,7 +100,7 @@ def envelope_points(law: AxialLaw) -> list[tuple[float, float]]:
     else:  # pragma: no cover - every law kind is listed above
         raise ScenarioError(f"law = {type(law).__name__}: no LS-DYNA export for this kind")
     xs = sorted(set(float(x) for x in xs))
-    ys = _core.axial_envelope(law.model_dump(), np.asarray(xs, dtype=np.float64))
+    ys = law.envelope(np.asarray(xs, dtype=np.float64))
     return list(zip(xs, (float(y) for y in ys)))
 
 
@@ -119,7 +117,7 @@ class _Mat119:
 def _mat119(law: AxialLaw) -> _Mat119:
     load = envelope_points(law)
     zero = [(load[0][0], 0.0), (load[-1][0], 0.0)]
-    kmax = float(_core.axial_info(law.model_dump())["max_stiffness"])
+    kmax = law.max_stiffness
     if isinstance(law, PiecewiseLinear):
         u = law.unloading
         if isinstance(u, ElasticUnloading):

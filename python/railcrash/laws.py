@@ -67,15 +67,18 @@ class LawResponse:
 
 
 class _AxialLaw(Frozen):
-    """Common behaviour of laws acting along one axis."""
+    """Common behaviour of laws acting along one axis: each owns the core's law, validated
+    once when it is built and evaluated through it."""
 
+    _rust: _core.AxialLaw = PrivateAttr()
     _info: dict[str, Any] = PrivateAttr(default_factory=dict)
 
     @model_validator(mode="after")
     def _checked_in_rust(self) -> _AxialLaw:
         # The core re-checks what it relies on (slopes, stiffness order); its message
         # names the parameter.
-        self._info = _core.axial_info(self.model_dump())
+        self._rust = _core.AxialLaw(self.model_dump())
+        self._info = self._rust.info()
         return self
 
     @property
@@ -85,7 +88,7 @@ class _AxialLaw(Frozen):
 
     def envelope(self, deflection: ArrayLike) -> np.ndarray:
         """Virgin loading force (N) at each deflection (m)."""
-        return _core.axial_envelope(self.model_dump(), _f64(deflection))
+        return self._rust.envelope(_f64(deflection))
 
     def response(self, path: ArrayLike, rates: ArrayLike | None = None) -> LawResponse:
         """Force and energies along a deflection history ``path`` (m) from the virgin
@@ -93,7 +96,7 @@ class _AxialLaw(Frozen):
         p = _f64(path)
         if rates is not None:
             _same_length(_f64(rates), p, "rates", "path")
-        r = _core.axial_response(self.model_dump(), p, None if rates is None else _f64(rates))
+        r = self._rust.response(p, None if rates is None else _f64(rates))
         return LawResponse(**r)
 
 
@@ -366,9 +369,11 @@ class Hinge(Frozen):
             data["spring"] = [(0.0, 0.0), (1.0, k)]
         return data
 
+    _rust: _core.Hinge = PrivateAttr()
+
     @model_validator(mode="after")
     def _checked_in_rust(self) -> Hinge:
-        _core.hinge_envelope(self._params(), _f64([0.0]), 0.0)
+        self._rust = _core.Hinge(self._params())
         return self
 
     @classmethod
@@ -388,14 +393,14 @@ class Hinge(Frozen):
     def envelope(self, angle: ArrayLike, axial_force: float = 0.0) -> np.ndarray:
         """Moment (N·m) at rest at each angle (rad) from the virgin state under a constant
         axial compression (N)."""
-        return _core.hinge_envelope(self._params(), _f64(angle), float(axial_force))
+        return self._rust.envelope(_f64(angle), float(axial_force))
 
     def response(self, angle: ArrayLike, axial_force: ArrayLike | float = 0.0) -> LawResponse:
         """Moment and energies along a quasi-static angle history (rad, no damping) under
         axial compression (N, a constant or one value per point)."""
         a = _f64(angle)
         n = _per_point(axial_force, a, "axial_force", "angle")
-        return LawResponse(**_core.hinge_response(self._params(), a, np.ascontiguousarray(n)))
+        return LawResponse(**self._rust.response(a, np.ascontiguousarray(n)))
 
 
 class Friction(Frozen):
@@ -405,12 +410,19 @@ class Friction(Frozen):
     coefficient: float = Field(ge=0, description="Coulomb coefficient μ, -")
     slip_velocity: float = Field(0.01, gt=0, description="regularisation speed, m/s")
 
+    _rust: _core.Friction = PrivateAttr()
+
+    @model_validator(mode="after")
+    def _checked_in_rust(self) -> Friction:
+        self._rust = _core.Friction(self._params())
+        return self
+
     def _params(self) -> dict[str, Any]:
         return self.model_dump(exclude={"kind"})
 
     def force(self, velocity: ArrayLike, normal_force: float) -> np.ndarray:
         """Friction force (N) at each sliding velocity (m/s) under a normal force (N)."""
-        return _core.friction_force(self._params(), _f64(velocity), float(normal_force))
+        return self._rust.force(_f64(velocity), float(normal_force))
 
     def envelope(self, velocity: ArrayLike, normal_force: float = 1.0) -> np.ndarray:
         """Same as :meth:`force` (friction has no history)."""
@@ -421,7 +433,7 @@ class Friction(Frozen):
         x = _f64(position)
         n = _per_point(normal_force, x, "normal_force", "position")
         _same_length(_f64(time), x, "time", "position")
-        return LawResponse(**_core.friction_response(self._params(), x, _f64(time), n))
+        return LawResponse(**self._rust.response(x, _f64(time), n))
 
 
 class BucklingModel(Frozen):
@@ -435,9 +447,16 @@ class BucklingModel(Frozen):
     eccentricity: float = Field(gt=0, description="eccentricity of the straight coupler (its imperfection), m")
     eccentricity_per_radian: float = Field(ge=0, description="growth of the eccentricity with the angle, m/rad")
 
+    _rust: _core.BucklingModel = PrivateAttr()
+
+    @model_validator(mode="after")
+    def _checked_in_rust(self) -> BucklingModel:
+        self._rust = _core.BucklingModel(self.model_dump())
+        return self
+
     def load(self, angle: ArrayLike) -> np.ndarray:
         """Buckling load (N) at each angle of the coupler to the cars (rad)."""
-        return _core.buckling_load(self.model_dump(), _f64(angle))
+        return self._rust.load(_f64(angle))
 
 
 def fit_buckling(

@@ -6,6 +6,7 @@ mod batch;
 mod compiled;
 mod errors;
 mod interrupt;
+mod laws;
 mod multibody;
 mod summary;
 
@@ -14,7 +15,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use railcrash_core::laws::{self, AxialLaw, Friction, Hinge, StagedCouplerParams};
+use railcrash_core::laws::{self as core_laws, AxialLaw, StagedCouplerParams};
 use railcrash_core::recording::Recording;
 use railcrash_core::{longitudinal, Built};
 use serde::de::DeserializeOwned;
@@ -102,32 +103,13 @@ fn same_len(a: &[f64], b: &[f64], name: &str) -> PyResult<()> {
     }
 }
 
-fn response_dict<'py>(py: Python<'py>, r: laws::Response) -> PyResult<Bound<'py, PyDict>> {
+fn response_dict<'py>(py: Python<'py>, r: core_laws::Response) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("force", r.force.into_pyarray(py))?;
     d.set_item("work", r.work.into_pyarray(py))?;
     d.set_item("stored", r.stored.into_pyarray(py))?;
     d.set_item("dissipated", r.dissipated.into_pyarray(py))?;
     Ok(d)
-}
-
-/// Validate an axial law; returns derived quantities (m, N, N/m).
-#[pyfunction]
-fn axial_info<'py>(py: Python<'py>, law: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
-    guarded(py, || {
-        let law: AxialLaw = from_py(law, "")?;
-        let d = PyDict::new(py);
-        d.set_item("max_stiffness", law.max_stiffness())?;
-        if let AxialLaw::PiecewiseLinear(l) = &law {
-            d.set_item("plastic_onset", l.plastic_onset())?;
-        }
-        if let AxialLaw::StagedCoupler(c) = &law {
-            d.set_item("max_stroke", c.max_stroke())?;
-            d.set_item("tube_start", c.tube_start())?;
-            d.set_item("buckling_start", c.buckling_start())?;
-        }
-        Ok(d)
-    })
 }
 
 /// The law and force factor of a car-end half of strength `strength` built on `law`
@@ -150,116 +132,6 @@ fn half_law<'py>(
     })
 }
 
-#[pyfunction]
-fn axial_envelope<'py>(
-    py: Python<'py>,
-    law: &Bound<'py, PyAny>,
-    deflection: PyReadonlyArray1<'py, f64>,
-) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    guarded(py, || {
-        let law: AxialLaw = from_py(law, "")?;
-        map_array(py, &deflection, "deflection", |d| law.envelope(d))
-    })
-}
-
-#[pyfunction]
-#[pyo3(signature = (law, path, rates=None))]
-fn axial_response<'py>(
-    py: Python<'py>,
-    law: &Bound<'py, PyAny>,
-    path: PyReadonlyArray1<'py, f64>,
-    rates: Option<PyReadonlyArray1<'py, f64>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    guarded(py, || {
-        let law: AxialLaw = from_py(law, "")?;
-        let p = slice(&path, "path")?;
-        let r = match &rates {
-            Some(r) => {
-                let r = slice(r, "rates")?;
-                same_len(p, r, "rates")?;
-                Some(r)
-            }
-            None => None,
-        };
-        response_dict(py, laws::axial_response(&law, p, r))
-    })
-}
-
-#[pyfunction]
-fn hinge_envelope<'py>(
-    py: Python<'py>,
-    params: &Bound<'py, PyAny>,
-    angle: PyReadonlyArray1<'py, f64>,
-    axial_force: f64,
-) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    guarded(py, || {
-        let h: Hinge = from_py(params, "")?;
-        map_array(py, &angle, "angle", |a| h.envelope(a, axial_force))
-    })
-}
-
-#[pyfunction]
-fn hinge_response<'py>(
-    py: Python<'py>,
-    params: &Bound<'py, PyAny>,
-    angle: PyReadonlyArray1<'py, f64>,
-    axial_force: PyReadonlyArray1<'py, f64>,
-) -> PyResult<Bound<'py, PyDict>> {
-    guarded(py, || {
-        let h: Hinge = from_py(params, "")?;
-        let (a, n) = (slice(&angle, "angle")?, slice(&axial_force, "axial_force")?);
-        same_len(a, n, "axial_force")?;
-        response_dict(py, laws::hinge_response(&h, a, n))
-    })
-}
-
-/// The buckling load (N) of a drawbar with a plastic hinge at each angle (rad).
-#[pyfunction]
-fn buckling_load<'py>(
-    py: Python<'py>,
-    params: &Bound<'py, PyAny>,
-    angle: PyReadonlyArray1<'py, f64>,
-) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    guarded(py, || {
-        let b: laws::BucklingModel = from_py(params, "")?;
-        map_array(py, &angle, "angle", |a| b.load(a))
-    })
-}
-
-#[pyfunction]
-fn friction_force<'py>(
-    py: Python<'py>,
-    params: &Bound<'py, PyAny>,
-    velocity: PyReadonlyArray1<'py, f64>,
-    normal_force: f64,
-) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    guarded(py, || {
-        let f: Friction = from_py(params, "")?;
-        map_array(py, &velocity, "velocity", |v| f.force(v, normal_force))
-    })
-}
-
-#[pyfunction]
-fn friction_response<'py>(
-    py: Python<'py>,
-    params: &Bound<'py, PyAny>,
-    position: PyReadonlyArray1<'py, f64>,
-    time: PyReadonlyArray1<'py, f64>,
-    normal_force: PyReadonlyArray1<'py, f64>,
-) -> PyResult<Bound<'py, PyDict>> {
-    guarded(py, || {
-        let f: Friction = from_py(params, "")?;
-        let (x, t, n) = (
-            slice(&position, "position")?,
-            slice(&time, "time")?,
-            slice(&normal_force, "normal_force")?,
-        );
-        same_len(x, t, "time")?;
-        same_len(x, n, "normal_force")?;
-        response_dict(py, laws::friction_response(&f, x, t, n))
-    })
-}
-
 /// Fit a staged law (the study's third-stage method, or the rigid stage's own slope with
 /// `slope = "stage"`); returns the law's parameters and the fit's report.
 #[pyfunction]
@@ -275,14 +147,14 @@ fn fit_staged<'py>(
     guarded(py, || {
         let base: StagedCouplerParams = from_py(base, "base")?;
         let slope = match slope {
-            "study" => laws::fit::Slope::Study,
-            "stage" => laws::fit::Slope::Stage,
+            "study" => core_laws::fit::Slope::Study,
+            "stage" => core_laws::fit::Slope::Stage,
             other => {
                 let e = railcrash_core::Error::invalid("slope", other, "'study' or 'stage'");
                 return Err(errors::to_py(py, e));
             }
         };
-        let fitted = laws::fit::fit_staged_with(
+        let fitted = core_laws::fit::fit_staged_with(
             slice(&displacement, "displacement")?,
             slice(&force, "force")?,
             max_stroke,
@@ -417,15 +289,7 @@ fn _panic_for_test(py: Python<'_>, message: &str) -> PyResult<()> {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
-    m.add_function(wrap_pyfunction!(axial_info, m)?)?;
-    m.add_function(wrap_pyfunction!(axial_envelope, m)?)?;
     m.add_function(wrap_pyfunction!(half_law, m)?)?;
-    m.add_function(wrap_pyfunction!(axial_response, m)?)?;
-    m.add_function(wrap_pyfunction!(hinge_envelope, m)?)?;
-    m.add_function(wrap_pyfunction!(hinge_response, m)?)?;
-    m.add_function(wrap_pyfunction!(friction_force, m)?)?;
-    m.add_function(wrap_pyfunction!(buckling_load, m)?)?;
-    m.add_function(wrap_pyfunction!(friction_response, m)?)?;
     m.add_function(wrap_pyfunction!(fit_staged, m)?)?;
     m.add_function(wrap_pyfunction!(model_info, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
@@ -435,6 +299,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch::run_variants, m)?)?;
     m.add_class::<compiled::CompiledScenario>()?;
     m.add_class::<summary::Summary>()?;
+    m.add_class::<laws::PyAxialLaw>()?;
+    m.add_class::<laws::PyHinge>()?;
+    m.add_class::<laws::PyFriction>()?;
+    m.add_class::<laws::PyBucklingModel>()?;
     m.add(
         "COUPLER_STAGES",
         railcrash_core::summary::COUPLER_STAGES.to_vec(),
