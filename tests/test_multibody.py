@@ -52,14 +52,14 @@ def far_wall(s: Scenario) -> Scenario:
 def test_at_rest_wheels_and_springs_carry_the_weight():
     s = far_wall(reference()).replace(speed=0.0, end_time=1.0)
     r = railcrash.run(s)
-    wheels = r._raw["wheel_stats"]
+    wheelsets = r.summary()["wheelsets"]
     coupler_mass = s.train.interfaces[0].coupler.mass
     veh = s.vehicle
     # An intermediate car hangs half of each coupler on its bases and is symmetric, so
     # each of its 8 wheels carries an eighth of (car + one coupler).
     for car in s.train.cars[1:-1]:
         share = (car.mass + coupler_mass) * G / 8
-        loads = [w["final_load"] for w in wheels if w["name"].startswith(car.name + "-")]
+        loads = [q for w in wheelsets if w["name"].startswith(car.name + "-") for q in w["final_load"]]
         assert len(loads) == 8
         for q in loads:
             assert q == pytest.approx(share, rel=5e-3)
@@ -71,7 +71,7 @@ def test_at_rest_wheels_and_springs_carry_the_weight():
         springs = r._raw["final_spring_deflection"]
         assert springs[f"{car.name}-B1-W1.primary.L"][2] == pytest.approx(primary / veh.primary.kz, rel=5e-3)
         assert springs[f"{car.name}-B2.air_spring.R"][2] == pytest.approx(air / veh.secondary.kz, rel=5e-3)
-    total = sum(w["final_load"] for w in wheels)
+    total = sum(sum(w["final_load"]) for w in wheelsets)
     weight = sum(
         b["mass"] for b in r._raw["bodies"] if math.isfinite(b["mass"]) and b["name"] not in ("wall", "interface")
     )
@@ -131,7 +131,7 @@ def test_no_jackknife_under_a_slow_push(hinges):
         imperfections=[Imperfection(car="M4", lateral=1e-3)],
     )
     r = railcrash.run(s)
-    forces = [r.channels[f"force:{c['name']}"].max() for c in r.couplers]
+    forces = [r.channels[f"force:{c['name']}"].max() for c in r.summary()["couplers"]]
     assert max(forces) > 1.8e6, "the push reached the couplers"
     worst = max(float(np.abs(r.channels[k]).max()) for k in r.channels if k.split(":")[0] in ("y", "base_y", "lateral"))
     if hinges == "restrained":

@@ -67,7 +67,7 @@ def test_each_wheel_of_a_symmetric_car_carries_its_share_of_the_weight(vehicle, 
     r = railcrash.run(_single(Car(name="L", mass=mass), vehicle))
     sm = r.summary()
     assert [w["name"] for w in sm["wheelsets"]] == wheelsets
-    loads = [w["final_load"] for w in r._raw["wheel_stats"]]
+    loads = [q for w in sm["wheelsets"] for q in w["final_load"]]
     assert len(loads) == 2 * len(wheelsets)
     for q in loads:
         assert q == pytest.approx(mass * G / len(loads), rel=5e-3)
@@ -88,7 +88,7 @@ def test_a_train_of_different_running_gear_stands_at_rest_with_its_weight_on_the
     frames = {w["name"]: w["frame"] for w in sm["wheelsets"]}
     assert frames["W1-W1"] == frames["W1-W2"] == "W1"  # a two-axle car's hang from its body
     assert sorted(f for n, f in frames.items() if n.startswith("L1-")) == ["L1-B1"] * 3 + ["L1-B2"] * 3
-    total = sum(w["final_load"] for w in r._raw["wheel_stats"])
+    total = sum(sum(w["final_load"]) for w in sm["wheelsets"])
     assert total == pytest.approx(sum(c.mass for c in s.train.cars) * G, rel=2e-3)
     for car in ("L1", "W1", "W2", "W3"):
         assert np.ptp(r.channels[f"z:{car}"]) < 1e-5, car

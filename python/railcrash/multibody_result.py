@@ -30,8 +30,6 @@ class MultibodyResult(Result):
 
     def __init__(self, scenario: Scenario | Callable[[], Scenario], raw: dict[str, Any]) -> None:
         self._init_channels(scenario, raw)
-        self.couplers: list[dict[str, Any]] = list(raw["coupler_stats"])
-        self.wheels: dict[str, dict[str, Any]] = {w["name"]: w for w in raw["wheel_stats"]}
         self.car_names: list[str] = [c["name"] for c in raw["cars"]]
 
     def elements_of(self, kind: str) -> list[dict[str, Any]]:

@@ -59,9 +59,9 @@ class Result:
 
     def __init__(self, scenario: Scenario | Callable[[], Scenario], raw: dict[str, Any]) -> None:
         self._init_channels(scenario, raw)
-        self.elements: list[dict[str, Any]] = [
-            {**e, **s} for e, s in zip(raw["elements"], raw["element_stats"], strict=True)
-        ]
+        self.elements: list[dict[str, Any]] = list(raw["elements"])
+        """The model's elements as built (name, kind, nodes, law); their peaks are the
+        summary's."""
 
     def _init_channels(self, scenario: Scenario | Callable[[], Scenario], raw: dict[str, Any]) -> None:
         # A compiled run's variant is validated in Python only when something asks for it.

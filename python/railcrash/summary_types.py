@@ -275,6 +275,8 @@ class Wheelset(TypedDict):
     max_climb_distance: float
     nadal_exceeded: bool
     derailed: bool
+    final_load: list[float]
+    """Each wheel's vertical force on the rail at the end, N (left, right)."""
     derail_time: float | None
 
 

@@ -259,21 +259,6 @@ fn run_longitudinal_model<'py>(
         d.set_item("events", events)?;
         d.set_item("events_dropped", out.events.dropped)?;
         d.set_item("stop", pythonize::pythonize(py, &out.stop)?)?;
-        let stats = PyList::empty(py);
-        for (i, st) in out.state.stats.iter().enumerate() {
-            let sd = PyDict::new(py);
-            let h = &out.state.history[i];
-            sd.set_item("max_force", st.max_force)?;
-            sd.set_item("min_force", st.min_force)?;
-            sd.set_item("time_of_max_force", st.time_of_max_force)?;
-            sd.set_item("max_deflection", st.max_deflection)?;
-            sd.set_item("max_stage", h.max_stage)?;
-            sd.set_item("failed", h.failed)?;
-            sd.set_item("work", out.state.element_work[i])?;
-            sd.set_item("stored", model.elements[i].law.stored_energy(h))?;
-            stats.append(sd)?;
-        }
-        d.set_item("element_stats", stats)?;
         put_recording(py, &d, out.recording)?;
         Ok(d)
     }

@@ -147,50 +147,6 @@ pub(crate) fn run_multibody_model<'py>(
         d.set_item("events_dropped", out.events.dropped)?;
         d.set_item("stop", pythonize::pythonize(py, &out.stop)?)?;
         let s = &out.state;
-        let couplers = PyList::empty(py);
-        for ((c, st), cs) in model.couplers.iter().zip(&s.coupler_stats).zip(&s.couplers) {
-            let cd = PyDict::new(py);
-            cd.set_item("max_stage", cs.h.max_stage)?;
-            let car_of = |base: usize| {
-                model
-                    .cars
-                    .iter()
-                    .find(|car| car.bases.contains(&base))
-                    .map(|car| car.name.clone())
-            };
-            cd.set_item("cars", (car_of(c.a), car_of(c.b)))?;
-            cd.set_item(
-                "law_kind",
-                match c.law {
-                    railcrash_core::laws::AxialLaw::StagedCoupler(_) => "staged_coupler",
-                    _ => "other",
-                },
-            )?;
-            cd.set_item("name", &c.name)?;
-            cd.set_item("max_force", st.max_force)?;
-            cd.set_item("time_of_max_force", st.time_of_max_force)?;
-            cd.set_item("max_deflection", st.max_deflection)?;
-            cd.set_item("max_pitch", st.max_pitch)?;
-            cd.set_item("max_yaw", st.max_yaw)?;
-            cd.set_item("kink", st.kink)?;
-            cd.set_item("onset", st.onset.map(|o| o.to_vec()))?;
-            couplers.append(cd)?;
-        }
-        d.set_item("coupler_stats", couplers)?;
-        let wheels = PyList::empty(py);
-        for (w, st) in model.wheels.iter().zip(&s.wheels) {
-            let wd = PyDict::new(py);
-            wd.set_item("name", &w.name)?;
-            wd.set_item("max_lift", st.max_lift)?;
-            wd.set_item("max_y_over_q", st.max_y_over_q)?;
-            wd.set_item("max_over_nadal", st.max_over_nadal)?;
-            wd.set_item("max_climb_distance", st.max_climb_distance)?;
-            wd.set_item("derailed", st.derailed)?;
-            wd.set_item("derail_time", st.derailed.then_some(st.derail_time))?;
-            wd.set_item("final_load", st.q_force)?;
-            wheels.append(wd)?;
-        }
-        d.set_item("wheel_stats", wheels)?;
         let springs = PyDict::new(py);
         for (b, st) in model.bushings.iter().zip(&s.bushings) {
             springs.set_item(&b.name, b.deflection(st).as_slice().to_vec())?;

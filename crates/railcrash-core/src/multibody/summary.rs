@@ -186,6 +186,8 @@ pub struct Wheelset {
     pub nadal_exceeded: bool,
     /// A wheel lifted past its flange height.
     pub derailed: bool,
+    /// The left and right wheel's vertical force on the rail at the end, N.
+    pub final_load: Vec<f64>,
     /// When the first of its wheels did, s.
     pub derail_time: Option<f64>,
 }
@@ -457,6 +459,7 @@ fn wheelsets(m: &Model, s: &State) -> Vec<Wheelset> {
                 max_climb_distance: l.max_climb_distance.max(r.max_climb_distance),
                 nadal_exceeded: max_nadal_time >= nadal && nadal > 0.0,
                 derailed: derail_time.is_some(),
+                final_load: vec![l.q_force, r.q_force],
                 derail_time,
             }
         })
