@@ -18,7 +18,7 @@ import math
 import sys
 import time
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -55,7 +55,7 @@ def _table(headers: list[str], rows: list[list[Any]]) -> str:
     return "\n".join([line(cells[0]), line(["-" * w for w in widths])] + [line(r) for r in cells[1:]])
 
 
-def format_summary(s: dict[str, Any], wall_time: float | None = None, speed: float | None = None) -> str:
+def format_summary(s: Mapping[str, Any], wall_time: float | None = None, speed: float | None = None) -> str:
     kn = lambda f: f"{f / 1e3:,.0f}"  # noqa: E731
     mm = lambda d: f"{d * 1e3:,.1f}"  # noqa: E731
     out = [f"railcrash — {s['scenario']} ({s['model']} model)"]
@@ -239,7 +239,7 @@ def _acceptance_table(en: dict[str, Any], over_at: float | None, faces: list[dic
     return ["", f"EN 15227-style acceptance: {verdict}", _table(["check", "value", "limit", "result"], rows)]
 
 
-def _multibody_sections(s: dict[str, Any]) -> list[str]:
+def _multibody_sections(s: Mapping[str, Any]) -> list[str]:
     mm = lambda d: f"{d * 1e3:,.1f}"  # noqa: E731
     deg = lambda a: f"{math.degrees(a):.2f}"  # noqa: E731
     out = ["", "Coupler angles and buckling onset"]

@@ -7,10 +7,11 @@ and sawtooth buckling. SI units (angles in rad unless a key ends in ``_deg``).""
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, cast
 
 from .result import Result
 from .scenario import Scenario
+from .summary_types import MultibodySummary
 
 __all__ = ["MultibodyResult"]
 
@@ -31,6 +32,11 @@ class MultibodyResult(Result):
     def __init__(self, scenario: Scenario | Callable[[], Scenario], raw: dict[str, Any]) -> None:
         self._init_channels(scenario, raw)
         self.car_names: list[str] = [c["name"] for c in raw["cars"]]
+
+    def summary(self) -> MultibodySummary:
+        """The multibody summary (``railcrash.summary_types.MultibodySummary``; see
+        ``Result.summary``)."""
+        return cast(MultibodySummary, super().summary())
 
     def elements_of(self, kind: str) -> list[dict[str, Any]]:
         return [a for a in self._raw["axials"] if a["kind"] == kind]

@@ -9,7 +9,7 @@ import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -17,6 +17,7 @@ from . import _core
 from ._io import make_dir, write_text_atomic
 from .errors import ScenarioError
 from .scenario import Scenario
+from .summary_types import Summary
 
 __all__ = ["Event", "Result"]
 
@@ -150,14 +151,13 @@ class Result:
         return [e for e in self.elements if e["kind"] == kind]
 
     # --- summary -----------------------------------------------------------------------
-    def summary(self) -> dict[str, Any]:
+    def summary(self) -> Summary:
         """A new JSON-ready dict in SI units, computed by the core at the end of the run (the
         very numbers a sweep's row holds): run info, couplers, front, cars, structures,
-        energy, the ``en15227`` acceptance section, events."""
-        # Its keys are typed in `summary_types` (what `_core.Summary.to_dict` returns); the
-        # callers still index it as a plain dict.
+        energy, the ``en15227`` acceptance section, events; its keys and their types are
+        ``railcrash.summary_types``' (``LongitudinalSummary``, ``MultibodySummary``)."""
         s = self._summary
-        return copy.deepcopy(s) if isinstance(s, dict) else dict(s.to_dict())
+        return cast(Summary, copy.deepcopy(s)) if isinstance(s, dict) else s.to_dict()
 
     # --- export ------------------------------------------------------------------------
     def to_dataframe(self) -> Any:

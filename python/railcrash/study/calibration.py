@@ -307,7 +307,7 @@ def _base(preset: str, values: Key, end_time: float | None) -> Scenario:
 
 def _summary_of(s: Scenario) -> dict[str, Any]:
     try:
-        return run(s).summary()
+        return dict(run(s).summary())
     except RailcrashError as e:  # a refused or diverged run is a result too
         return {"error": f"{type(e).__name__}: {e}"}
 

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..result import Result
 from .components import EdgePoint, EndTest, KnifeEdges
-from .results import MODELS, StudyResults
+from .results import MODELS, StudyResults, multibody
 
 __all__ = ["LATERAL_SCALE", "FIGURE_CAPTIONS", "figures", "pyplot", "wheel_lifts_on_rail"]
 
@@ -65,7 +65,7 @@ def wheel_lifts_on_rail(r: Result) -> dict[str, np.ndarray]:
     it: a derailed wheelset's lift up to its derailment (NaN after), not on the sleepers,
     and at most the flange height it leaves the rail at (a sample between the last step on
     the rail and the one past it is interpolated beyond)."""
-    sm = r.summary()
+    sm = multibody(r).summary()
     derailed = {w["name"]: w["derail_time"] for w in sm["wheelsets"] if w["derailed"]}
     flange = r.scenario.vehicle.wheel_rail.flange_height
     out = {}

@@ -13,6 +13,8 @@ from collections.abc import Iterable
 from dataclasses import asdict, dataclass
 from typing import Any, TypedDict, cast
 
+from ..errors import ScenarioError
+from ..multibody_result import MultibodyResult
 from ..result import Result
 from ..summary_types import Onset, Sawtooth, UnderframeCrush
 from .components import EndTest, EnsembleResult, KnifeEdges, MapPoint, Stability
@@ -39,6 +41,13 @@ MODELS = {1: "buckling coupler (emergent)", 2: "three-stage", 3: "four-stage, 49
 CHECKED_MODEL = 3
 """The model whose train the car-body test and the coupler check read: Model 3, its
 couplers at the design buckling load."""
+
+
+def multibody(result: Result) -> MultibodyResult:
+    """``result`` as the multibody run every study model is."""
+    if not isinstance(result, MultibodyResult):
+        raise ScenarioError(f"{result.scenario.name}: expected a multibody run (model = 'multibody')")
+    return result
 
 
 @dataclass(frozen=True)
@@ -91,7 +100,7 @@ class ModelNumbers:
     @classmethod
     def of(cls, result: Result) -> ModelNumbers:
         """The numbers of one run's summary."""
-        sm = result.summary()
+        sm = multibody(result).summary()
         bogies: dict[str, float] = {}
         for w in sm["wheelsets"]:
             bogies[w["frame"]] = max(bogies.get(w["frame"], -1.0), max(w["max_lift"]))
