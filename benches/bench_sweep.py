@@ -52,6 +52,21 @@ def rate(scenario: railcrash.Scenario, n: int, threads: int) -> float:
     return 60 * n / wall
 
 
+def two_rate(n: int, rounds: int = 3) -> None:
+    """A 3D sweep of the study's Model 3 as the preset steps it (two-rate, inner bases'
+    mass scaled) against one step for all, on every core, in turns (issue 30's target: at
+    least 2.5× the runs per minute of the build before it)."""
+    m3 = railcrash.presets.get("reference-model-3")
+    variants = {"one step for all": m3.replace(subcycling=None, mass_scaling=None), "the preset": m3}
+    rates: dict[str, list[float]] = {k: [] for k in variants}
+    for _ in range(rounds):
+        for k, s in variants.items():
+            rates[k].append(rate(s, n, 0))
+    base = float(np.median(rates["one step for all"]))
+    for k, r in rates.items():
+        print(f"reference-model-3 sweep, {k:<17} {np.median(r):8,.0f} runs/min ({np.median(r) / base:.2f}×)")
+
+
 def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--runs-1d", type=int, default=20_000)
@@ -80,6 +95,7 @@ def main() -> None:
         f"reference-3d on {cores} threads: {rates['reference-3d']:,.0f} runs/min "
         "(target at least 2× the issue's 2,400 on 2 threads)"
     )
+    two_rate(max(args.runs_3d // 4, 20))
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak resident memory of this process: {peak:,.0f} MiB")
 

@@ -383,6 +383,10 @@ pub(crate) fn run<E: Engine>(engine: &E, ch: &E::Channels, cancel: &AtomicBool) 
     // and after it, and the channels that are counts (a stage), taken from the nearer.
     let width = list.names.len();
     let (mut before, mut after) = (vec![0.0; width], vec![0.0; width]);
+    // The step (and whether with its stored energy) of the state in `after`: when the next
+    // sample's `before` is that state, it is copied, not recorded again (at a step a little
+    // shorter than the output interval, every other record).
+    let mut after_of: Option<(u64, bool)> = None;
     let counts: Vec<bool> = (list.units.iter())
         .map(|u| u.starts_with("stage number"))
         .collect();
@@ -399,7 +403,12 @@ pub(crate) fn run<E: Engine>(engine: &E, ch: &E::Channels, cancel: &AtomicBool) 
             }
             let t0 = E::time_and_step(&s).0;
             if t0 < t - slack {
-                engine.record(ch, &s, &reference, &mut before, 1, 0, stored_at(k, n));
+                let this = (E::time_and_step(&s).1, stored_at(k, n));
+                if after_of == Some(this) {
+                    before.copy_from_slice(&after);
+                } else {
+                    engine.record(ch, &s, &reference, &mut before, 1, 0, this.1);
+                }
                 stepper.step(engine, &mut s, &mut events, cancel)?;
                 weight = Some((t - t0) / clock.dt);
             }
@@ -434,6 +443,7 @@ pub(crate) fn run<E: Engine>(engine: &E, ch: &E::Channels, cancel: &AtomicBool) 
             ),
             Some(w) => {
                 let err = engine.record(ch, &s, &reference, &mut after, 1, 0, stored_at(k, n));
+                after_of = Some((E::time_and_step(&s).1, stored_at(k, n)));
                 for (c, ((a, b), count)) in before.iter().zip(&after).zip(&counts).enumerate() {
                     recording.data[c * n + k] = match (count, w < 0.5) {
                         (true, true) => *a,

@@ -164,6 +164,10 @@ fn is_face(k: AxialKind) -> bool {
     )
 }
 
+/// Record sample `k` of `s` into `buf` (channel-major, `ns` samples); returns what the
+/// divergence guard watches: the larger of the balance error and its form with the
+/// whole-step kinetic energy (they differ by dt²F²/(8m), which grows with the forces of an
+/// unstable step). Each energy is computed once.
 pub(super) fn record(
     m: &Model,
     ch: &Channels,
@@ -230,7 +234,8 @@ pub(super) fn record(
         }
     }
     let ke = s.kinetic_energy(m);
-    let pe = s.potential_energy(m) - r0.potential;
+    let potential = s.potential_energy(m);
+    let pe = potential - r0.potential;
     let stored = if with_stored {
         s.stored_energy(m)
     } else {
@@ -238,7 +243,7 @@ pub(super) fn record(
     };
     let work = s.work();
     let balance_ke = s.balance_kinetic_energy(m);
-    let err = r0.error_with(m, s, balance_ke);
+    let err = r0.error_of(balance_ke, potential, work, s.external_work);
     // In the order of ENERGY_TERMS.
     let terms = [
         ke,
@@ -253,5 +258,7 @@ pub(super) fn record(
     for (i, v) in terms.into_iter().enumerate() {
         put(ch.energy.at(i, 0), v);
     }
-    err
+    // The guard also watches the whole-step form: it grows with an unstable step.
+    let whole_step = r0.error_of(ke, potential, work, s.external_work);
+    err.abs().max(whole_step.abs())
 }

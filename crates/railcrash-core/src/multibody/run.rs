@@ -591,9 +591,7 @@ impl crate::driver::Engine for Model {
         k: usize,
         stored: bool,
     ) -> f64 {
-        let err = record(self, ch, s, r0, buf, n, k, stored);
-        // The guard also watches the whole-step form: it grows with an unstable step.
-        err.abs().max(r0.whole_step_error(self, s).abs())
+        record(self, ch, s, r0, buf, n, k, stored)
     }
     fn time_and_step(s: &State) -> (f64, u64) {
         (s.time, s.step)

@@ -302,15 +302,15 @@ impl Reference {
         self.error_with(m, s, s.balance_kinetic_energy(m))
     }
 
-    /// The same with the whole-step kinetic energy: what the guard against a blow-up
-    /// watches (it differs by dt²F²/(8m), which grows with the forces of an unstable step).
-    pub fn whole_step_error(&self, m: &Model, s: &State) -> f64 {
-        self.error_with(m, s, s.kinetic_energy(m))
+    fn error_with(&self, m: &Model, s: &State, kinetic: f64) -> f64 {
+        self.error_of(kinetic, s.potential_energy(m), s.work(), s.external_work)
     }
 
-    pub(super) fn error_with(&self, m: &Model, s: &State, kinetic: f64) -> f64 {
-        let lhs = kinetic + s.potential_energy(m) - self.potential + s.work() - s.external_work;
-        let scale = self.kinetic + self.stored + s.external_work.abs();
+    /// The error from a state's kinetic and potential energy, the elements' work and the
+    /// external work (J), each computed once by a caller that needs them too.
+    pub(super) fn error_of(&self, kinetic: f64, potential: f64, work: f64, external: f64) -> f64 {
+        let lhs = kinetic + potential - self.potential + work - external;
+        let scale = self.kinetic + self.stored + external.abs();
         if scale > 0.0 {
             (lhs - self.kinetic) / scale
         } else {
