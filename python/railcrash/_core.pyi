@@ -17,7 +17,6 @@ __all__ = [
     "run_batch",
     "check_batch",
     "run_variants",
-    "_panic_for_test",
     "CompiledScenario",
     "Summary",
     "AxialLaw",

@@ -295,5 +295,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("VERDICT_UNIT", railcrash_core::summary::VERDICT_UNIT)?;
     m.add("STAGE_UNIT", railcrash_core::summary::STAGE_UNIT)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
+    // Private: in the module, for the tests, but not in what it exports.
+    m.index()?.call_method1("remove", ("_panic_for_test",))?;
     Ok(())
 }

@@ -29,7 +29,7 @@ from ..run import run
 from ..scenario import Device, RigidWall, Scenario, Train
 from ..sweep import with_variant
 from ..vehicle import Push
-from .design import end_max_load
+from .design import carried_force, check_coupler_matching, end_max_load, kink_check
 
 __all__ = [
     "EndTest",
@@ -319,10 +319,9 @@ def joint_map(
     from .. import presets
     from ..sweep import run_variants, with_values
     from ..vehicle import Imperfection
-    from .design import check_coupler_matching
 
     bases = {n: with_values(presets.get(f"reference-model-{n}"), values or {}) for n in models}
-    # The coupler check needs the scenario itself, once per joint and gap (not per seed).
+    # The kink check needs the scenario itself, once per joint and gap (not per seed).
     checked: dict[tuple[int, float, float | None], tuple[Any, float]] = {}
     tasks = list(product(models, joint_stiffnesses, end_gaps, seeds))
     variants = []
@@ -330,9 +329,15 @@ def joint_map(
         base = bases[n]
         joints = joint_stiffness_variant(base, k) | end_gap_variant(base, gap)
         if (n, k, gap) not in checked:
-            couplers = check_coupler_matching(with_variant(base, joints)).couplers
-            kink, worst = min(((c.kink, c) for c in couplers if c.kink is not None), key=lambda kc: kc[0].critical_load)
-            checked[(n, k, gap)] = (kink, math.nan if worst.check_force is None else float(worst.check_force))
+            # The interface that kinks at the lowest load, and what it must carry.
+            variant = with_variant(base, joints)
+            kinks = [
+                (kink_check(variant, i), force)
+                for i in range(len(variant.train.interfaces))
+                if (force := carried_force(variant, i)) is not None
+            ]
+            kink, force = min(kinks, key=lambda kf: kf[0].critical_load)
+            checked[(n, k, gap)] = (kink, float(force))
         imperfection = Imperfection(car=base.train.cars[1].name, lateral=seed)
         variants.append((base, joints | {"imperfections": [imperfection]}))
 
@@ -667,7 +672,6 @@ def stability(scenario: Scenario, time: float) -> Stability:
     damping). Yielding elements enter with the mean of their loading and unloading
     tangents, so a growth rate is if anything low."""
     from .. import _core
-    from .design import kink_check
 
     d = _core.linearize_multibody(scenario.replace(end_time=time).model_dump(), 10_000)
     rates = np.asarray(d["growth_rates"], dtype=float)
@@ -767,7 +771,6 @@ def knife_edges(
     ``reference-model-n`` with ``values`` set as in ``railcrash.sweep.with_values``)."""
     from .. import presets
     from ..sweep import with_values
-    from .design import check_coupler_matching
 
     base = {m: with_values(presets.get(f"reference-model-{m}"), values or {}) for m in (3, 4)}
     cases: dict[tuple[str, int, float], Scenario] = {}

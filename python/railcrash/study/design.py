@@ -34,6 +34,8 @@ __all__ = [
     "MatchingReport",
     "bogie_lateral_stiffness",
     "bogie_vertical_stiffness",
+    "buckling_load",
+    "carried_force",
     "check_coupler_matching",
     "critical_load",
     "end_max_load",
@@ -359,6 +361,30 @@ def kink_check(scenario: Scenario, i: int, plane: str = "yaw") -> KinkCheck:
     )
 
 
+def buckling_load(scenario: Scenario, i: int) -> float | None:
+    """Interface ``i``'s coupler's buckling load, N: its law's buckling stage, or a
+    drawbar's straight load, the lower of the two (None: it never buckles)."""
+    c = scenario.train.interfaces[i].coupler
+    fb = c.law.buckling_force if isinstance(c.law, StagedCoupler) else None
+    if c.buckling is not None:
+        # A drawbar whose buckling load falls as it turns: its straight load bounds it.
+        straight = float(c.buckling.load([0.0])[0])
+        fb = straight if fb is None else min(fb, straight)
+    return fb
+
+
+def carried_force(scenario: Scenario, i: int) -> float | None:
+    """The compression interface ``i``'s coupler must carry straight, N: its buckling load,
+    or for one that never buckles what the weaker of its two car-body ends carries (None:
+    neither is known)."""
+    fb = buckling_load(scenario, i)
+    if fb is not None:
+        return fb
+    t = scenario.train
+    caps = [e.max_load for e in (_end(t.cars[i], "rear"), _end(t.cars[i + 1], "front")) if e.max_load is not None]
+    return min(caps) if caps else None
+
+
 def check_coupler_matching(scenario: Scenario, side_tolerance: float = 0.02) -> MatchingReport:
     """Compare each coupler's buckling load with the plastic onset of the two car-body ends
     it pushes on, each end's left/right strength difference, and its kink load (joints and
@@ -367,18 +393,10 @@ def check_coupler_matching(scenario: Scenario, side_tolerance: float = 0.02) -> 
     train's P(derailment) over the documented uncertainty."""
     t = scenario.train
     out = []
-    for i, itf in enumerate(t.interfaces):
+    for i in range(len(t.interfaces)):
         a, b = t.cars[i], t.cars[i + 1]
         ends = (_end(a, "rear"), _end(b, "front"))
-        law = itf.coupler.law
-        fb = law.buckling_force if isinstance(law, StagedCoupler) else None
-        if itf.coupler.buckling is not None:
-            # A drawbar whose buckling load falls as it turns: its straight load bounds it.
-            fb = (
-                float(itf.coupler.buckling.load([0.0])[0])
-                if fb is None
-                else min(fb, float(itf.coupler.buckling.load([0.0])[0]))
-            )
+        fb = buckling_load(scenario, i)
         advice = []
         onsets = [e.plastic_onset for e in ends if e.plastic_onset is not None]
         weakest = min(onsets) if onsets else None
@@ -392,8 +410,7 @@ def check_coupler_matching(scenario: Scenario, side_tolerance: float = 0.02) -> 
                 f"buckling load {fb / 1e3:,.0f} kN is not below the car-body plastic onset {weakest / 1e3:,.0f} kN: "
                 f"lower it below {weakest / 1e3:,.0f} kN (or strengthen the ends)"
             )
-        caps = [e.max_load for e in ends if e.max_load is not None]
-        check = fb if fb is not None else (min(caps) if caps else None)
+        check = carried_force(scenario, i)
         offset = kink = pitch_kink = None
         if check is not None and scenario.vehicle is not None:
             offset = _joint_offset(scenario, i, check)
