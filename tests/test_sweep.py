@@ -141,6 +141,10 @@ def test_store_resumes_without_loss_or_duplicates(tmp_path):
             assert p.stat().st_mtime_ns == stamps[p.name], "finished chunks are not recomputed"
     with pytest.raises(StoreMismatch):
         railcrash.sweep(base(), {"speed": [5.0]}, store=store, progress=False)
+    # Without a chunk size the rerun takes the store's own, whatever the default is now.
+    parts[0].unlink()
+    same(railcrash.sweep(base(), VARY, store=store, progress=False), first)
+    assert len(list(store.glob("part-*.parquet"))) == 3
 
 
 @pytest.mark.slow
@@ -267,4 +271,6 @@ def test_the_progress_of_a_default_sweep_moves_in_steps_of_about_one_percent(mon
     railcrash.sweep(railcrash.presets.get("single-absorber"), {"speed": np.linspace(1.0, 8.0, 1000)})
     assert len(steps) == 10 and sum(steps) == 1000
     assert sw.default_chunk_size(10**6, "longitudinal") == 2000  # a lost chunk stays cheap
-    assert sw.default_chunk_size(1000, "multibody") == 10
+    # A 3D chunk is at least 16 runs (a few per cent of it for its batch's probe and frame).
+    assert sw.default_chunk_size(1000, "multibody") == 16
+    assert sw.default_chunk_size(3000, "multibody") == 30

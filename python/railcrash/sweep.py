@@ -466,7 +466,7 @@ def sweep(
     if on_invalid == "refuse":
         _check_grid(spec, names, table, paths, values, threads)
     n = len(values)
-    size = chunk_size or default_chunk_size(n, scenario.model)
+    size = chunk_size or _stored_chunk_size(store) or default_chunk_size(n, scenario.model)
     chunks = [(c, c * size, min(n, (c + 1) * size)) for c in range((n + size - 1) // size)]
     db = None
     if store is not None:
@@ -546,10 +546,24 @@ def _with_units(df: Any, units: dict[str, str]) -> Any:
 def default_chunk_size(n_runs: int, model: str) -> int:
     """Runs per chunk: about a hundredth of the sweep, so that the progress bar and the
     store move in steps of about 1 %, within bounds that keep each chunk worth a batch
-    (at least 100 1D runs, about 0.3 s; at least 4 3D runs) and a lost chunk cheap (at most
-    2000 1D runs or 50 3D runs). The size depends only on the sweep, so a rerun resumes."""
-    low, high = (4, 50) if model == "multibody" else (100, 2000)
+    (at least 100 1D runs, about 0.3 s; at least 16 3D runs, about 0.15 s on two cores,
+    each batch's probe and frame a few per cent of it and its last runs' idle cores
+    fewer) and a lost chunk cheap (at most 2000 1D runs or 50 3D runs). The size depends
+    only on the sweep, so a rerun resumes."""
+    low, high = (16, 50) if model == "multibody" else (100, 2000)
     return max(low, min(high, -(-n_runs // 100)))
+
+
+def _stored_chunk_size(store: str | os.PathLike[str] | None) -> int | None:
+    """The chunk size a store was written with (None: no store yet), so that a rerun
+    resumes in its chunks even where the default has changed since."""
+    if store is None or not (Path(store) / META).is_file():
+        return None
+    try:
+        size = json.loads(read_text(Path(store) / META))["definition"]["chunk_size"]
+    except (KeyError, TypeError, ValueError):
+        return None  # not a store's definition: _Store says why
+    return int(size) if isinstance(size, int) and size > 0 else None
 
 
 def _progress(n_chunks: int, n_runs: int, show: bool | None, done: int = 0) -> Callable[[int | None], None]:
