@@ -256,7 +256,7 @@ impl Summary {
         };
         let wheelsets = wheelsets(m, s);
         let cars = cars(m, rec, ch, &wheelsets, peaks.as_ref(), out.over_at);
-        let connections = connections(m, rec, ch);
+        let connections = connections(m, s, rec, ch);
         let flange = m.wheels.first().map_or(0.0, |w| w.flange_height);
         let lift_limit = m.acceptance.wheel_lift_fraction * flange;
         let peak_lift = |w: &Wheelset| w.max_lift[0].max(w.max_lift[1]);
@@ -529,7 +529,7 @@ fn cars(
 }
 
 /// Each coupler's connection of two cars and whether it buckled (`criteria`).
-fn connections(m: &Model, rec: &Recording, ch: &Channels) -> Vec<Connection> {
+fn connections(m: &Model, s: &State, rec: &Recording, ch: &Channels) -> Vec<Connection> {
     let car_of = |base: usize| {
         m.cars
             .iter()
@@ -542,10 +542,10 @@ fn connections(m: &Model, rec: &Recording, ch: &Channels) -> Vec<Connection> {
         .enumerate()
         .map(|(i, c)| {
             let (a, b) = (car_of(c.a), car_of(c.b));
-            // Lateral buckling: the yaw of the coupler to either car (a pitching coupler
-            // is not a buckled connection; its pitch is reported as pitch_max).
-            let max_yaw = max_abs(rec.row(ch.coupler(i, "yaw_a")))
-                .max(max_abs(rec.row(ch.coupler(i, "yaw_b"))));
+            // Lateral buckling: the yaw of the coupler to either car, its peak over every
+            // step (the coupler's `yaw_max`; a pitching coupler is not a buckled
+            // connection, its pitch is reported as pitch_max).
+            let max_yaw = s.coupler_stats[i].max_yaw;
             let (ra, fb) = (
                 rec.row(ch.car_end(a, 1, "base_y")),
                 rec.row(ch.car_end(b, 0, "base_y")),
