@@ -321,6 +321,9 @@ fn drift_body(b: &super::elements::Body, s: &mut State, i: usize, h: f64) {
 /// this, so the stability analysis can evaluate it on copies (`forces_at`).
 fn observe(m: &Model, s: &mut State, ev: &mut Events) {
     let time = s.time;
+    for &j in &m.front_devices {
+        s.front_crush = s.front_crush.max(s.axials[j].d);
+    }
     for (i, (e, st)) in m.axials.iter().zip(&s.axials).enumerate() {
         let seen = &mut s.seen.axials[i];
         if st.overridden && !seen.overridden {

@@ -53,6 +53,8 @@ pub struct State {
     pub coupler_stats: Vec<CouplerStats>,
     /// Largest lateral displacement of each wheelset, m (absolute).
     pub max_lateral: Vec<f64>,
+    /// Largest deflection of a front device over every step, m (0 until one closes).
+    pub front_crush: f64,
     /// What `observe` last saw.
     pub seen: Seen,
     /// Two-rate stepping's working arrays.
@@ -85,6 +87,7 @@ impl State {
             brake_work: vec![0.0; m.brakes.len()],
             coupler_stats: vec![CouplerStats::default(); m.couplers.len()],
             max_lateral: vec![0.0; m.wheelsets.len()],
+            front_crush: 0.0,
             seen: Seen::default(),
             sub: Substeps::new(m),
         };

@@ -249,10 +249,8 @@ impl Summary {
                 rec.n_samples,
                 of_kind(AxialKind::FrontDevice).map(|j| rec.row(ch.face.at(j, 0))),
             ),
-            crush: of_kind(AxialKind::FrontDevice)
-                .map(|j| max_of(rec.row(ch.face.at(j, 1))))
-                .reduce(f64::max)
-                .unwrap_or(0.0),
+            // Over every step, as the longitudinal summary's.
+            crush: s.front_crush,
         };
         let wheelsets = wheelsets(m, s);
         let cars = cars(m, rec, ch, &wheelsets, peaks.as_ref(), out.over_at);
