@@ -569,7 +569,11 @@ its wheelsets: Model 3 95 mm (48–114 against 362 mm), Model 4 9.1 mm (8.0–9.
 0.723–0.763 m and any face friction in its range (the others at their values). Models 1
 (its lateral results) and 2 were not used. The fit ran with one step for all; the numbers
 above are re-measured at the two-rate step the study models now take (``STUDY_STEP``),
-whose paired ensemble agrees with one step for all (docs/performance.md)."""
+whose paired ensemble agrees with one step for all (docs/performance.md). Run again at that
+step (85 s on 2 cores) the fit finds the same three lateral values to four digits; its
+pitch fit stops at 1.822 MN·m/rad, whose objective (5.093) is above the calibrated
+1.718's there (5.078): the pitch objective is flat, 5.08–5.16 over 1.6–2.0 MN·m/rad, so
+the values stand."""
 
 
 def reference_model(n: int, calibrated: bool = True) -> Scenario:
