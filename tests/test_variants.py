@@ -44,6 +44,16 @@ def test_each_variant_is_the_scenario_it_describes_run_as_run_runs_it(short_3d):
     assert [r.summary for r in run_variants(variants[:2], threads=1)] == [r.summary for r in ran[:2]]
 
 
+def test_numpy_values_are_set_as_the_numbers_they_hold(short_3d):
+    import numpy as np
+
+    s = railcrash.presets.get("reference-1d")
+    a, b = run_variants([(s, {"speed": np.float32(5.0), "train.cars[1].mass": np.int64(45000)}), (s, {"speed": 5.0})])
+    assert a.status == "ok", a.message
+    assert a.summary == run_variants([(s, {"speed": 5.0, "train.cars[1].mass": 45000.0})])[0].summary
+    assert a.summary != b.summary
+
+
 def test_a_bad_variant_fails_alone_naming_its_field(short_3d):
     one_d = railcrash.presets.get("reference-1d")
     ran = run_variants(

@@ -140,9 +140,12 @@ objects such as ``Imperfection`` or laws), or None (an optional field unset)."""
 
 
 def _plain(value: Any) -> Any:
-    """``value`` as the plain data a scenario's spec holds."""
+    """``value`` as the plain data a scenario's spec holds (numpy arrays and scalars as
+    lists and Python numbers)."""
     if hasattr(value, "model_dump"):
         return value.model_dump(mode="python")
+    if isinstance(value, (np.ndarray, np.generic)):
+        return value.tolist()
     if isinstance(value, (list, tuple)):
         return [_plain(v) for v in value]
     if isinstance(value, Mapping):
