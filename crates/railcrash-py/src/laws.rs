@@ -21,19 +21,37 @@ fn reduce<'py, T: Serialize>(
     Ok((ty, PyTuple::new(py, [params])?))
 }
 
+/// A law class: the core law it owns, made (and validated) from its parameters, pickled
+/// as them, and the methods that evaluate it.
+macro_rules! law_class {
+    ($(#[$doc:meta])* $class:ident($core:ty) as $name:literal { $($methods:tt)* }) => {
+        $(#[$doc])*
+        #[pyclass(frozen, eq, module = "railcrash._core", name = $name)]
+        #[derive(Debug, PartialEq)]
+        pub struct $class($core);
+
+        #[pymethods]
+        impl $class {
+            /// The law of `params` (the pydantic law's parameters), validated by the core.
+            #[new]
+            fn new(py: Python<'_>, params: &Bound<'_, PyAny>) -> PyResult<Self> {
+                guarded(py, || Ok($class(from_py(params, "")?)))
+            }
+
+            fn __reduce__<'py>(
+                slf: &Bound<'py, Self>,
+            ) -> PyResult<(Bound<'py, PyType>, Bound<'py, PyTuple>)> {
+                reduce(slf.get_type(), &slf.get().0)
+            }
+
+            $($methods)*
+        }
+    };
+}
+
+law_class! {
 /// An axial law (`railcrash.laws` of kind piecewise_linear, staged_coupler, crush, …).
-#[pyclass(frozen, eq, module = "railcrash._core", name = "AxialLaw")]
-#[derive(Debug, PartialEq)]
-pub struct PyAxialLaw(AxialLaw);
-
-#[pymethods]
-impl PyAxialLaw {
-    /// The law of `params` (the pydantic law's `model_dump()`), validated by the core.
-    #[new]
-    fn new(py: Python<'_>, params: &Bound<'_, PyAny>) -> PyResult<Self> {
-        guarded(py, || Ok(PyAxialLaw(from_py(params, "")?)))
-    }
-
+PyAxialLaw(AxialLaw) as "AxialLaw" {
     /// What the law implies: its steepest stiffness (N/m), and where it has them its
     /// plastic onset (N), a staged coupler's stroke and the deflections its tube and
     /// buckling stages start at (m).
@@ -84,27 +102,12 @@ impl PyAxialLaw {
             response_dict(py, laws::axial_response(&self.0, p, r))
         })
     }
-
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyType>, Bound<'py, PyTuple>)> {
-        reduce(slf.get_type(), &slf.get().0)
-    }
+}
 }
 
+law_class! {
 /// A coupler's pitch or yaw joint (`railcrash.laws.Hinge`).
-#[pyclass(frozen, eq, module = "railcrash._core", name = "Hinge")]
-#[derive(Debug, PartialEq)]
-pub struct PyHinge(Hinge);
-
-#[pymethods]
-impl PyHinge {
-    /// The joint of `params` (`Hinge.model_dump()` without its kind), validated by the core.
-    #[new]
-    fn new(py: Python<'_>, params: &Bound<'_, PyAny>) -> PyResult<Self> {
-        guarded(py, || Ok(PyHinge(from_py(params, "")?)))
-    }
-
+PyHinge(Hinge) as "Hinge" {
     /// Moment (N·m) at rest at each angle (rad) under a constant axial compression (N).
     fn envelope<'py>(
         &self,
@@ -131,28 +134,12 @@ impl PyHinge {
             response_dict(py, laws::hinge_response(&self.0, a, n))
         })
     }
-
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyType>, Bound<'py, PyTuple>)> {
-        reduce(slf.get_type(), &slf.get().0)
-    }
+}
 }
 
+law_class! {
 /// Regularised Coulomb friction (`railcrash.laws.Friction`).
-#[pyclass(frozen, eq, module = "railcrash._core", name = "Friction")]
-#[derive(Debug, PartialEq)]
-pub struct PyFriction(Friction);
-
-#[pymethods]
-impl PyFriction {
-    /// The friction of `params` (`Friction.model_dump()` without its kind), validated by
-    /// the core.
-    #[new]
-    fn new(py: Python<'_>, params: &Bound<'_, PyAny>) -> PyResult<Self> {
-        guarded(py, || Ok(PyFriction(from_py(params, "")?)))
-    }
-
+PyFriction(Friction) as "Friction" {
     /// Friction force (N) at each sliding velocity (m/s) under a normal force (N).
     fn force<'py>(
         &self,
@@ -185,27 +172,12 @@ impl PyFriction {
             response_dict(py, laws::friction_response(&self.0, x, t, n))
         })
     }
-
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyType>, Bound<'py, PyTuple>)> {
-        reduce(slf.get_type(), &slf.get().0)
-    }
+}
 }
 
+law_class! {
 /// A drawbar with a plastic hinge (`railcrash.laws.BucklingModel`).
-#[pyclass(frozen, eq, module = "railcrash._core", name = "BucklingModel")]
-#[derive(Debug, PartialEq)]
-pub struct PyBucklingModel(BucklingModel);
-
-#[pymethods]
-impl PyBucklingModel {
-    /// The drawbar of `params` (`BucklingModel.model_dump()`), validated by the core.
-    #[new]
-    fn new(py: Python<'_>, params: &Bound<'_, PyAny>) -> PyResult<Self> {
-        guarded(py, || Ok(PyBucklingModel(from_py(params, "")?)))
-    }
-
+PyBucklingModel(BucklingModel) as "BucklingModel" {
     /// Buckling load (N) at each angle of the coupler to the cars (rad).
     fn load<'py>(
         &self,
@@ -214,10 +186,5 @@ impl PyBucklingModel {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         guarded(py, || map_array(py, &angle, "angle", |a| self.0.load(a)))
     }
-
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyType>, Bound<'py, PyTuple>)> {
-        reduce(slf.get_type(), &slf.get().0)
-    }
+}
 }
