@@ -32,6 +32,9 @@ class MultibodyResult(Result):
     def __init__(self, scenario: Scenario | Callable[[], Scenario], raw: dict[str, Any]) -> None:
         self._init_channels(scenario, raw)
         self.car_names: list[str] = [c["name"] for c in raw["cars"]]
+        self.wheelsets: list[dict[str, Any]] = list(raw["wheelsets"])
+        """The model's wheelsets as built: each one's ``name`` and its left and right
+        ``wheels`` (the names of their ``lift:`` channels)."""
 
     def summary(self) -> MultibodySummary:
         """The multibody summary (``railcrash.summary_types.MultibodySummary``; see

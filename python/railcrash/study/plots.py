@@ -65,16 +65,14 @@ def wheel_lifts_on_rail(r: Result) -> dict[str, np.ndarray]:
     it: a derailed wheelset's lift up to its derailment (NaN after), not on the sleepers,
     and at most the flange height it leaves the rail at (a sample between the last step on
     the rail and the one past it is interpolated beyond)."""
-    sm = multibody(r).summary()
-    derailed = {w["name"]: w["derail_time"] for w in sm["wheelsets"] if w["derailed"]}
+    mb = multibody(r)
+    until = {w["name"]: math.inf if w["derail_time"] is None else w["derail_time"] for w in mb.summary()["wheelsets"]}
     flange = r.scenario.vehicle.wheel_rail.flange_height
-    out = {}
-    for k, a in r.channels.items():
-        if k.startswith("lift:"):
-            wheel = k.removeprefix("lift:")
-            until = derailed.get(wheel.rsplit(".", 1)[0], math.inf)
-            out[wheel] = np.where(r.time <= until, np.minimum(a, flange), np.nan)
-    return out
+    return {
+        wheel: np.where(r.time <= until[w["name"]], np.minimum(r.channels[f"lift:{wheel}"], flange), np.nan)
+        for w in mb.wheelsets
+        for wheel in w["wheels"]
+    }
 
 
 def figures(results: StudyResults, runs: dict[int, Result], test: dict[str, EndTest]) -> dict[str, bytes]:
