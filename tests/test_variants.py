@@ -76,8 +76,7 @@ def test_a_run_an_outcome_stops_keeps_its_summary():
     # A train at 40 m/s crushes its front through: a result, up to then.
     s = railcrash.presets.get("reference-1d")
     (r,) = run_variants([(s, {"speed": 40.0})])
-    if r.status == "ok":
-        pytest.skip("the front holds at 40 m/s: no outcome to stop the run")
+    assert r.status != "ok", "the case: 40 m/s crushes the front through"
     assert r.summary is not None and r.summary["stop"] is not None
     assert r.status == r.summary["stop"]["kind"]
 

@@ -259,9 +259,10 @@ fn outcome<S: serde::Serialize>(
         .any(Metric::is_path)
         .then(|| serde_json::to_value(&summary).ok())
         .flatten();
+    let (status, message) = ended(stop);
     Outcome {
-        status: stop.map_or(Status::Ok, |s| Status::Stopped(s.kind)),
-        message: stop.map_or_else(String::new, |s| s.message.clone()),
+        status,
+        message,
         metrics: table
             .iter()
             .map(|m| m.of(&summary, tree.as_ref()))
@@ -307,26 +308,30 @@ pub fn run_one(
     keep: &Keep,
     cancel: &AtomicBool,
 ) -> Outcome {
-    let width = table.width();
+    let done = (paths.iter().zip(row))
+        .try_for_each(|(p, v)| set_path(tree, p, *v))
+        .and_then(|()| run_tree(tree, cancel))
+        .map(|(m, ran)| table.outcome(m.summary(&ran), &ran, keep));
+    done.unwrap_or_else(|e| failed(e, table.width()))
+}
+
+/// Read, build and run a variant's tree: one run of a batch, which keeps no channels of
+/// energy (the stored energy only at the last sample). Ctrl-C before it starts cancels it.
+fn run_tree(tree: &Value, cancel: &AtomicBool) -> Result<(Built, Ran)> {
     if cancel.load(Ordering::Relaxed) {
-        return failed(Error::Cancelled, width);
+        return Err(Error::Cancelled);
     }
-    for (p, v) in paths.iter().zip(row) {
-        if let Err(e) = set_path(tree, p, *v) {
-            return failed(e, width);
-        }
-    }
-    let s = match parse(tree) {
-        Ok(s) => s,
-        Err(e) => return failed(e, width),
-    };
-    let done = Built::build(&s).and_then(|mut m| {
-        // A row keeps no channels of energy: the stored energy only at the last sample.
-        m.clock_mut().stored_every_sample = false;
-        let ran = m.run(cancel)?;
-        Ok(table.outcome(m.summary(&ran), &ran, keep))
-    });
-    done.unwrap_or_else(|e| failed(e, width))
+    let mut m = Built::build(&parse(tree)?)?;
+    m.clock_mut().stored_every_sample = false;
+    let ran = m.run(cancel)?;
+    Ok((m, ran))
+}
+
+/// How a run that completed ended: ok, or the outcome that stopped it with its message.
+fn ended(stop: Option<&crate::Stop>) -> (Status, String) {
+    stop.map_or((Status::Ok, String::new()), |s| {
+        (Status::Stopped(s.kind), s.message.clone())
+    })
 }
 
 /// Run `n_runs` rows of `values` (row-major, `paths.len()` columns) on `threads`
@@ -422,30 +427,18 @@ pub fn run_variants(
 }
 
 fn run_variant(base: &Value, v: &Variant, cancel: &AtomicBool) -> Finished {
-    let done = (|| {
-        if cancel.load(Ordering::Relaxed) {
-            return Err(Error::Cancelled);
-        }
-        // A deep copy of the base per variant: its paths differ from the last one's.
-        let mut tree = base.clone();
-        for (path, value) in &v.set {
-            set_value(&mut tree, path, value.clone())?;
-        }
-        let mut m = Built::build(&parse(&tree)?)?;
-        m.clock_mut().stored_every_sample = false;
-        let ran = m.run(cancel)?;
-        let stop = ran
-            .stop()
-            .map(|s| (Status::Stopped(s.kind), s.message.clone()));
-        Ok((stop, m.summary(&ran)))
-    })();
+    // A deep copy of the base per variant: its paths differ from the last one's.
+    let mut tree = base.clone();
+    let done = (v.set.iter())
+        .try_for_each(|(path, value)| set_value(&mut tree, path, value.clone()))
+        .and_then(|()| run_tree(&tree, cancel));
     match done {
-        Ok((stop, summary)) => {
-            let (status, message) = stop.unwrap_or((Status::Ok, String::new()));
+        Ok((m, ran)) => {
+            let (status, message) = ended(ran.stop());
             Finished {
                 status,
                 message,
-                summary: Some(summary),
+                summary: Some(m.summary(&ran)),
             }
         }
         Err(e) => Finished {
